@@ -1,0 +1,10 @@
+gait: gallop
+seed: 1
+iterations: 1500
+env:
+  num_envs: 256
+  nthread: 2
+  vx_range: [0.6, 3.0]
+  yaw_range: [-0.4, 0.4]
+  zero_command_prob: 0.0
+  freq_range: [2.0, 3.2]

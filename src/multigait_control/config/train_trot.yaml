@@ -1,0 +1,11 @@
+# Training configuration for the trot policy. Keys under env: map to
+# multigait_control.training.env.EnvConfig; ppo: and runner: to the PPO settings.
+gait: trot
+seed: 1
+iterations: 1500
+env:
+  num_envs: 256
+  nthread: 2
+  vx_range: [0.0, 1.6]
+  yaw_range: [-0.5, 0.5]
+  freq_range: [1.2, 2.4]

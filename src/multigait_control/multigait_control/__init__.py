@@ -1,0 +1,1 @@
+"""multigait control: gait phase generator, observation builder, policy runner, selectors, nodes."""

@@ -1,0 +1,408 @@
+"""Batched MuJoCo training environment for one gait (rsl_rl VecEnv).
+
+N robots, each in its own MjData, are stepped together by one
+``mujoco.rollout.Rollout`` call per control step, on a thread pool (MuJoCo's own
+threads, no Python loop per environment). The PD law, latency, phase generator and
+observation builder are the runtime's own (multigait_sim.pd, multigait_control.phase,
+multigait_control.observation), so the trained policy sees what the policy node sees.
+
+Physics step: ``physics_dt`` (default 5 ms, 4 substeps per 20 ms control period)
+for speed; the sim node runs the same model at 1 ms and the sim-to-sim check
+measures the difference. Latency is quantised to the physics step.
+
+Domain randomisation (Table 2) is drawn per environment at every reset into a pool
+of ``num_models`` MjModel copies (each environment picks one), so memory stays
+bounded with a terrain height field in every copy.
+"""
+
+from __future__ import annotations
+
+import copy
+from dataclasses import dataclass, field
+
+import mujoco
+import mujoco.rollout
+import numpy as np
+import torch
+from tensordict import TensorDict
+
+from multigait_control import phase as phase_mod
+from multigait_control.observation import (
+    ObservationBuilder,
+    ObservationConfig,
+    gravity_in_body,
+    proprio_state,
+)
+from multigait_control.training import rewards as R
+from multigait_msgs_py import robot
+from multigait_msgs_py.gait_table import GAITS
+from multigait_sim import terrain as T
+from multigait_sim.model import RobotIds, load_spec
+from multigait_sim.pd import PDConfig, apply_pd_gains, delayed_targets
+
+
+@dataclass(frozen=True)
+class EnvConfig:
+    """Training environment settings (units in each field's comment).
+
+    Attributes:
+        gait: gait name (walk, trot, gallop); phase offsets and duty from Table 4.
+        num_envs: number of parallel robots.
+        num_models: size of the randomised MjModel pool.
+        nthread: MuJoCo rollout threads.
+        physics_dt: physics timestep (s).
+        control_dt: policy period (s), 50 Hz.
+        episode_length_s: episode length (s), 8 s as in Table 1.
+        vx_range: forward speed command range (m/s).
+        yaw_range: yaw-rate command range (rad/s).
+        zero_command_prob: share of episodes commanded to stand still.
+        freq_range: gait frequency range sampled per episode (Hz).
+        randomize: apply Table 2's domain randomisation.
+        payload_range: added trunk mass (kg).
+        friction_range: friction coefficient.
+        motor_strength_range: torque multiplier.
+        pd_factor_range: multiplier on kp and kd.
+        latency_range_ms: action latency (ms).
+        curriculum: use the Table 3 terrain curriculum (else flat ground).
+        terrain_levels: curriculum difficulty levels.
+        tile_size: curriculum tile edge (m).
+        terrain_resolution: height-field cell size (m).
+        projectile_rate: projectile hits per second per robot (Table 3: 0.1 kg at 40 m/s).
+        projectile_mass: kg.
+        projectile_speed: m/s.
+        init_noise: joint position noise at reset (rad).
+        seed: RNG seed.
+    """
+
+    gait: str = "trot"
+    num_envs: int = 256
+    num_models: int = 32
+    nthread: int = 2
+    physics_dt: float = 0.005
+    control_dt: float = 0.02
+    episode_length_s: float = 8.0
+    vx_range: tuple[float, float] = (0.0, 1.5)
+    yaw_range: tuple[float, float] = (-0.5, 0.5)
+    zero_command_prob: float = 0.05
+    freq_range: tuple[float, float] = (1.2, 2.4)
+    randomize: bool = True
+    payload_range: tuple[float, float] = (-2.0, 4.0)
+    friction_range: tuple[float, float] = (0.3, 1.7)
+    motor_strength_range: tuple[float, float] = (0.8, 1.2)
+    pd_factor_range: tuple[float, float] = (0.9, 1.1)
+    latency_range_ms: tuple[float, float] = (0.0, 20.0)
+    curriculum: bool = True
+    terrain_levels: int = 6
+    tile_size: float = 6.0
+    terrain_resolution: float = 0.05
+    projectile_rate: float = 0.25
+    projectile_mass: float = 0.1
+    projectile_speed: float = 40.0
+    init_noise: float = 0.1
+    seed: int = 1
+    obs: ObservationConfig = field(default_factory=ObservationConfig)
+    pd: PDConfig = field(default_factory=PDConfig)
+    reward: R.RewardConfig = field(default_factory=R.RewardConfig)
+
+
+PRIVILEGED_DIM = 3 + 4 + 1 + 4
+
+
+class GaitEnv:
+    """rsl_rl VecEnv over N MuJoCo robots for one gait."""
+
+    def __init__(self, cfg: EnvConfig, device: str = "cpu"):
+        self.cfg = cfg
+        self.device = device
+        self.num_envs = n = cfg.num_envs
+        self.num_actions = robot.NUM_JOINTS
+        self.nsub = int(round(cfg.control_dt / cfg.physics_dt))
+        self.max_episode_length = int(round(cfg.episode_length_s / cfg.control_dt))
+        self.rng = np.random.default_rng(cfg.seed)
+        self.gait = GAITS[cfg.gait]
+
+        spec = load_spec()
+        if cfg.curriculum:
+            self.terrain = T.curriculum_terrain(
+                cfg.gait, cfg.terrain_levels, cfg.tile_size, cfg.terrain_resolution, seed=cfg.seed
+            )
+            pad = 4.0
+            h = self.terrain.heights
+            cells = int(pad / self.terrain.resolution)
+            self.terrain = T.Terrain(
+                np.pad(h, cells), self.terrain.resolution, (-pad, -pad), self.terrain.tile_size,
+                self.terrain.levels, self.terrain.kinds,
+            )
+            self.tile_origin = np.array([0.0, 0.0])
+        else:
+            self.terrain = T.flat_terrain(size=60.0, resolution=0.5)
+        self.terrain.add_to_spec(spec)
+        base = spec.compile()
+        base.opt.timestep = cfg.physics_dt
+        self.ids = RobotIds.from_model(base)
+        apply_pd_gains(base, self.ids.actuator, cfg.pd)
+        self.base_model = base
+        self.models = [copy.deepcopy(base) for _ in range(cfg.num_models)]
+        self.nominal_trunk_mass = float(base.body_mass[self.ids.trunk_body])
+        self.nominal_trunk_inertia = base.body_inertia[self.ids.trunk_body].copy()
+        self.datas = [mujoco.MjData(base) for _ in range(max(cfg.nthread, 1))]
+        self.scratch = mujoco.MjData(base)
+        self.rollout = mujoco.rollout.Rollout(nthread=cfg.nthread)
+        self.state_spec = mujoco.mjtState.mjSTATE_FULLPHYSICS
+        self.nstate = mujoco.mj_stateSize(base, self.state_spec)
+        self.nq, self.nv = base.nq, base.nv
+        self._roll_state = np.zeros((n, self.nsub, self.nstate))
+        self._roll_sens = np.zeros((n, self.nsub, base.nsensordata))
+
+        # Per-env randomisation draws (model pool entries carry friction, mass, gains).
+        self.model_of_env = self.rng.integers(0, cfg.num_models, n)
+        self.model_params = np.zeros((cfg.num_models, 4))  # payload, friction, strength, pd
+        for k in range(cfg.num_models):
+            self._randomise_model(k)
+        self.latency_steps = np.zeros(n, dtype=int)
+
+        # Curriculum state.
+        self.level = np.zeros(n, dtype=int)
+        self.kind = self.rng.integers(0, max(len(self.terrain.kinds), 1), n)
+        self.spawn_xy = np.zeros((n, 2))
+
+        # Runtime state.
+        self.state = np.zeros((n, self.nstate))
+        self.command = np.zeros((n, 3))
+        self.theta = np.tile(self.gait.theta(), (n, 1))
+        self.phase = phase_mod.PhaseGenerator(n, self.theta)
+        self.obs_builder = ObservationBuilder(n, cfg.obs)
+        self.last_action = np.zeros((n, 12))
+        self.last_target = np.tile(robot.DEFAULT_JOINT_POS, (n, 1))
+        self.last_torque = np.zeros((n, 12))
+        self.episode_length_buf = torch.zeros(n, dtype=torch.long)
+        self.episode_sums = {k: np.zeros(n) for k in R.TERMS}
+        self.reset_idx(np.arange(n), first=True)
+        self._obs = self._compute_obs(np.zeros((n, 12)), np.zeros((n, 4)), np.zeros(n))
+
+    # ----------------------------------------------------------------- resets
+    def _randomise_model(self, k: int) -> None:
+        cfg, m, ids = self.cfg, self.models[k], self.ids
+        if cfg.randomize:
+            payload = self.rng.uniform(*cfg.payload_range)
+            friction = self.rng.uniform(*cfg.friction_range)
+            strength = self.rng.uniform(*cfg.motor_strength_range)
+            pdf = self.rng.uniform(*cfg.pd_factor_range)
+        else:
+            payload, friction, strength, pdf = 0.0, 1.0, 1.0, 1.0
+        mass = self.nominal_trunk_mass + payload
+        m.body_mass[ids.trunk_body] = mass
+        m.body_inertia[ids.trunk_body] = self.nominal_trunk_inertia * mass / self.nominal_trunk_mass
+        m.geom_friction[:, 0] = friction
+        apply_pd_gains(m, ids.actuator, cfg.pd, motor_strength=strength, pd_factor=pdf)
+        self.model_params[k] = (payload, friction, strength, pdf)
+
+    def _update_curriculum(self, env_ids: np.ndarray) -> None:
+        if not self.cfg.curriculum or len(env_ids) == 0:
+            return
+        qpos = self.state[env_ids, 1 : 1 + self.nq]
+        dist = np.linalg.norm(qpos[:, 0:2] - self.spawn_xy[env_ids], axis=1)
+        commanded = np.abs(self.command[env_ids, 0]) * self.cfg.episode_length_s
+        up = dist > np.minimum(self.cfg.tile_size * 0.5, 0.8 * commanded + 0.5)
+        down = (dist < 0.4 * commanded) & ~up
+        lvl = self.level[env_ids] + up.astype(int) - down.astype(int)
+        top = lvl >= self.cfg.terrain_levels
+        lvl[top] = self.rng.integers(0, self.cfg.terrain_levels, top.sum())
+        self.level[env_ids] = np.clip(lvl, 0, self.cfg.terrain_levels - 1)
+
+    def reset_idx(self, env_ids: np.ndarray, first: bool = False) -> None:
+        cfg, n = self.cfg, len(env_ids)
+        if n == 0:
+            return
+        if not first:
+            self._update_curriculum(env_ids)
+        if cfg.randomize:
+            for k in np.unique(self.model_of_env[env_ids]):
+                self._randomise_model(int(k))
+            self.model_of_env[env_ids] = self.rng.integers(0, cfg.num_models, n)
+            lat = self.rng.uniform(*cfg.latency_range_ms, n) / (1000.0 * cfg.physics_dt)
+            self.latency_steps[env_ids] = np.round(lat).astype(int)
+        if cfg.curriculum:
+            self.kind[env_ids] = self.rng.integers(0, len(self.terrain.kinds), n)
+            xy = self.terrain.tile_centre(self.level[env_ids], self.kind[env_ids])
+        else:
+            xy = self.rng.uniform(-1.0, 1.0, (n, 2))
+        self.spawn_xy[env_ids] = xy
+        ground = self.terrain.height_at(xy[:, 0], xy[:, 1])
+        yaw = self.rng.uniform(-np.pi, np.pi, n) if not cfg.curriculum else self.rng.uniform(-0.3, 0.3, n)
+        for j, e in enumerate(env_ids):
+            d = self.scratch
+            mujoco.mj_resetData(self.base_model, d)
+            d.qpos[0:2] = xy[j]
+            d.qpos[2] = ground[j] + robot.SPAWN_HEIGHT
+            d.qpos[3:7] = (np.cos(yaw[j] / 2), 0.0, 0.0, np.sin(yaw[j] / 2))
+            d.qpos[self.ids.qpos_adr] = robot.DEFAULT_JOINT_POS + self.rng.uniform(
+                -cfg.init_noise, cfg.init_noise, 12
+            )
+            d.qvel[0:2] = self.rng.uniform(-0.2, 0.2, 2)
+            mujoco.mj_getState(self.base_model, d, self.state[e], self.state_spec)
+        # Commands and gait frequency.
+        vx = self.rng.uniform(*cfg.vx_range, n)
+        wz = self.rng.uniform(*cfg.yaw_range, n)
+        stand = self.rng.random(n) < cfg.zero_command_prob
+        vx[stand] = 0.0
+        wz[stand] = 0.0
+        self.command[env_ids] = np.stack([vx, np.zeros(n), wz], axis=1)
+        freq = self.rng.uniform(*cfg.freq_range, n)
+        theta = np.tile(self.gait.theta(), (n, 1))
+        theta[:, 8:12] = (1.0 / freq)[:, None]
+        self.theta[env_ids] = theta
+        self.phase.reset(env_ids, theta, clock=self.rng.uniform(0, 1, (n, 1)))
+        self.last_action[env_ids] = 0.0
+        self.last_target[env_ids] = robot.DEFAULT_JOINT_POS
+        self.last_torque[env_ids] = 0.0
+        self.episode_length_buf[torch.as_tensor(env_ids)] = 0
+        qpos = self.state[env_ids, 1 : 1 + self.nq]
+        qvel = self.state[env_ids, 1 + self.nq : 1 + self.nq + self.nv]
+        s0 = proprio_state(gravity_in_body(qpos[:, 3:7]), qvel[:, 3:6], qpos[:, self.ids.qpos_adr],
+                           qvel[:, self.ids.dof_adr], cfg.obs)
+        self.obs_builder.reset(env_ids, s0)
+
+    # ------------------------------------------------------------------ step
+    def get_observations(self) -> TensorDict:
+        return self._obs
+
+    def _compute_obs(self, torque: np.ndarray, contact: np.ndarray, height: np.ndarray) -> TensorDict:
+        n, cfg = self.num_envs, self.cfg
+        qpos = self.state[:, 1 : 1 + self.nq]
+        qvel = self.state[:, 1 + self.nq : 1 + self.nq + self.nv]
+        grav = gravity_in_body(qpos[:, 3:7])
+        q = qpos[:, self.ids.qpos_adr]
+        qd = qvel[:, self.ids.dof_adr]
+        s_noisy = proprio_state(grav, qvel[:, 3:6], q, qd, cfg.obs, self.rng)
+        s_clean = proprio_state(grav, qvel[:, 3:6], q, qd, cfg.obs)
+        g = self.phase.signal()
+        actor = self.obs_builder.build(s_noisy, self.command, g, self.last_action)
+        split = 30 + 3 + 8 + 12
+        lin_vel_b = self._body_linvel(qpos, qvel)
+        params = self.model_params[self.model_of_env]
+        priv = np.concatenate(
+            [
+                s_clean, actor[:, 30:split],
+                lin_vel_b * 2.0, (contact > 1.0).astype(float), height[:, None] - 0.28,
+                params[:, 0:1] / 4.0, params[:, 1:2] - 1.0, params[:, 2:4] - 1.0,
+            ],
+            axis=1,
+        )
+        to_t = lambda a: torch.as_tensor(a, dtype=torch.float32)  # noqa: E731
+        return TensorDict(
+            {
+                "policy": to_t(actor[:, :split]),
+                "history": to_t(actor[:, split:]),
+                "critic": to_t(priv),
+                "estimator_target": to_t(np.concatenate([lin_vel_b, s_noisy], axis=1)),
+            },
+            batch_size=[n],
+        )
+
+    @staticmethod
+    def _body_linvel(qpos: np.ndarray, qvel: np.ndarray) -> np.ndarray:
+        """World-frame free-joint linear velocity rotated into the body frame, (N, 3)."""
+        w, x, y, z = (qpos[:, 3 + i] for i in range(4))
+        rot = np.stack([
+            np.stack([1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)], -1),
+            np.stack([2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)], -1),
+            np.stack([2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)], -1),
+        ], axis=1)
+        return np.einsum("nji,nj->ni", rot, qvel[:, 0:3])
+
+    def _projectiles(self) -> None:
+        cfg = self.cfg
+        if cfg.projectile_rate <= 0:
+            return
+        hit = self.rng.random(self.num_envs) < cfg.projectile_rate * cfg.control_dt
+        k = int(hit.sum())
+        if k == 0:
+            return
+        ang = self.rng.uniform(-np.pi, np.pi, k)
+        mass = self.nominal_trunk_mass + self.model_params[self.model_of_env[hit], 0] + 7.74
+        dv = cfg.projectile_mass * cfg.projectile_speed / mass
+        vadr = 1 + self.nq
+        self.state[hit, vadr] += dv * np.cos(ang)
+        self.state[hit, vadr + 1] += dv * np.sin(ang)
+
+    def step(self, actions: torch.Tensor):
+        cfg, n, ids = self.cfg, self.num_envs, self.ids
+        a = np.clip(actions.detach().cpu().numpy().astype(float), -10.0, 10.0)
+        target = np.clip(robot.DEFAULT_JOINT_POS + cfg.pd.action_scale * a, robot.JOINT_LOWER, robot.JOINT_UPPER)
+        ctrl = delayed_targets(self.last_target, target, self.latency_steps, self.nsub)
+        self._projectiles()
+        models = [self.models[k] for k in self.model_of_env]
+        states, sens = self.rollout.rollout(
+            models, self.datas, np.ascontiguousarray(self.state), np.ascontiguousarray(ctrl),
+            nstep=self.nsub, skip_checks=True, state=self._roll_state, sensordata=self._roll_sens,
+        )
+        self.state = states[:, -1].copy()
+        self.last_target = target
+        swing = self.phase.swing()  # the schedule during the step just taken
+        self.phase.step(cfg.control_dt)
+
+        qpos = self.state[:, 1 : 1 + self.nq]
+        qvel = self.state[:, 1 + self.nq : 1 + self.nq + self.nv]
+        sub_qvel = states[:, :, 1 + self.nq : 1 + self.nq + self.nv][:, :, ids.dof_adr]
+        sd = lambda name: ids.sensor(sens, name)  # noqa: E731
+        foot_force = np.stack([sd(s)[..., 0] for s in robot.TOUCH_SENSORS], axis=-1)
+        foot_vel = np.stack([sd(s) for s in robot.FOOTVEL_SENSORS], axis=-2)
+        torque_sub = np.concatenate([sd(f"{a}_tau") for a in robot.ACTUATOR_NAMES], axis=-1)
+        torque = torque_sub[:, -1]
+
+        grav = gravity_in_body(qpos[:, 3:7])
+        lin_vel_b = self._body_linvel(qpos, qvel)
+        height = qpos[:, 2] - self.terrain.height_at(qpos[:, 0], qpos[:, 1])
+        mass = robot.NOMINAL_MASS + self.model_params[self.model_of_env, 0]
+        errors = {
+            "velocity": R.velocity_error(self.command, lin_vel_b, qvel[:, 5], cfg.reward.yaw_weight),
+            "orientation": R.orientation_error(grav),
+            "height": R.height_error(height, cfg.reward.height_target),
+            "swing": R.swing_force(foot_force, swing),
+            "stance": R.stance_velocity(foot_vel, swing),
+            "energy": R.cost_of_transport(sub_qvel, torque_sub, mass, np.linalg.norm(lin_vel_b[:, :2], axis=1)),
+            "smooth": R.torque_rate(torque, self.last_torque),
+            "jointvel": R.joint_speed(qvel[:, ids.dof_adr]),
+        }
+        terms = R.reward_terms(errors, cfg.reward)
+        reward = sum(terms.values())
+        self.last_torque = torque
+        self.last_action = a
+
+        self.episode_length_buf += 1
+        diverged = ~np.all(np.isfinite(self.state), axis=1) | (np.abs(qvel).max(axis=1) > 1e3)
+        fell = (grav[:, 2] > -0.5) | (height < 0.12) | diverged
+        if cfg.curriculum:
+            sx, sy = self.terrain.size_xy
+            ox, oy = self.terrain.origin
+            off_grid = (qpos[:, 0] < ox + 1) | (qpos[:, 0] > ox + sx - 1) | (qpos[:, 1] < oy + 1) | (qpos[:, 1] > oy + sy - 1)
+        else:
+            off_grid = np.zeros(n, bool)
+        time_out = (self.episode_length_buf.numpy() >= self.max_episode_length) | (off_grid & ~fell)
+        done = fell | time_out
+        reward = np.where(diverged, 0.0, reward)
+
+        for k in R.TERMS:
+            self.episode_sums[k] += terms[k]
+        extras = {"time_outs": torch.as_tensor(time_out & ~fell), "log": {}}
+        done_ids = np.flatnonzero(done)
+        if len(done_ids):
+            steps = np.maximum(self.episode_length_buf.numpy()[done_ids], 1)
+            for k in R.TERMS:
+                extras["log"][f"/reward/{k}"] = float(np.mean(self.episode_sums[k][done_ids] / steps))
+                self.episode_sums[k][done_ids] = 0.0
+            extras["log"]["/episode/fall_rate"] = float(np.mean(fell[done_ids]))
+            extras["log"]["/curriculum/level"] = float(np.mean(self.level))
+            if np.any(diverged):
+                self.state[diverged] = 0.0
+            self.reset_idx(done_ids)
+        extras["log"]["/metrics/vel_error"] = float(np.mean(errors["velocity"]))
+        extras["log"]["/metrics/cot"] = float(np.mean(errors["energy"]))
+        self._obs = self._compute_obs(torque, foot_force[:, -1], height)
+        return (
+            self._obs,
+            torch.as_tensor(reward, dtype=torch.float32),
+            torch.as_tensor(done),
+            extras,
+        )

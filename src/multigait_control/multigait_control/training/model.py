@@ -1,0 +1,158 @@
+"""The single-gait policy of section 3.1 (Table 1 sizes) on rsl_rl's MLPModel, and its PPO.
+
+Actor ("policy" + "history" observation groups, in that order):
+    encoder mu (history 750 -> 512 -> 128 -> [z_mean (16), z_logvar (16), v_hat (3)])  eq. 2
+    decoder eta ([z (16), v_hat (3)] -> 128 -> 64 -> s_t (30))                         eq. 3
+    backbone rho ([z_mean, v_hat, policy obs (53)] -> 256 -> 128 -> 12 actions)        eq. 4
+The encoder is trained by the PPO gradient through the backbone and by the estimator
+loss (velocity MSE + reconstruction MSE + beta KL), which ``EstimatorPPO`` runs as its
+own pass over the rollout after ``super().update()``. The history holds s_{t-1..t-h}
+and the decoder reconstructs s_t, i.e. eq. 3's "next state" relative to the history.
+"""
+
+from __future__ import annotations
+
+import copy
+
+import torch
+import torch.nn as nn
+from rsl_rl.algorithms import PPO
+from rsl_rl.models import MLPModel
+from rsl_rl.modules import MLP
+from tensordict import TensorDict
+
+LATENT_DIM = 16
+VEL_DIM = 3
+PROPRIO_DIM = 30
+
+
+class EstimatorActor(MLPModel):
+    """MLPModel whose latent is [z, v_hat, policy obs], z and v_hat from the history encoder."""
+
+    def __init__(
+        self,
+        obs: TensorDict,
+        obs_groups: dict[str, list[str]],
+        obs_set: str,
+        output_dim: int,
+        hidden_dims=(256, 128),
+        encoder_dims=(512, 128),
+        decoder_dims=(128, 64),
+        activation: str = "elu",
+        obs_normalization: bool = True,
+        distribution_cfg: dict | None = None,
+    ) -> None:
+        groups = obs_groups[obs_set]
+        if groups[-1] != "history":
+            raise ValueError(f"EstimatorActor needs 'history' as its last observation group, got {groups}")
+        self.history_dim = obs["history"].shape[-1]
+        self.policy_dim = sum(obs[g].shape[-1] for g in groups[:-1])
+        super().__init__(obs, obs_groups, obs_set, output_dim, hidden_dims, activation, obs_normalization,
+                         distribution_cfg)
+        self.encoder = MLP(self.history_dim, 2 * LATENT_DIM + VEL_DIM, list(encoder_dims), activation)
+        self.decoder = MLP(LATENT_DIM + VEL_DIM, PROPRIO_DIM, list(decoder_dims), activation)
+
+    def _get_latent_dim(self) -> int:
+        return LATENT_DIM + VEL_DIM + self.policy_dim
+
+    def encode(self, normalized: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
+        """(B, obs_dim) normalised obs -> z_mean (B, 16), z_logvar (B, 16), v_hat (B, 3)."""
+        out = self.encoder(normalized[:, self.policy_dim :])
+        return out[:, :LATENT_DIM], out[:, LATENT_DIM : 2 * LATENT_DIM], out[:, 2 * LATENT_DIM :]
+
+    def get_latent(self, obs, masks=None, hidden_state=None) -> torch.Tensor:
+        x = super().get_latent(obs, masks, hidden_state)
+        z, _, v_hat = self.encode(x)
+        return torch.cat([z, v_hat, x[:, : self.policy_dim]], dim=-1)
+
+    def estimator_loss(self, obs: TensorDict, kl_weight: float = 1e-3) -> dict[str, torch.Tensor]:
+        """Velocity, reconstruction and KL losses on a batch; targets in obs['estimator_target']."""
+        x = super().get_latent(obs)
+        z_mean, z_logvar, v_hat = self.encode(x)
+        z_logvar = z_logvar.clamp(-8.0, 4.0)
+        z = z_mean + torch.randn_like(z_mean) * torch.exp(0.5 * z_logvar)
+        recon = self.decoder(torch.cat([z, v_hat], dim=-1))
+        target = obs["estimator_target"]
+        vel = (v_hat - target[:, :VEL_DIM]).pow(2).mean()
+        rec = (recon - target[:, VEL_DIM:]).pow(2).mean()
+        kl = -0.5 * torch.mean(torch.sum(1 + z_logvar - z_mean.pow(2) - z_logvar.exp(), dim=-1))
+        return {"velocity": vel, "reconstruction": rec, "kl": kl, "total": vel + rec + kl_weight * kl}
+
+    def as_jit(self) -> nn.Module:
+        return _JitEstimatorActor(self)
+
+
+class _JitEstimatorActor(nn.Module):
+    """TorchScript form: flat observation (B, obs_dim) in OBS_LAYOUT order -> actions (B, 12)."""
+
+    def __init__(self, model: EstimatorActor) -> None:
+        super().__init__()
+        self.policy_dim = model.policy_dim
+        self.obs_normalizer = copy.deepcopy(model.obs_normalizer)
+        self.encoder = copy.deepcopy(model.encoder)
+        self.mlp = copy.deepcopy(model.mlp)
+        self.deterministic_output = model.distribution.as_deterministic_output_module()
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        x = self.obs_normalizer(x)
+        out = self.encoder(x[:, self.policy_dim :])
+        z = out[:, :LATENT_DIM]
+        v_hat = out[:, 2 * LATENT_DIM :]
+        return self.deterministic_output(self.mlp(torch.cat([z, v_hat, x[:, : self.policy_dim]], dim=-1)))
+
+    @torch.jit.export
+    def estimate_velocity(self, x: torch.Tensor) -> torch.Tensor:
+        """v_hat (B, 3) in m/s, body frame."""
+        x = self.obs_normalizer(x)
+        return self.encoder(x[:, self.policy_dim :])[:, 2 * LATENT_DIM :]
+
+    @torch.jit.export
+    def reset(self) -> None:
+        pass
+
+
+class EstimatorPPO(PPO):
+    """PPO plus the estimator's supervised pass over the same rollout."""
+
+    def __init__(self, *args, estimator_lr: float = 1e-3, estimator_epochs: int = 2,
+                 estimator_kl_weight: float = 1e-3, **kwargs) -> None:
+        super().__init__(*args, **kwargs)
+        actor = self._raw_actor
+        self.estimator_epochs = estimator_epochs
+        self.estimator_kl_weight = estimator_kl_weight
+        self.estimator_optimizer = torch.optim.Adam(
+            list(actor.encoder.parameters()) + list(actor.decoder.parameters()), lr=estimator_lr
+        )
+
+    def update(self) -> dict[str, float]:
+        losses = super().update()
+        obs = self.storage.observations.flatten(0, 1)
+        actor: EstimatorActor = self._raw_actor
+        total = {"velocity": 0.0, "reconstruction": 0.0, "kl": 0.0}
+        count = 0
+        batch = obs.batch_size[0] // self.num_mini_batches
+        for _ in range(self.estimator_epochs):
+            perm = torch.randperm(obs.batch_size[0])
+            for i in range(self.num_mini_batches):
+                idx = perm[i * batch : (i + 1) * batch]
+                loss = actor.estimator_loss(obs[idx], self.estimator_kl_weight)
+                self.estimator_optimizer.zero_grad()
+                loss["total"].backward()
+                nn.utils.clip_grad_norm_(actor.encoder.parameters(), self.max_grad_norm)
+                self.estimator_optimizer.step()
+                for k in total:
+                    total[k] += float(loss[k].detach())
+                count += 1
+        losses.update({f"estimator_{k}": v / max(count, 1) for k, v in total.items()})
+        return losses
+
+    def save(self) -> dict:
+        d = super().save()
+        d["estimator_optimizer_state_dict"] = self.estimator_optimizer.state_dict()
+        return d
+
+    def load(self, loaded_dict: dict, load_cfg: dict | None, strict: bool) -> bool:
+        it = super().load(loaded_dict, load_cfg, strict)
+        if "estimator_optimizer_state_dict" in loaded_dict and (load_cfg is None or load_cfg.get("optimizer")):
+            self.estimator_optimizer.load_state_dict(loaded_dict["estimator_optimizer_state_dict"])
+        return it

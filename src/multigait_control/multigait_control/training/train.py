@@ -1,0 +1,238 @@
+"""Train one gait policy with PPO: ``python -m multigait_control.training.train trot``.
+
+Resumes from ``<run_dir>/latest.pt`` when it exists (so an interrupted run continues
+with the same command), writes TensorBoard logs, a CSV learning curve and a
+checkpoint every ``save_interval`` iterations, and exports the TorchScript policy
+with its metadata at the end (``--export``).
+
+Overrides: ``--set env.num_envs=128 --set ppo.learning_rate=3e-4``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import dataclasses
+import json
+import os
+import subprocess
+import time
+from pathlib import Path
+
+import torch
+import yaml
+
+REPO = Path(__file__).resolve().parents[4]
+
+PPO_DEFAULTS = {
+    "class_name": "multigait_control.training.model:EstimatorPPO",
+    "num_learning_epochs": 3,
+    "num_mini_batches": 4,
+    "clip_param": 0.2,
+    "gamma": 0.995,
+    "lam": 0.95,
+    "value_loss_coef": 1.0,
+    "entropy_coef": 0.005,
+    "learning_rate": 5e-4,
+    "max_grad_norm": 1.0,
+    "schedule": "fixed",
+    "desired_kl": 0.01,
+    "estimator_lr": 1e-3,
+    "estimator_epochs": 1,
+}
+RUNNER_DEFAULTS = {"num_steps_per_env": 24, "save_interval": 25}
+
+
+def git_commit() -> str:
+    try:
+        return subprocess.check_output(["git", "-C", str(REPO), "rev-parse", "HEAD"], text=True,
+                                       stderr=subprocess.DEVNULL).strip()
+    except Exception:  # noqa: BLE001
+        return "unknown"
+
+
+def load_config(gait: str, config_path: str | None, overrides: list[str]) -> dict:
+    path = Path(config_path) if config_path else Path(__file__).resolve().parents[2] / "config" / f"train_{gait}.yaml"
+    with open(path) as f:
+        cfg = yaml.safe_load(f) or {}
+    cfg.setdefault("gait", gait)
+    cfg.setdefault("env", {})
+    cfg["ppo"] = {**PPO_DEFAULTS, **cfg.get("ppo", {})}
+    cfg["runner"] = {**RUNNER_DEFAULTS, **cfg.get("runner", {})}
+    for ov in overrides:
+        key, _, value = ov.partition("=")
+        node = cfg
+        parts = key.split(".")
+        for p in parts[:-1]:
+            node = node.setdefault(p, {})
+        node[parts[-1]] = yaml.safe_load(value)
+    return cfg
+
+
+def make_env_config(cfg: dict):
+    from multigait_control.training.env import EnvConfig
+
+    fields = {f.name for f in dataclasses.fields(EnvConfig)}
+    env = {k: (tuple(v) if isinstance(v, list) else v) for k, v in cfg["env"].items()}
+    unknown = set(env) - fields
+    if unknown:
+        raise ValueError(f"unknown env settings {sorted(unknown)}")
+    return EnvConfig(gait=cfg["gait"], seed=cfg.get("seed", 1), **env)
+
+
+def build(cfg: dict, env):
+    from rsl_rl.algorithms import PPO
+
+    train_cfg = {
+        "algorithm": dict(cfg["ppo"]),
+        "actor": {
+            "class_name": "multigait_control.training.model:EstimatorActor",
+            "hidden_dims": [256, 128],
+            "encoder_dims": [512, 128],
+            "decoder_dims": [128, 64],
+            "activation": "elu",
+            "obs_normalization": True,
+            "distribution_cfg": {"class_name": "GaussianDistribution", "init_std": 1.0, "std_type": "scalar"},
+        },
+        "critic": {"class_name": "MLPModel", "hidden_dims": [256, 128], "activation": "elu",
+                   "obs_normalization": True},
+        "obs_groups": {"actor": ["policy", "history"], "critic": ["critic"]},
+        "num_steps_per_env": cfg["runner"]["num_steps_per_env"],
+        "multi_gpu": None,
+    }
+    return PPO.construct_algorithm(env.get_observations(), env, train_cfg, "cpu")
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("gait", choices=["walk", "trot", "gallop"])
+    ap.add_argument("--config", help="YAML config (default: config/train_<gait>.yaml)")
+    ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="override a config entry")
+    ap.add_argument("--run-dir", help="checkpoint/log folder (default: runs/<gait>)")
+    ap.add_argument("--iterations", type=int, help="train until this many iterations in total")
+    ap.add_argument("--max-minutes", type=float, default=None, help="stop (and checkpoint) after this wall time")
+    ap.add_argument("--export", action="store_true", help="export policies/<gait>.pt at the end")
+    ap.add_argument("--torch-threads", type=int, default=1)
+    args = ap.parse_args(argv)
+
+    torch.set_num_threads(args.torch_threads)
+    cfg = load_config(args.gait, args.config, args.set)
+    if args.iterations:
+        cfg["iterations"] = args.iterations
+    run_dir = Path(args.run_dir or REPO / "runs" / args.gait)
+    run_dir.mkdir(parents=True, exist_ok=True)
+    torch.manual_seed(cfg.get("seed", 1))
+
+    from torch.utils.tensorboard import SummaryWriter
+    from tqdm import tqdm
+
+    from multigait_control.training.env import GaitEnv
+
+    env_cfg = make_env_config(cfg)
+    env = GaitEnv(env_cfg)
+    alg = build(cfg, env)
+
+    record_path = run_dir / "record.json"
+    record = {"gait": args.gait, "config": cfg, "seed": cfg.get("seed", 1), "iterations": 0, "steps": 0,
+              "wall_time_s": 0.0, "commits": []}
+    latest = run_dir / "latest.pt"
+    if latest.exists():
+        state = torch.load(latest, weights_only=False)
+        alg.load(state, None, strict=True)
+        record = json.loads(record_path.read_text()) if record_path.exists() else record
+        print(f"resumed from {latest} at iteration {record['iterations']}")
+    commit = git_commit()
+    if commit not in record["commits"]:
+        record["commits"].append(commit)
+
+    writer = SummaryWriter(str(run_dir / "tb"))
+    curve_path = run_dir / "curve.csv"
+    new_curve = not curve_path.exists()
+    curve = open(curve_path, "a", newline="")
+    curve_writer = None
+
+    n_steps = cfg["runner"]["num_steps_per_env"]
+    start_it = record["iterations"]
+    total_it = cfg["iterations"]
+    t_session = time.time()
+    obs = env.get_observations()
+    alg.train_mode()
+    ep_reward = torch.zeros(env.num_envs)
+    ep_len = torch.zeros(env.num_envs)
+    done_rewards: list[float] = []
+    done_lens: list[float] = []
+    bar = tqdm(range(start_it, total_it), initial=start_it, total=total_it, desc=f"train {args.gait}")
+
+    def save():
+        d = alg.save()
+        d["iter"] = record["iterations"]
+        torch.save(d, run_dir / "latest.tmp")
+        os.replace(run_dir / "latest.tmp", latest)
+        record_path.write_text(json.dumps(record, indent=1))
+        curve.flush()
+
+    for it in bar:
+        t0 = time.time()
+        logs: dict[str, list[float]] = {}
+        with torch.inference_mode():
+            for _ in range(n_steps):
+                actions = alg.act(obs)
+                obs, rew, dones, extras = env.step(actions)
+                alg.process_env_step(obs, rew, dones, extras)
+                ep_reward += rew
+                ep_len += 1
+                d = dones.bool()
+                if d.any():
+                    done_rewards.extend(ep_reward[d].tolist())
+                    done_lens.extend(ep_len[d].tolist())
+                    ep_reward[d] = 0
+                    ep_len[d] = 0
+                for k, v in extras["log"].items():
+                    logs.setdefault(k, []).append(float(v))
+            t_collect = time.time() - t0
+            alg.compute_returns(obs)
+        losses = alg.update()
+        t_learn = time.time() - t0 - t_collect
+        record["iterations"] = it + 1
+        record["steps"] += n_steps * env.num_envs
+        record["wall_time_s"] += time.time() - t0
+        row = {"iteration": it + 1, "steps": record["steps"], "wall_time_s": round(record["wall_time_s"], 1),
+               "mean_reward": sum(done_rewards[-200:]) / max(len(done_rewards[-200:]), 1),
+               "mean_episode_length": sum(done_lens[-200:]) / max(len(done_lens[-200:]), 1),
+               "collect_s": round(t_collect, 3), "learn_s": round(t_learn, 3),
+               "action_std": float(alg.get_policy().output_std.mean())}
+        row.update({k.strip("/").replace("/", "_"): sum(v) / len(v) for k, v in sorted(logs.items())})
+        row.update({f"loss_{k}": v for k, v in losses.items()})
+        for k, v in row.items():
+            if k != "iteration":
+                writer.add_scalar(k, v, it + 1)
+        if curve_writer is None:
+            from multigait_control.training.rewards import TERMS
+
+            fixed = [f"reward_{k}" for k in TERMS] + ["episode_fall_rate", "curriculum_level"]
+            names = list(row.keys()) + [k for k in fixed if k not in row]
+            curve_writer = csv.DictWriter(curve, fieldnames=names, extrasaction="ignore", restval="")
+            if new_curve:
+                curve_writer.writeheader()
+        curve_writer.writerow(row)
+        bar.set_postfix(rew=f"{row['mean_reward']:.1f}", len=f"{row['mean_episode_length']:.0f}",
+                        verr=f"{row.get('metrics_vel_error', 0):.2f}", lvl=f"{row.get('curriculum_level', 0):.1f}")
+        record["final_metrics"] = row
+        if (it + 1) % cfg["runner"]["save_interval"] == 0:
+            save()
+        if args.max_minutes and time.time() - t_session > 60 * args.max_minutes:
+            print(f"stopping after {args.max_minutes} min at iteration {it + 1}")
+            break
+    save()
+    writer.close()
+    curve.close()
+    if args.export:
+        from multigait_control.training.export import export_policy
+
+        out = export_policy(alg, env_cfg, record, REPO / "policies" / f"{args.gait}.pt")
+        print(f"exported {out}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,35 @@
+from glob import glob
+
+from setuptools import find_packages, setup
+
+package_name = "multigait_control"
+
+setup(
+    name=package_name,
+    version="0.1.0",
+    packages=find_packages(exclude=["test"]),
+    data_files=[
+        ("share/ament_index/resource_index/packages", ["resource/" + package_name]),
+        ("share/" + package_name, ["package.xml"]),
+        ("share/" + package_name + "/config", glob("config/*.yaml")),
+        ("share/" + package_name + "/launch", glob("launch/*.py")),
+    ],
+    install_requires=["setuptools", "numpy", "torch", "pyyaml"],
+    zip_safe=True,
+    maintainer="multigait developers",
+    maintainer_email="multigait@example.org",
+    description="multigait control: phase generator, observation builder, gait policies, selectors, nodes, training.",
+    license="Apache-2.0",
+    entry_points={
+        "console_scripts": [
+            "policy = multigait_control.policy:main",
+            "selector = multigait_control.selector:main",
+            "teleop = multigait_control.teleop:main",
+            "profile = multigait_control.profile:main",
+            "bringup = multigait_control.bringup:main",
+            "demo = multigait_control.demo:main",
+            "train = multigait_control.training.train:main",
+            "benchmark = multigait_control.benchmark:main",
+        ],
+    },
+)

@@ -1,0 +1,1 @@
+"""multigait message layer: robot constants, gait table, labelled-array codecs, topics, QoS."""

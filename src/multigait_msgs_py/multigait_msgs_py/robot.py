@@ -1,0 +1,46 @@
+"""Robot constants for the Unitree A1: the one place that names joints, feet and bodies.
+
+Every other module looks MuJoCo IDs up by these names (never by hard-coded index).
+Leg order is FR, FL, RR, RL (the paper's foot index order); joint order per leg is
+hip (abduction, about x), thigh (about y), calf (knee, about y).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+LEGS: tuple[str, ...] = ("FR", "FL", "RR", "RL")
+JOINTS_PER_LEG: tuple[str, ...] = ("hip", "thigh", "calf")
+JOINT_NAMES: tuple[str, ...] = tuple(f"{leg}_{j}_joint" for leg in LEGS for j in JOINTS_PER_LEG)
+ACTUATOR_NAMES: tuple[str, ...] = tuple(f"{leg}_{j}" for leg in LEGS for j in JOINTS_PER_LEG)
+FOOT_GEOMS: tuple[str, ...] = tuple(f"{leg}_foot" for leg in LEGS)
+FOOT_SITES: tuple[str, ...] = FOOT_GEOMS
+TOUCH_SENSORS: tuple[str, ...] = tuple(f"{leg}_touch" for leg in LEGS)
+FOOTVEL_SENSORS: tuple[str, ...] = tuple(f"{leg}_footvel" for leg in LEGS)
+TRUNK_BODY = "trunk"
+ROOT_JOINT = "root"
+IMU_SITE = "imu"
+#: Geoms whose contact with the world counts as a fall (trunk or thigh on the ground).
+FALL_GEOMS: tuple[str, ...] = ("trunk",) + tuple(f"{leg}_thigh" for leg in LEGS)
+
+NUM_JOINTS = len(JOINT_NAMES)
+NUM_LEGS = len(LEGS)
+
+#: Joint position limits (rad), per joint in JOINT_NAMES order.
+_HIP = (-0.802851, 0.802851)
+_THIGH = (-1.0472, 4.18879)
+_CALF = (-2.69653, -0.916298)
+JOINT_LOWER = np.array([_HIP[0], _THIGH[0], _CALF[0]] * NUM_LEGS)
+JOINT_UPPER = np.array([_HIP[1], _THIGH[1], _CALF[1]] * NUM_LEGS)
+#: Motor torque limit (N m), same for every joint.
+TORQUE_LIMIT = np.full(NUM_JOINTS, 33.5)
+#: Motor speed limit (rad/s).
+VELOCITY_LIMIT = 21.0
+
+#: Nominal standing pose (rad): hip 0, thigh 0.8, calf -1.5 on every leg.
+DEFAULT_JOINT_POS = np.array([0.0, 0.8, -1.5] * NUM_LEGS)
+#: Trunk height (m) the robot is spawned at, just above the standing height.
+SPAWN_HEIGHT = 0.32
+#: Nominal trunk mass plus legs (kg); the model test checks the MJCF against it.
+NOMINAL_MASS = 4.713 + 4 * (0.696 + 1.013 + 0.226)
+GRAVITY = 9.81

@@ -1,0 +1,84 @@
+"""The joint PD law and action latency, shared by the sim node and the training environment.
+
+The PD law is tau = clip(s * (kp (q* - q) - kd q_dot), -tau_max, tau_max), with s the
+motor strength (1 nominally; Table 2 randomises it in [0.8, 1.2]) and kp, kd scaled by
+the PD factor (Table 2: [0.9, 1.1]). It is realised as MuJoCo position servos whose
+gains this module writes, so MuJoCo evaluates it at every physics step (1 kHz in the
+sim node) with the implicit treatment of kd, which keeps it stable at any timestep the
+training uses.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+
+from multigait_msgs_py.robot import TORQUE_LIMIT
+
+
+@dataclass(frozen=True)
+class PDConfig:
+    """Joint PD gains.
+
+    Attributes:
+        kp: stiffness (N m/rad), same for every joint.
+        kd: damping (N m s/rad), same for every joint.
+        action_scale: joint target offset per unit of policy action (rad).
+    """
+
+    kp: float = 20.0
+    kd: float = 0.5
+    action_scale: float = 0.25
+
+
+def apply_pd_gains(
+    m: mujoco.MjModel,
+    actuator_ids: np.ndarray,
+    config: PDConfig,
+    motor_strength: float = 1.0,
+    pd_factor: float = 1.0,
+) -> None:
+    """Write the PD law into the model's position servos (see the module docstring)."""
+    kp = config.kp * pd_factor * motor_strength
+    kd = config.kd * pd_factor * motor_strength
+    for a, limit in zip(actuator_ids, TORQUE_LIMIT):
+        m.actuator_gainprm[a, 0] = kp
+        m.actuator_biasprm[a, 0:3] = (0.0, -kp, -kd)
+        m.actuator_forcerange[a] = (-limit, limit)
+        m.actuator_forcelimited[a] = 1
+
+
+def pd_torque(
+    target: np.ndarray, q: np.ndarray, qd: np.ndarray, config: PDConfig, motor_strength: float = 1.0,
+    pd_factor: float = 1.0,
+) -> np.ndarray:
+    """The PD law in closed form (N m), for checks and for analysis of logged data."""
+    s = motor_strength * pd_factor
+    tau = s * (config.kp * (target - q) - config.kd * qd)
+    return np.clip(tau, -TORQUE_LIMIT, TORQUE_LIMIT)
+
+
+def delayed_targets(
+    previous: np.ndarray, new: np.ndarray, delay_steps: np.ndarray | int, n_substeps: int
+) -> np.ndarray:
+    """Per-physics-step joint targets for one control period with action latency.
+
+    The new target takes effect ``delay_steps`` physics steps after the policy tick;
+    until then the previous one is held.
+
+    Args:
+        previous: (N, 12) targets in force before the tick (rad).
+        new: (N, 12) targets of this tick (rad).
+        delay_steps: (N,) or scalar latency in physics steps (clipped to n_substeps).
+        n_substeps: physics steps per control period.
+    Returns:
+        (N, n_substeps, 12) targets.
+    """
+    previous = np.atleast_2d(previous)
+    new = np.atleast_2d(new)
+    delay = np.broadcast_to(np.asarray(delay_steps), (previous.shape[0],))
+    k = np.arange(n_substeps)[None, :, None]
+    hold = k < delay[:, None, None]
+    return np.where(hold, previous[:, None, :], new[:, None, :])
