@@ -192,3 +192,25 @@ def curriculum_terrain(gait: str, levels: int = 6, tile_size: float = 6.0, resol
 def flat_terrain(size: float = 20.0, resolution: float = 0.1) -> Terrain:
     n = int(size / resolution) + 1
     return Terrain(np.zeros((n, n)), resolution, (-size / 2, -size / 2))
+
+
+#: Section 4.2.3's test terrains: fractal (height std 0.08 m), gaps up to 0.1 m,
+#: discrete (platforms up to 0.1 m), slopes of 20 deg.
+COURSE_PARAMS = TerrainParams(fractal_height=0.08 * 4.0, platform_height=0.1, platform_density=40.0,
+                              platform_size=0.15, slope_deg=20.0, gap_width=0.1, gap_interval=0.12)
+
+
+def test_course(seed: int = 0, length: float = 10.0, width: float = 4.0, padding: float = 2.0,
+                resolution: float = 0.05, kinds: tuple[str, ...] = KINDS) -> Terrain:
+    """Regions of ``length`` m along +x, one per kind, after ``padding`` m of flat start."""
+    rng = np.random.default_rng(seed)
+    n = int(round(length / resolution))
+    rows = int(round(width / resolution)) + 1
+    pad = int(round(padding / resolution))
+    cols = [np.zeros((rows, pad))]
+    for kind in kinds:
+        tile = make_tile(kind, 1.0, max(n, rows), resolution, COURSE_PARAMS, rng)
+        r0 = (tile.shape[0] - rows) // 2
+        cols.append(tile[r0 : r0 + rows, :n] - tile[r0 + rows // 2, 0])
+    cols.append(np.zeros((rows, pad)))
+    return Terrain(np.concatenate(cols, axis=1), resolution, (-padding, -width / 2))

@@ -88,6 +88,7 @@ class _JitEstimatorActor(nn.Module):
     def __init__(self, model: EstimatorActor) -> None:
         super().__init__()
         self.policy_dim = model.policy_dim
+        self.latent_dim = LATENT_DIM
         self.obs_normalizer = copy.deepcopy(model.obs_normalizer)
         self.encoder = copy.deepcopy(model.encoder)
         self.mlp = copy.deepcopy(model.mlp)
@@ -96,15 +97,15 @@ class _JitEstimatorActor(nn.Module):
     def forward(self, x: torch.Tensor) -> torch.Tensor:
         x = self.obs_normalizer(x)
         out = self.encoder(x[:, self.policy_dim :])
-        z = out[:, :LATENT_DIM]
-        v_hat = out[:, 2 * LATENT_DIM :]
+        z = out[:, : self.latent_dim]
+        v_hat = out[:, 2 * self.latent_dim :]
         return self.deterministic_output(self.mlp(torch.cat([z, v_hat, x[:, : self.policy_dim]], dim=-1)))
 
     @torch.jit.export
     def estimate_velocity(self, x: torch.Tensor) -> torch.Tensor:
         """v_hat (B, 3) in m/s, body frame."""
         x = self.obs_normalizer(x)
-        return self.encoder(x[:, self.policy_dim :])[:, 2 * LATENT_DIM :]
+        return self.encoder(x[:, self.policy_dim :])[:, 2 * self.latent_dim :]
 
     @torch.jit.export
     def reset(self) -> None:

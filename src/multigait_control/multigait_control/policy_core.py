@@ -1,0 +1,192 @@
+"""ROS-free policy runner: TorchScript gait policies, their metadata, blending (eq. 5), safety.
+
+A policy artifact is a TorchScript module saved with ``metadata.json`` in its extra
+files (see multigait_control.training.export). ``load_policy`` refuses a file whose
+joint order, observation layout or scales, action scale or control rate differ from
+what this runner builds, and says what differs.
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from multigait_control.observation import ObservationBuilder, ObservationConfig, gravity_in_body, proprio_state
+from multigait_control.phase import PhaseGenerator
+from multigait_msgs_py import robot
+from multigait_msgs_py.codec import GaitCommand
+from multigait_msgs_py.gait_table import GAIT_NAMES
+from multigait_sim.pd import PDConfig
+
+FORMAT = "multigait-policy/1"
+
+
+class PolicyIncompatible(ValueError):
+    """A policy file that this runner cannot run (missing, unreadable or mismatched metadata)."""
+
+
+@dataclass(frozen=True)
+class PolicyConfig:
+    """Policy runner settings.
+
+    Attributes:
+        control_dt: policy period (s), 50 Hz.
+        obs: observation layout and scales the policies must have been trained with.
+        pd: PD gains and action scale the policies must have been trained with.
+        gait_delay: a /gait_command stamped t applies from the first tick at or after t + gait_delay (s).
+    """
+
+    control_dt: float = 0.02
+    obs: ObservationConfig = field(default_factory=ObservationConfig)
+    pd: PDConfig = field(default_factory=PDConfig)
+    gait_delay: float = 0.02
+
+    def expected_metadata(self) -> dict:
+        return {
+            "joint_names": list(robot.JOINT_NAMES),
+            "observation": self.obs.to_metadata(),
+            "action_scale": self.pd.action_scale,
+            "control_dt": self.control_dt,
+            "default_joint_pos": [round(float(x), 6) for x in robot.DEFAULT_JOINT_POS],
+        }
+
+
+@dataclass
+class LoadedPolicy:
+    gait: str
+    module: object  # torch.jit.ScriptModule
+    metadata: dict
+    path: Path
+
+
+def read_metadata(path: Path) -> tuple[object, dict]:
+    import torch
+
+    if not path.exists():
+        raise PolicyIncompatible(f"policy file {path} does not exist")
+    extra = {"metadata.json": ""}
+    try:
+        module = torch.jit.load(str(path), map_location="cpu", _extra_files=extra)
+    except Exception as exc:  # noqa: BLE001 - any load failure is a bad file
+        raise PolicyIncompatible(f"{path} is not a TorchScript policy: {exc}") from None
+    if not extra["metadata.json"]:
+        raise PolicyIncompatible(f"{path} carries no metadata.json: export it with multigait_control.training.export")
+    try:
+        meta = json.loads(extra["metadata.json"])
+    except json.JSONDecodeError as exc:
+        raise PolicyIncompatible(f"{path}: metadata.json is not valid JSON ({exc})") from None
+    return module, meta
+
+
+def check_metadata(meta: dict, config: PolicyConfig, path: Path | str = "policy") -> None:
+    """Raise PolicyIncompatible naming every field that differs from what the runner builds."""
+    if meta.get("format") != FORMAT:
+        raise PolicyIncompatible(f"{path}: metadata format {meta.get('format')!r}, expected {FORMAT!r}")
+    diffs = []
+    for key, want in config.expected_metadata().items():
+        got = meta.get(key)
+        if isinstance(want, float) and isinstance(got, (int, float)):
+            same = abs(got - want) < 1e-9
+        else:
+            same = json.loads(json.dumps(got)) == json.loads(json.dumps(want))
+        if not same:
+            diffs.append(f"{key}: file has {got!r}, runner expects {want!r}")
+    if diffs:
+        raise PolicyIncompatible(f"{path} is incompatible: " + "; ".join(diffs))
+
+
+def load_policy(path: Path | str, config: PolicyConfig = PolicyConfig(), gait: str | None = None) -> LoadedPolicy:
+    path = Path(path)
+    module, meta = read_metadata(path)
+    check_metadata(meta, config, path)
+    if gait is not None and meta.get("gait") != gait:
+        raise PolicyIncompatible(f"{path} is a {meta.get('gait')!r} policy, expected {gait!r}")
+    module.eval()
+    return LoadedPolicy(meta["gait"], module, meta, path)
+
+
+def load_policy_dir(policy_dir: Path | str, config: PolicyConfig = PolicyConfig(),
+                    gaits: tuple[str, ...] = GAIT_NAMES) -> dict[str, LoadedPolicy]:
+    """Load <policy_dir>/<gait>.pt for each gait; PolicyIncompatible lists the missing ones."""
+    policy_dir = Path(policy_dir)
+    missing = [g for g in gaits if not (policy_dir / f"{g}.pt").exists()]
+    if missing:
+        raise PolicyIncompatible(
+            f"missing trained policies in {policy_dir}: {', '.join(g + '.pt' for g in missing)} "
+            "(train them with: python -m multigait_control.training.train <gait> --export)"
+        )
+    return {g: load_policy(policy_dir / f"{g}.pt", config, gait=g) for g in gaits}
+
+
+@dataclass
+class TickResult:
+    """What one policy tick produced: joint targets (12,) rad, the raw blended action, the phase."""
+
+    target: np.ndarray
+    action: np.ndarray
+    phase: np.ndarray
+    swing: np.ndarray
+    signal: np.ndarray
+    safe: bool = False
+    reason: str = ""
+
+
+class PolicyRunner:
+    """Runs the gait policies named by the current gait command and blends them (eq. 5)."""
+
+    def __init__(self, policies: dict[str, LoadedPolicy], config: PolicyConfig = PolicyConfig()):
+        import torch
+
+        self.torch = torch
+        self.policies = policies
+        self.config = config
+        self.obs_builder = ObservationBuilder(1, config.obs)
+        self.phase = None
+        self.last_action = np.zeros((1, robot.NUM_JOINTS))
+        self.started = False
+
+    def reset(self) -> None:
+        self.started = False
+        self.phase = None
+        self.last_action[:] = 0.0
+
+    def tick(self, q: np.ndarray, qd: np.ndarray, quat_wxyz: np.ndarray, ang_vel_b: np.ndarray,
+             command: np.ndarray, gait: GaitCommand) -> TickResult:
+        """One 50 Hz step: observation -> weighted policies -> clamped joint targets.
+
+        Args:
+            q, qd: (12,) joint positions (rad) and velocities (rad/s), JOINT_NAMES order.
+            quat_wxyz: (4,) base orientation; ang_vel_b: (3,) body angular velocity (rad/s).
+            command: (3,) [v_x, v_y, omega_z] (m/s, m/s, rad/s).
+            gait: the gait command in force.
+        """
+        cfg = self.config
+        missing = [GAIT_NAMES[i] for i, w in enumerate(gait.weights) if w > 0 and GAIT_NAMES[i] not in self.policies]
+        if missing:
+            raise PolicyIncompatible(f"gait command asks for {missing} but no such policy is loaded")
+        s = proprio_state(gravity_in_body(quat_wxyz[None]), ang_vel_b[None], q[None], qd[None], cfg.obs)
+        if not self.started:
+            self.obs_builder.reset(np.array([0]), s)
+            self.phase = PhaseGenerator(1, gait.theta)
+            self.started = True
+        signal = self.phase.signal()
+        phi = self.phase.phase()
+        swing = self.phase.swing()
+        obs = self.obs_builder.build(s, np.asarray(command, float)[None], signal, self.last_action)
+        x = self.torch.as_tensor(obs, dtype=self.torch.float32)
+        action = np.zeros(robot.NUM_JOINTS)
+        with self.torch.inference_mode():
+            for i, w in enumerate(gait.weights):
+                if w > 0:
+                    action += w * self.policies[GAIT_NAMES[i]].module(x)[0].numpy().astype(float)
+        self.phase.step(cfg.control_dt, gait.theta)
+        if not np.all(np.isfinite(action)):
+            self.last_action[:] = 0.0
+            return TickResult(robot.DEFAULT_JOINT_POS.copy(), np.zeros(12), phi[0], swing[0], signal[0], True,
+                              "policy output is not finite")
+        self.last_action[0] = action
+        target = np.clip(robot.DEFAULT_JOINT_POS + cfg.pd.action_scale * action, robot.JOINT_LOWER, robot.JOINT_UPPER)
+        return TickResult(target, action, phi[0], swing[0], signal[0])

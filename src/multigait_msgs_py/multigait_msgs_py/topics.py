@@ -1,0 +1,50 @@
+"""Topic names and QoS profiles of the multigait stack (DESIGN.md)."""
+
+from __future__ import annotations
+
+CMD_VEL = "/cmd_vel"
+JOINT_STATES = "/joint_states"
+JOINT_COMMAND = "/joint_command"
+IMU = "/imu"
+ODOM = "/odom"
+FOOT_CONTACTS = "/foot_contacts"
+HEIGHT_MAP = "/height_map"
+GAIT_COMMAND = "/gait_command"
+GAIT_PHASE = "/gait_phase"
+DIAGNOSTICS = "/diagnostics"
+CLOCK = "/clock"
+
+#: Message type of every topic, as rosbag2 names it.
+TOPIC_TYPES: dict[str, str] = {
+    CMD_VEL: "geometry_msgs/msg/Twist",
+    JOINT_STATES: "sensor_msgs/msg/JointState",
+    JOINT_COMMAND: "sensor_msgs/msg/JointState",
+    IMU: "sensor_msgs/msg/Imu",
+    ODOM: "nav_msgs/msg/Odometry",
+    FOOT_CONTACTS: "std_msgs/msg/Float32MultiArray",
+    HEIGHT_MAP: "std_msgs/msg/Float32MultiArray",
+    GAIT_COMMAND: "std_msgs/msg/Float32MultiArray",
+    GAIT_PHASE: "std_msgs/msg/Float32MultiArray",
+    DIAGNOSTICS: "diagnostic_msgs/msg/DiagnosticArray",
+    CLOCK: "rosgraph_msgs/msg/Clock",
+}
+
+
+def sensor_qos(depth: int = 50):
+    """Reliable, volatile, keep-last: the stack's high-rate streams (nothing may be dropped in lock-step)."""
+    from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
+
+    return QoSProfile(depth=depth, reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST)
+
+
+def command_qos(depth: int = 10):
+    """Reliable keep-last for commands (/cmd_vel, /gait_command, /joint_command)."""
+    from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
+
+    return QoSProfile(depth=depth, reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST)
+
+
+def clock_qos():
+    from rclpy.qos import QoSProfile, ReliabilityPolicy
+
+    return QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)

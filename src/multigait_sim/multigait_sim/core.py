@@ -1,0 +1,224 @@
+"""ROS-free simulator core: the A1 in MuJoCo with the 1 kHz PD loop.
+
+The sim node, the evaluation and the tests drive this class directly. One physics
+step is ``SimConfig.timestep`` (1 ms); the PD law of multigait_sim.pd is evaluated by
+MuJoCo at every step. A new joint target takes effect ``latency_ms`` after
+``set_target`` (multigait_sim.pd.delayed_targets, the same code the training uses).
+With no target yet received, the robot holds the nominal standing pose.
+
+A diverging simulation (NaN or |q_dot| beyond ``max_joint_speed``, or MuJoCo's
+bad-acceleration warning) raises ``SimulationDiverged`` from ``step`` before any
+reading of the bad state can be taken; ``reset`` restores a clean standing state.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import mujoco
+import numpy as np
+
+from multigait_msgs_py import robot
+from multigait_sim import terrain as T
+from multigait_sim.model import RobotIds, load_spec
+from multigait_sim.pd import PDConfig, apply_pd_gains, delayed_targets
+
+
+class SimulationDiverged(RuntimeError):
+    """The physics produced a non-finite or exploding state."""
+
+
+@dataclass(frozen=True)
+class SimConfig:
+    """Simulator settings.
+
+    Attributes:
+        timestep: physics and PD step (s); 0.001 is the paper's 1 kHz.
+        control_period: policy period (s) used by lock-step mode and the latency schedule.
+        terrain: terrain name: flat, fractal, slope, gaps, discrete, course.
+        seed: RNG seed (terrain generation, projectiles, initial noise).
+        latency_ms: action latency (ms), 0 to 20 in Table 2.
+        motor_strength: torque multiplier (Table 2: 0.8 to 1.2).
+        pd_factor: multiplier on kp and kd (Table 2: 0.9 to 1.1).
+        payload: added trunk mass (kg).
+        friction: ground and foot friction coefficient.
+        max_joint_speed: |q_dot| (rad/s) beyond which the state counts as diverged.
+        projectile_interval: seconds between projectile hits (0: none); section 4.2.3 uses 0.5 s.
+        pd: PD gains.
+    """
+
+    timestep: float = 0.001
+    control_period: float = 0.02
+    terrain: str = "flat"
+    seed: int = 0
+    latency_ms: float = 0.0
+    motor_strength: float = 1.0
+    pd_factor: float = 1.0
+    payload: float = 0.0
+    friction: float = 1.0
+    max_joint_speed: float = 1000.0
+    projectile_interval: float = 0.0
+    pd: PDConfig = field(default_factory=PDConfig)
+
+
+@dataclass
+class Readings:
+    """One snapshot of the simulated robot (SI units, joint order JOINT_NAMES).
+
+    time (s); q, qd, tau (12,); base_pos (3,) world; base_quat (4,) wxyz; lin_vel_b,
+    ang_vel_b (3,) body frame; lin_acc_b (3,) accelerometer incl. gravity (m/s^2);
+    foot_force (4,) normal force (N); contact (4,) bool.
+    """
+
+    time: float
+    q: np.ndarray
+    qd: np.ndarray
+    tau: np.ndarray
+    base_pos: np.ndarray
+    base_quat: np.ndarray
+    lin_vel_b: np.ndarray
+    ang_vel_b: np.ndarray
+    lin_acc_b: np.ndarray
+    foot_force: np.ndarray
+    contact: np.ndarray
+
+
+def make_terrain(name: str, seed: int = 0) -> T.Terrain | None:
+    """Terrain by name; None for the flat plane of the scene."""
+    if name == "flat":
+        return None
+    rng = np.random.default_rng(seed)
+    params = T.TABLE3["trot"]
+    if name == "course":
+        return T.test_course(seed)
+    kind = {"fractal": "fractal", "slope": "slope", "gaps": "gaps", "discrete": "platforms"}.get(name)
+    if kind is None:
+        raise ValueError(f"unknown terrain {name!r}; expected flat, fractal, slope, gaps, discrete or course")
+    n = 241
+    h = T.make_tile(kind, 1.0, n, 0.05, params, rng)
+    return T.Terrain(h, 0.05, (-6.0, -6.0))
+
+
+class Simulator:
+    """Single A1 in MuJoCo at 1 kHz (see module docstring)."""
+
+    def __init__(self, config: SimConfig = SimConfig()):
+        self.config = config
+        spec = load_spec()
+        self.terrain = make_terrain(config.terrain, config.seed)
+        if self.terrain is not None:
+            self.terrain.add_to_spec(spec, friction=config.friction)
+        self.model = spec.compile()
+        m = self.model
+        m.opt.timestep = config.timestep
+        self.ids = RobotIds.from_model(m)
+        apply_pd_gains(m, self.ids.actuator, config.pd, config.motor_strength, config.pd_factor)
+        m.geom_friction[:, 0] = config.friction
+        m.body_mass[self.ids.trunk_body] += config.payload
+        self.mass = float(np.sum(m.body_mass))
+        self.data = mujoco.MjData(m)
+        self.steps_per_control = int(round(config.control_period / config.timestep))
+        self.delay_steps = int(round(config.latency_ms * 1e-3 / config.timestep))
+        self.rng = np.random.default_rng(config.seed)
+        self._sensor = {name: slice(a, a + d) for name, (a, d) in self.ids.sensor_adr.items()}
+        self._tau_slices = [self._sensor[f"{a}_tau"] for a in robot.ACTUATOR_NAMES]
+        self.reset()
+
+    # ---------------------------------------------------------------- control
+    def reset(self, base_xy: tuple[float, float] = (0.0, 0.0), yaw: float = 0.0) -> None:
+        """Standing pose at rest, target = nominal pose, time 0."""
+        m, d = self.model, self.data
+        mujoco.mj_resetData(m, d)
+        ground = 0.0 if self.terrain is None else float(self.terrain.height_at(*base_xy))
+        d.qpos[0:3] = (base_xy[0], base_xy[1], ground + robot.SPAWN_HEIGHT)
+        d.qpos[3:7] = (np.cos(yaw / 2), 0.0, 0.0, np.sin(yaw / 2))
+        d.qpos[self.ids.qpos_adr] = robot.DEFAULT_JOINT_POS
+        self.target = robot.DEFAULT_JOINT_POS.copy()
+        self._schedule = np.zeros((0, 12))
+        d.ctrl[self.ids.actuator] = self.target
+        self.step_count = 0
+        self.has_command = False
+        self._next_projectile = self.config.projectile_interval
+        mujoco.mj_forward(m, d)
+
+    def set_target(self, q_target: np.ndarray) -> None:
+        """New joint position targets (12,) rad, clamped to the joint limits; effective after the latency."""
+        q_target = np.asarray(q_target, float)
+        if q_target.shape != (12,) or not np.all(np.isfinite(q_target)):
+            raise ValueError(f"joint target must be 12 finite numbers, got {q_target!r}")
+        new = np.clip(q_target, robot.JOINT_LOWER, robot.JOINT_UPPER)
+        self._schedule = delayed_targets(self.target, new, self.delay_steps, max(self.delay_steps, 1) + 1)[0]
+        self.target = new
+        self.has_command = True
+
+    def step(self) -> None:
+        """One physics + PD step. Raises SimulationDiverged on a bad state."""
+        m, d = self.model, self.data
+        if len(self._schedule):
+            d.ctrl[self.ids.actuator] = self._schedule[0]
+            self._schedule = self._schedule[1:]
+        else:
+            d.ctrl[self.ids.actuator] = self.target
+        if self.config.projectile_interval > 0 and d.time >= self._next_projectile:
+            self._projectile()
+            self._next_projectile += self.config.projectile_interval
+        mujoco.mj_step(m, d)
+        self.step_count += 1
+        if (
+            not np.all(np.isfinite(d.qpos))
+            or not np.all(np.isfinite(d.qvel))
+            or np.max(np.abs(d.qvel)) > self.config.max_joint_speed
+            or d.warning[mujoco.mjtWarning.mjWARN_BADQACC].number > 0
+        ):
+            raise SimulationDiverged(
+                f"simulation diverged at t={d.time:.3f} s (max |qvel| = {np.nanmax(np.abs(d.qvel)):.3g})"
+            )
+
+    def step_control(self) -> None:
+        """One control period of physics steps."""
+        for _ in range(self.steps_per_control):
+            self.step()
+
+    def _projectile(self) -> None:
+        """A 0.1 kg sphere at 40 m/s from a random horizontal direction, as an impulse on the trunk."""
+        ang = self.rng.uniform(-np.pi, np.pi)
+        dv = 0.1 * 40.0 / self.mass
+        self.data.qvel[0] += dv * np.cos(ang)
+        self.data.qvel[1] += dv * np.sin(ang)
+
+    # --------------------------------------------------------------- readings
+    @property
+    def time(self) -> float:
+        return float(self.data.time)
+
+    def readings(self) -> Readings:
+        d, ids = self.data, self.ids
+        sd = d.sensordata
+        quat = d.qpos[3:7].copy()
+        rot = np.zeros(9)
+        mujoco.mju_quat2Mat(rot, quat)
+        lin_vel_b = rot.reshape(3, 3).T @ d.qvel[0:3]
+        force = np.array([sd[self._sensor[s]][0] for s in robot.TOUCH_SENSORS])
+        return Readings(
+            time=float(d.time),
+            q=d.qpos[ids.qpos_adr].copy(),
+            qd=d.qvel[ids.dof_adr].copy(),
+            tau=np.concatenate([sd[s] for s in self._tau_slices]),
+            base_pos=d.qpos[0:3].copy(),
+            base_quat=quat,
+            lin_vel_b=lin_vel_b,
+            ang_vel_b=d.qvel[3:6].copy(),
+            lin_acc_b=sd[self._sensor["accel"]].copy(),
+            foot_force=force,
+            contact=force > 1.0,
+        )
+
+    def height_map(self, xs: np.ndarray, ys: np.ndarray) -> np.ndarray:
+        """Ground height (m) under body-frame grid offsets xs (nx,), ys (ny,), relative to the trunk, (ny, nx)."""
+        d = self.data
+        yaw = 2.0 * np.arctan2(d.qpos[6], d.qpos[3])
+        X, Y = np.meshgrid(xs, ys)
+        wx = d.qpos[0] + np.cos(yaw) * X - np.sin(yaw) * Y
+        wy = d.qpos[1] + np.sin(yaw) * X + np.cos(yaw) * Y
+        ground = np.zeros_like(wx) if self.terrain is None else self.terrain.height_at(wx, wy)
+        return d.qpos[2] - ground

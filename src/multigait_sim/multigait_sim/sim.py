@@ -1,0 +1,334 @@
+"""The ``sim`` node: a thin ROS shell around multigait_sim.core.Simulator.
+
+Parameters (``--ros-args -p name:=value``):
+    mode            realtime (paced to the wall clock) | lockstep (one control period per
+                    received /joint_command; deterministic, as fast as the machine allows)
+    terrain         flat | fractal | slope | gaps | discrete | course
+    seed            RNG seed
+    joint_state_rate  /joint_states rate in Hz (default 500; must divide 1000)
+    imu_rate        /imu rate in Hz (default 500)
+    clock_rate      /clock rate in Hz (default 250)
+    latency_ms, motor_strength, pd_factor, payload, friction: see SimConfig
+    lockstep_resend_s  in lock-step, re-publish the current state after this wall time
+                    without a command (so late subscribers start)
+    viewer          open the MuJoCo viewer (needs a display)
+    height_map_rate /height_map rate in Hz (default 5)
+
+Every state published at a control boundary (t = k * 20 ms) carries the exact sim
+time in its header; /joint_states is published last so that a node triggered by it
+finds /imu of the same instant already sent.
+"""
+
+from __future__ import annotations
+
+import threading
+import time
+
+import numpy as np
+
+from multigait_msgs_py import robot, topics
+from multigait_msgs_py.codec import labelled_msg
+from multigait_msgs_py.params import declare_params
+from multigait_sim.core import SimConfig, SimulationDiverged, Simulator
+
+HEIGHT_XS = np.linspace(-0.5, 0.7, 13)
+HEIGHT_YS = np.linspace(-0.3, 0.3, 7)
+
+
+def _stamp(t: float):
+    from builtin_interfaces.msg import Time
+
+    ns = int(round(t * 1e9))
+    return Time(sec=ns // 1_000_000_000, nanosec=ns % 1_000_000_000)
+
+
+def stamp_to_sec(stamp) -> float:
+    return stamp.sec + stamp.nanosec * 1e-9
+
+
+class SimNode:
+    """Owns the ROS node, publishers and the stepping thread; the physics is in Simulator."""
+
+    def __init__(self, node, params: dict):
+        from diagnostic_msgs.msg import DiagnosticArray
+        from nav_msgs.msg import Odometry
+        from rosgraph_msgs.msg import Clock
+        from sensor_msgs.msg import Imu, JointState
+        from std_msgs.msg import Float32MultiArray
+
+        self.node = node
+        self.log = node.get_logger()
+        self.mode = params["mode"]
+        if self.mode not in ("realtime", "lockstep"):
+            raise ValueError(f"mode must be realtime or lockstep, got {self.mode!r}")
+        self.cfg = SimConfig(
+            terrain=params["terrain"], seed=params["seed"], latency_ms=params["latency_ms"],
+            motor_strength=params["motor_strength"], pd_factor=params["pd_factor"],
+            payload=params["payload"], friction=params["friction"],
+        )
+        self.sim = Simulator(self.cfg)
+        steps_per_s = int(round(1.0 / self.cfg.timestep))
+        self.js_every = self._divisor(steps_per_s, params["joint_state_rate"], "joint_state_rate")
+        self.imu_every = self._divisor(steps_per_s, params["imu_rate"], "imu_rate")
+        self.clock_every = self._divisor(steps_per_s, params["clock_rate"], "clock_rate")
+        self.hm_every = self._divisor(steps_per_s, params["height_map_rate"], "height_map_rate")
+        self.resend_s = params["lockstep_resend_s"]
+        qos = topics.sensor_qos()
+        self.pub_js = node.create_publisher(JointState, topics.JOINT_STATES, qos)
+        self.pub_imu = node.create_publisher(Imu, topics.IMU, qos)
+        self.pub_odom = node.create_publisher(Odometry, topics.ODOM, qos)
+        self.pub_contacts = node.create_publisher(Float32MultiArray, topics.FOOT_CONTACTS, qos)
+        self.pub_hm = node.create_publisher(Float32MultiArray, topics.HEIGHT_MAP, qos)
+        self.pub_clock = node.create_publisher(Clock, topics.CLOCK, topics.clock_qos())
+        self.pub_diag = node.create_publisher(DiagnosticArray, topics.DIAGNOSTICS, 10)
+        node.create_subscription(JointState, topics.JOINT_COMMAND, self._on_command, topics.command_qos())
+        self._JointState, self._Imu, self._Odometry, self._Clock = JointState, Imu, Odometry, Clock
+        self._lock = threading.Lock()
+        self._cmd_event = threading.Event()
+        self._pending: tuple[float, np.ndarray] | None = None
+        self.period = self.cfg.control_period
+        self.divergences = 0
+        self.commands_rejected = 0
+        self._stop = threading.Event()
+        self._viewer = None
+        if params["viewer"]:
+            self._open_viewer()
+        self._thread = threading.Thread(target=self._run, daemon=True)
+        self.log.info(
+            f"sim: mode={self.mode} terrain={self.cfg.terrain} seed={self.cfg.seed} "
+            f"joint_state_rate={steps_per_s // self.js_every} Hz"
+        )
+
+    @staticmethod
+    def _divisor(steps_per_s: int, rate: float, name: str) -> int:
+        if rate <= 0 or steps_per_s % int(round(steps_per_s / rate)) != 0:
+            raise ValueError(f"{name} must divide {steps_per_s} Hz, got {rate}")
+        return int(round(steps_per_s / rate))
+
+    def _open_viewer(self) -> None:
+        import os
+
+        if not os.environ.get("DISPLAY"):
+            self.log.warn("viewer requested but no DISPLAY: running headless")
+            return
+        try:
+            import mujoco.viewer
+
+            self._viewer = mujoco.viewer.launch_passive(self.sim.model, self.sim.data)
+        except Exception as exc:  # noqa: BLE001 - the viewer is optional
+            self.log.warn(f"could not open the MuJoCo viewer ({exc}); running headless")
+
+    def start(self) -> None:
+        self._thread.start()
+
+    def stop(self) -> None:
+        self._stop.set()
+        self._cmd_event.set()
+        self._thread.join(timeout=2.0)
+
+    # ------------------------------------------------------------ callbacks
+    def _on_command(self, msg) -> None:
+        pos = np.asarray(msg.position, float)
+        names = list(msg.name)
+        if names and names != list(robot.JOINT_NAMES):
+            if sorted(names) != sorted(robot.JOINT_NAMES):
+                self._reject(f"/joint_command names {names} are not the A1's joints")
+                return
+            pos = pos[[names.index(n) for n in robot.JOINT_NAMES]] if len(pos) == 12 else pos
+        if pos.shape != (12,) or not np.all(np.isfinite(pos)):
+            self._reject(f"/joint_command must carry 12 finite positions, got {len(pos)} values")
+            return
+        with self._lock:
+            self._pending = (stamp_to_sec(msg.header.stamp), pos)
+        self._cmd_event.set()
+
+    def _reject(self, why: str) -> None:
+        self.commands_rejected += 1
+        self.log.error(f"rejected {why}; keeping the last valid target")
+
+    # --------------------------------------------------------------- stepping
+    def _take_pending(self):
+        with self._lock:
+            p, self._pending = self._pending, None
+            self._cmd_event.clear()
+        return p
+
+    def _run(self) -> None:
+        try:
+            if self.mode == "lockstep":
+                self._run_lockstep()
+            else:
+                self._run_realtime()
+        except Exception as exc:  # noqa: BLE001 - report, never die silently
+            self.log.fatal(f"sim thread stopped: {exc}")
+            self._diagnose(2, f"sim thread stopped: {exc}")
+
+    def _run_realtime(self) -> None:
+        dt = self.cfg.timestep
+        t0 = time.perf_counter()
+        self._publish(boundary=True)
+        while not self._stop.is_set():
+            p = self._take_pending()
+            if p is not None:
+                self.sim.set_target(p[1])
+            if not self._advance(1):
+                t0 = time.perf_counter() - self.sim.time
+                continue
+            lag = t0 + self.sim.time - time.perf_counter()
+            if lag > 0:
+                time.sleep(lag)
+            if self._viewer is not None and self.sim.step_count % 16 == 0:
+                self._viewer.sync()
+
+    def _run_lockstep(self) -> None:
+        self._publish(boundary=True)
+        last_pub = time.monotonic()
+        while not self._stop.is_set():
+            if not self._cmd_event.wait(timeout=0.05):
+                if time.monotonic() - last_pub > self.resend_s:
+                    self._publish(boundary=True)
+                    last_pub = time.monotonic()
+                continue
+            p = self._take_pending()
+            if p is None:
+                continue
+            stamp, target = p
+            if abs(stamp - self.sim.time) > 0.5 * self.cfg.timestep:
+                continue  # a command for an earlier period (already answered)
+            self.sim.set_target(target)
+            self._advance(self.sim.steps_per_control)
+            last_pub = time.monotonic()
+            if self._viewer is not None:
+                self._viewer.sync()
+
+    def _advance(self, n: int) -> bool:
+        """Step n physics steps, publishing at the configured rates. False if it diverged and reset."""
+        for _ in range(n):
+            try:
+                self.sim.step()
+            except SimulationDiverged as exc:
+                self.divergences += 1
+                self.log.error(f"{exc}; resetting to the standing pose")
+                self._diagnose(2, str(exc))
+                self.sim.reset()
+                self._publish(boundary=True)
+                return False
+            k = self.sim.step_count
+            boundary = k % self.sim.steps_per_control == 0
+            self._publish(boundary=boundary, k=k)
+        return True
+
+    def _publish(self, boundary: bool, k: int | None = None) -> None:
+        k = self.sim.step_count if k is None else k
+        t = self.sim.time
+        r = None
+        stamp = _stamp(t)
+        if k % self.clock_every == 0 or boundary:
+            self.pub_clock.publish(self._Clock(clock=stamp))
+        if boundary or k % self.imu_every == 0:
+            r = self.sim.readings()
+            self._publish_imu(r, stamp)
+        if boundary:
+            r = r or self.sim.readings()
+            self._publish_odom(r, stamp)
+            self.pub_contacts.publish(labelled_msg([("force", r.foot_force), ("contact", r.contact.astype(float))]))
+            if k % self.hm_every == 0:
+                hm = self.sim.height_map(HEIGHT_XS, HEIGHT_YS)
+                self.pub_hm.publish(labelled_msg([("height", hm.ravel())]))
+            if k % (self.sim.steps_per_control * 50) == 0:
+                self._diagnose(0, "running")
+        if boundary or k % self.js_every == 0:
+            r = r or self.sim.readings()
+            js = self._JointState()
+            js.header.stamp = stamp
+            js.name = list(robot.JOINT_NAMES)
+            js.position = r.q.tolist()
+            js.velocity = r.qd.tolist()
+            js.effort = r.tau.tolist()
+            self.pub_js.publish(js)
+
+    def _publish_imu(self, r, stamp) -> None:
+        imu = self._Imu()
+        imu.header.stamp = stamp
+        imu.header.frame_id = "base_link"
+        w, x, y, z = r.base_quat
+        imu.orientation.w, imu.orientation.x, imu.orientation.y, imu.orientation.z = w, x, y, z
+        imu.angular_velocity.x, imu.angular_velocity.y, imu.angular_velocity.z = r.ang_vel_b.tolist()
+        a = r.lin_acc_b
+        imu.linear_acceleration.x, imu.linear_acceleration.y, imu.linear_acceleration.z = a.tolist()
+        self.pub_imu.publish(imu)
+
+    def _publish_odom(self, r, stamp) -> None:
+        od = self._Odometry()
+        od.header.stamp = stamp
+        od.header.frame_id = "odom"
+        od.child_frame_id = "base_link"
+        p = od.pose.pose
+        p.position.x, p.position.y, p.position.z = r.base_pos.tolist()
+        w, x, y, z = r.base_quat
+        p.orientation.w, p.orientation.x, p.orientation.y, p.orientation.z = w, x, y, z
+        v = od.twist.twist
+        v.linear.x, v.linear.y, v.linear.z = r.lin_vel_b.tolist()
+        v.angular.x, v.angular.y, v.angular.z = r.ang_vel_b.tolist()
+        self.pub_odom.publish(od)
+
+    def _diagnose(self, level: int, message: str) -> None:
+        from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+
+        arr = DiagnosticArray()
+        arr.header.stamp = _stamp(self.sim.time)
+        st = DiagnosticStatus(level=bytes([level]), name="multigait_sim", message=message, hardware_id="sim")
+        st.values = [
+            KeyValue(key="sim_time", value=f"{self.sim.time:.3f}"),
+            KeyValue(key="divergences", value=str(self.divergences)),
+            KeyValue(key="commands_rejected", value=str(self.commands_rejected)),
+        ]
+        arr.status = [st]
+        self.pub_diag.publish(arr)
+
+
+PARAMS = {
+    "mode": "realtime",
+    "terrain": "flat",
+    "seed": 0,
+    "joint_state_rate": 500.0,
+    "imu_rate": 500.0,
+    "clock_rate": 250.0,
+    "height_map_rate": 5.0,
+    "latency_ms": 0.0,
+    "motor_strength": 1.0,
+    "pd_factor": 1.0,
+    "payload": 0.0,
+    "friction": 1.0,
+    "lockstep_resend_s": 0.5,
+    "viewer": False,
+}
+
+
+def main(args=None) -> int:
+    import rclpy
+    from rclpy.executors import ExternalShutdownException
+
+    rclpy.init(args=args)
+    node = rclpy.create_node("sim")
+    try:
+        shell = SimNode(node, declare_params(node, PARAMS))
+    except (ValueError, FileNotFoundError) as exc:
+        node.get_logger().fatal(str(exc))
+        node.destroy_node()
+        rclpy.try_shutdown()
+        return 2
+    shell.start()
+    try:
+        rclpy.spin(node)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        shell.stop()
+        node.destroy_node()
+        rclpy.try_shutdown()
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
