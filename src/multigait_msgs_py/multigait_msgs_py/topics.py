@@ -48,3 +48,12 @@ def clock_qos():
     from rclpy.qos import QoSProfile, ReliabilityPolicy
 
     return QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
+
+
+def gait_qos(depth: int = 5):
+    """/gait_command: reliable and transient-local, so a policy node that starts (or
+    matches) after the selector's last tick still receives the gait in force."""
+    from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+
+    return QoSProfile(depth=depth, reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST,
+                      durability=DurabilityPolicy.TRANSIENT_LOCAL)

@@ -28,22 +28,12 @@ import numpy as np
 
 from multigait_msgs_py import robot, topics
 from multigait_msgs_py.codec import labelled_msg
-from multigait_msgs_py.params import declare_params
+from multigait_msgs_py.rosutil import diagnostic, run_node, stamp_to_sec
+from multigait_msgs_py.rosutil import to_stamp as _stamp
 from multigait_sim.core import SimConfig, SimulationDiverged, Simulator
 
 HEIGHT_XS = np.linspace(-0.5, 0.7, 13)
 HEIGHT_YS = np.linspace(-0.3, 0.3, 7)
-
-
-def _stamp(t: float):
-    from builtin_interfaces.msg import Time
-
-    ns = int(round(t * 1e9))
-    return Time(sec=ns // 1_000_000_000, nanosec=ns % 1_000_000_000)
-
-
-def stamp_to_sec(stamp) -> float:
-    return stamp.sec + stamp.nanosec * 1e-9
 
 
 class SimNode:
@@ -160,6 +150,8 @@ class SimNode:
             else:
                 self._run_realtime()
         except Exception as exc:  # noqa: BLE001 - report, never die silently
+            if self._stop.is_set() or not self.node.context.ok():
+                return  # shutting down: the context went away under the stepping thread
             self.log.fatal(f"sim thread stopped: {exc}")
             self._diagnose(2, f"sim thread stopped: {exc}")
 
@@ -273,18 +265,9 @@ class SimNode:
         self.pub_odom.publish(od)
 
     def _diagnose(self, level: int, message: str) -> None:
-        from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
-
-        arr = DiagnosticArray()
-        arr.header.stamp = _stamp(self.sim.time)
-        st = DiagnosticStatus(level=bytes([level]), name="multigait_sim", message=message, hardware_id="sim")
-        st.values = [
-            KeyValue(key="sim_time", value=f"{self.sim.time:.3f}"),
-            KeyValue(key="divergences", value=str(self.divergences)),
-            KeyValue(key="commands_rejected", value=str(self.commands_rejected)),
-        ]
-        arr.status = [st]
-        self.pub_diag.publish(arr)
+        self.pub_diag.publish(diagnostic(self.sim.time, "multigait_sim", level, message, {
+            "sim_time": f"{self.sim.time:.3f}", "divergences": self.divergences,
+            "commands_rejected": self.commands_rejected}))
 
 
 PARAMS = {
@@ -305,29 +288,8 @@ PARAMS = {
 }
 
 
-def main(args=None) -> int:
-    import rclpy
-    from rclpy.executors import ExternalShutdownException
-
-    rclpy.init(args=args)
-    node = rclpy.create_node("sim")
-    try:
-        shell = SimNode(node, declare_params(node, PARAMS))
-    except (ValueError, FileNotFoundError) as exc:
-        node.get_logger().fatal(str(exc))
-        node.destroy_node()
-        rclpy.try_shutdown()
-        return 2
-    shell.start()
-    try:
-        rclpy.spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        shell.stop()
-        node.destroy_node()
-        rclpy.try_shutdown()
-    return 0
+def main() -> int:
+    return run_node("sim", SimNode, PARAMS)
 
 
 if __name__ == "__main__":

@@ -98,11 +98,11 @@ class RewardConfig:
     """
 
     alpha: dict = field(default_factory=lambda: {
-        "velocity": 1.5, "orientation": 0.5, "height": 0.3, "swing": 0.5,
+        "velocity": 2.0, "orientation": 0.5, "height": 0.3, "swing": 0.5,
         "stance": 0.5, "energy": 0.3, "smooth": 0.15, "jointvel": 0.15,
     })
     beta: dict = field(default_factory=lambda: {
-        "velocity": 4.0, "orientation": 10.0, "height": 100.0, "swing": 1.0 / 40.0**2,
+        "velocity": 2.0, "orientation": 10.0, "height": 100.0, "swing": 1.0 / 40.0**2,
         "stance": 2.0, "energy": 1.0, "smooth": 1.0 / 30.0**2, "jointvel": 1.0 / 30.0**2,
     })
     height_target: float = 0.28

@@ -1,0 +1,135 @@
+"""ROS-free gait selection: the /cmd_vel filter, the FSM of Table 5, fixed gaits, the learned selector.
+
+All selectors map the current (filtered) velocity command and robot state to a
+GaitCommand (one-hot weights w and theta, eq. 1).
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from multigait_msgs_py.codec import GaitCommand
+from multigait_msgs_py.gait_table import FSM_TABLE, GAIT_NAMES, GAITS, SPEED_MAX, SPEED_MIN
+
+
+@dataclass(frozen=True)
+class CommandLimits:
+    """Supported velocity command range and the stale-command behaviour.
+
+    Attributes:
+        vx: forward speed range (m/s): Table 5's span.
+        vy: lateral speed range (m/s); the policies were trained with v_y = 0.
+        wz: yaw rate range (rad/s), as trained.
+        timeout: a command older than this (s, wall clock) is stale.
+        decay: deceleration (m/s^2 and rad/s^2) towards standing once stale.
+    """
+
+    vx: tuple[float, float] = (SPEED_MIN, SPEED_MAX)
+    vy: tuple[float, float] = (0.0, 0.0)
+    wz: tuple[float, float] = (-0.5, 0.5)
+    timeout: float = 1.0
+    decay: float = 1.0
+
+
+class CommandFilter:
+    """Validates /cmd_vel: rejects NaN/inf, clamps out-of-range values, decays a stale command.
+
+    ``update`` returns (accepted, message): message is non-empty for a rejection or a
+    clamp, for the node to log. ``current(now)`` is the command in force at ``now``.
+    """
+
+    def __init__(self, limits: CommandLimits = CommandLimits()):
+        self.limits = limits
+        self.command = np.zeros(3)
+        self._received_at: float | None = None
+        self._decayed = np.zeros(3)
+        self._last_now: float | None = None
+
+    def update(self, vx: float, vy: float, wz: float, now: float) -> tuple[bool, str]:
+        raw = np.array([vx, vy, wz], float)
+        if not np.all(np.isfinite(raw)):
+            return False, f"rejected /cmd_vel with non-finite values {raw.tolist()}; keeping {self.command.tolist()}"
+        lo = np.array([self.limits.vx[0], self.limits.vy[0], self.limits.wz[0]])
+        hi = np.array([self.limits.vx[1], self.limits.vy[1], self.limits.wz[1]])
+        clamped = np.clip(raw, lo, hi)
+        msg = ""
+        if not np.allclose(clamped, raw):
+            msg = f"/cmd_vel {raw.tolist()} outside the supported range; clamped to {clamped.tolist()}"
+        self.command = clamped
+        self._decayed = clamped.copy()
+        self._received_at = now
+        self._last_now = now
+        return True, msg
+
+    def stale(self, now: float) -> bool:
+        return self._received_at is None or now - self._received_at > self.limits.timeout
+
+    def current(self, now: float) -> np.ndarray:
+        """Command in force (3,): the last valid one, or decaying to zero once stale."""
+        if self._received_at is None:
+            return np.zeros(3)
+        if self.stale(now):
+            dt = 0.0 if self._last_now is None else max(now - self._last_now, 0.0)
+            step = self.limits.decay * dt
+            self._decayed = np.sign(self._decayed) * np.maximum(np.abs(self._decayed) - step, 0.0)
+        self._last_now = now
+        return self._decayed.copy() if self.stale(now) else self.command.copy()
+
+
+def fsm_select(speed: float) -> GaitCommand:
+    """Table 5 exactly: gait and frequency for the forward speed |v_x| (m/s)."""
+    v = float(np.clip(abs(speed), SPEED_MIN, np.nextafter(SPEED_MAX, 0.0)))
+    for band in FSM_TABLE:
+        if band.low <= v < band.high:
+            return GaitCommand.for_gait(band.gait, band.frequency)
+    raise AssertionError("Table 5 covers its own range")  # pragma: no cover
+
+
+def fixed_select(gait: str, frequency: float | None) -> GaitCommand:
+    """A Table 4 gait at ``frequency`` Hz (non-positive: its nominal frequency)."""
+    if gait not in GAITS:
+        raise ValueError(f"unknown gait {gait!r}; expected one of {', '.join(GAIT_NAMES)}")
+    return GaitCommand.for_gait(gait, frequency if frequency and frequency > 0 else None)
+
+
+class LearnedSelector:
+    """The RL gait selector psi (eq. 1) from a TorchScript file with metadata.
+
+    Input (metadata "observation"): [height map (91), command (3), proprio history (h x 30),
+    previous theta periods (3 gaits)]; output: logits over the gaits (3) and one
+    period per gait (3, s). Offsets and duty follow Table 4 (paper's ablation).
+    """
+
+    def __init__(self, path: Path | str):
+        import torch
+
+        path = Path(path)
+        if not path.exists():
+            raise FileNotFoundError(
+                f"learned selector mode needs {path}, which does not exist yet "
+                "(train it, or use mode:=fsm or mode:=fixed)"
+            )
+        extra = {"metadata.json": ""}
+        try:
+            self.module = torch.jit.load(str(path), map_location="cpu", _extra_files=extra)
+            self.metadata = json.loads(extra["metadata.json"] or "{}")
+        except Exception as exc:  # noqa: BLE001
+            raise ValueError(f"{path} is not a TorchScript selector: {exc}") from None
+        if self.metadata.get("format") != "multigait-selector/1":
+            raise ValueError(f"{path}: metadata format {self.metadata.get('format')!r}, expected 'multigait-selector/1'")
+        self.obs_dim = int(self.metadata["obs_dim"])
+        self.torch = torch
+
+    def select(self, obs: np.ndarray) -> GaitCommand:
+        obs = np.asarray(obs, np.float32)
+        if obs.shape != (self.obs_dim,):
+            raise ValueError(f"selector observation must have {self.obs_dim} entries, got {obs.shape}")
+        with self.torch.inference_mode():
+            out = self.module(self.torch.as_tensor(obs)[None])[0].numpy()
+        gait = GAIT_NAMES[int(np.argmax(out[:3]))]
+        period = float(out[3 + GAIT_NAMES.index(gait)])
+        return GaitCommand.for_gait(gait, 1.0 / period)

@@ -1,0 +1,80 @@
+"""Filling a component's settings from ROS parameters, in one place for every node."""
+
+from __future__ import annotations
+
+
+def declare_params(node, defaults: dict) -> dict:
+    """Declare each ROS parameter with its default and return the values, typed like the defaults.
+
+    Parameters are declared with dynamic typing so that ``-p rate:=1000`` (an int) is
+    accepted where the default is a float; a value that cannot be converted raises
+    ValueError naming the parameter.
+    """
+    from rcl_interfaces.msg import ParameterDescriptor
+
+    out = {}
+    for name, default in defaults.items():
+        value = node.declare_parameter(name, default, ParameterDescriptor(dynamic_typing=True)).value
+        try:
+            if isinstance(default, bool):
+                out[name] = value if isinstance(value, bool) else str(value).lower() in ("1", "true", "yes")
+            else:
+                out[name] = type(default)(value)
+        except (TypeError, ValueError):
+            raise ValueError(f"parameter {name!r}: cannot use {value!r} as {type(default).__name__}") from None
+    return out
+
+
+def to_stamp(t: float):
+    """Seconds of sim time -> builtin_interfaces/Time, exact to the nanosecond."""
+    from builtin_interfaces.msg import Time
+
+    ns = int(round(t * 1e9))
+    return Time(sec=ns // 1_000_000_000, nanosec=ns % 1_000_000_000)
+
+
+def stamp_to_sec(stamp) -> float:
+    return stamp.sec + stamp.nanosec * 1e-9
+
+
+def diagnostic(stamp_s: float, name: str, level: int, message: str, values: dict):
+    """A DiagnosticArray with one status (level 0 OK, 1 WARN, 2 ERROR, 3 STALE)."""
+    from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+
+    arr = DiagnosticArray()
+    arr.header.stamp = to_stamp(stamp_s)
+    st = DiagnosticStatus(level=bytes([level]), name=name, message=message, hardware_id=name)
+    st.values = [KeyValue(key=k, value=str(v)) for k, v in values.items()]
+    arr.status = [st]
+    return arr
+
+
+def run_node(name: str, make_shell, params: dict) -> int:
+    """Init rclpy, build the node's shell from its parameters, spin, and shut down cleanly.
+
+    A ValueError or FileNotFoundError from the shell's constructor (bad parameter, missing
+    or incompatible file) is logged as fatal and gives exit status 2.
+    """
+    import rclpy
+    from rclpy.executors import ExternalShutdownException
+
+    rclpy.init()
+    node = rclpy.create_node(name)
+    shell = None
+    try:
+        try:
+            shell = make_shell(node, declare_params(node, params))
+        except (ValueError, FileNotFoundError) as exc:
+            node.get_logger().fatal(str(exc))
+            return 2
+        if hasattr(shell, "start"):
+            shell.start()
+        rclpy.spin(node)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        if shell is not None and hasattr(shell, "stop"):
+            shell.stop()
+        node.destroy_node()
+        rclpy.try_shutdown()
+    return 0
