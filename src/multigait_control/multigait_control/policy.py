@@ -21,12 +21,12 @@ import time
 from pathlib import Path
 
 import numpy as np
+from multigait_msgs_py.codec import CodecError, gait_command_from_msg, labelled_msg
+from multigait_msgs_py.rosutil import diagnostic, run_node, stamp_to_sec, to_stamp
 
 from multigait_control.policy_core import PolicyConfig, PolicyIncompatible, PolicyRunner, load_policy_dir
 from multigait_control.selector_core import CommandFilter, CommandLimits
 from multigait_msgs_py import robot, topics
-from multigait_msgs_py.codec import PHASE_SEGMENTS, CodecError, gait_command_from_msg, labelled_msg
-from multigait_msgs_py.rosutil import diagnostic, run_node, stamp_to_sec, to_stamp
 
 REPO_POLICIES = Path(__file__).resolve().parents[3] / "policies"
 EPS = 1e-6
@@ -45,10 +45,10 @@ def default_policy_dir() -> str:
 
 class PolicyNode:
     def __init__(self, node, params: dict):
-        from sensor_msgs.msg import Imu, JointState
-        from std_msgs.msg import Float32MultiArray
         from diagnostic_msgs.msg import DiagnosticArray
         from geometry_msgs.msg import Twist
+        from sensor_msgs.msg import Imu, JointState
+        from std_msgs.msg import Float32MultiArray
 
         self.node = node
         self.log = node.get_logger()

@@ -13,13 +13,13 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
+from multigait_msgs_py.codec import GaitCommand
+from multigait_msgs_py.gait_table import GAIT_NAMES
+from multigait_sim.pd import PDConfig
 
 from multigait_control.observation import ObservationBuilder, ObservationConfig, gravity_in_body, proprio_state
 from multigait_control.phase import PhaseGenerator
 from multigait_msgs_py import robot
-from multigait_msgs_py.codec import GaitCommand
-from multigait_msgs_py.gait_table import GAIT_NAMES
-from multigait_sim.pd import PDConfig
 
 FORMAT = "multigait-policy/1"
 

@@ -18,12 +18,12 @@ import time
 from pathlib import Path
 
 import numpy as np
+from multigait_msgs_py.codec import gait_command_msg
+from multigait_msgs_py.rosutil import diagnostic, run_node, stamp_to_sec
 
 from multigait_control.policy import default_policy_dir
 from multigait_control.selector_core import CommandFilter, CommandLimits, LearnedSelector, fixed_select, fsm_select
 from multigait_msgs_py import robot, topics
-from multigait_msgs_py.codec import gait_command_msg
-from multigait_msgs_py.rosutil import diagnostic, run_node, stamp_to_sec
 
 EPS = 1e-6
 

@@ -11,7 +11,6 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
-
 from multigait_msgs_py.codec import GaitCommand
 from multigait_msgs_py.gait_table import FSM_TABLE, GAIT_NAMES, GAITS, SPEED_MAX, SPEED_MIN
 
@@ -120,7 +119,8 @@ class LearnedSelector:
         except Exception as exc:  # noqa: BLE001
             raise ValueError(f"{path} is not a TorchScript selector: {exc}") from None
         if self.metadata.get("format") != "multigait-selector/1":
-            raise ValueError(f"{path}: metadata format {self.metadata.get('format')!r}, expected 'multigait-selector/1'")
+            fmt = self.metadata.get("format")
+            raise ValueError(f"{path}: metadata format {fmt!r}, expected 'multigait-selector/1'")
         self.obs_dim = int(self.metadata["obs_dim"])
         self.torch = torch
 

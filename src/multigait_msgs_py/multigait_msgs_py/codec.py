@@ -54,7 +54,7 @@ class GaitCommand:
         return float(1.0 / np.mean(self.theta[8:12]))
 
     @classmethod
-    def for_gait(cls, gait: str, frequency: float | None = None) -> "GaitCommand":
+    def for_gait(cls, gait: str, frequency: float | None = None) -> GaitCommand:
         """One-hot command for a Table 4 gait at ``frequency`` Hz (its nominal one by default)."""
         w = np.zeros(len(GAIT_NAMES))
         w[gait_index(gait)] = 1.0

@@ -37,8 +37,10 @@ TORQUE_LIMIT = np.full(NUM_JOINTS, 33.5)
 #: Motor speed limit (rad/s).
 VELOCITY_LIMIT = 21.0
 
-#: Nominal standing pose (rad): hip 0, thigh 0.8, calf -1.5 on every leg.
-DEFAULT_JOINT_POS = np.array([0.0, 0.8, -1.5] * NUM_LEGS)
+#: Nominal standing pose (rad): hip 0, calf -1.5, thigh 0.8 front / 1.0 rear. With the
+#: low-stiffness PD (kp 20) the same thigh angle on all legs sags into a 14 deg pitch
+#: and loads the rear feet 3:1; the rear 1.0 rad stands level (1 deg, 0.27 m, even loads).
+DEFAULT_JOINT_POS = np.array([0.0, 0.8, -1.5, 0.0, 0.8, -1.5, 0.0, 1.0, -1.5, 0.0, 1.0, -1.5])
 #: Trunk height (m) the robot is spawned at, just above the standing height.
 SPAWN_HEIGHT = 0.32
 #: Nominal trunk mass plus legs (kg); the model test checks the MJCF against it.

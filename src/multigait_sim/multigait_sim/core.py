@@ -162,17 +162,25 @@ class Simulator:
         if self.config.projectile_interval > 0 and d.time >= self._next_projectile:
             self._projectile()
             self._next_projectile += self.config.projectile_interval
+        warned = self._bad_state_warnings()
         mujoco.mj_step(m, d)
         self.step_count += 1
+        # MuJoCo resets mjData by itself on a bad state and only counts a warning, so the
+        # counters are the reliable signal; the explicit checks catch what it lets through.
         if (
-            not np.all(np.isfinite(d.qpos))
+            self._bad_state_warnings() > warned
+            or not np.all(np.isfinite(d.qpos))
             or not np.all(np.isfinite(d.qvel))
             or np.max(np.abs(d.qvel)) > self.config.max_joint_speed
-            or d.warning[mujoco.mjtWarning.mjWARN_BADQACC].number > 0
         ):
             raise SimulationDiverged(
                 f"simulation diverged at t={d.time:.3f} s (max |qvel| = {np.nanmax(np.abs(d.qvel)):.3g})"
             )
+
+    def _bad_state_warnings(self) -> int:
+        w = self.data.warning
+        return int(w[mujoco.mjtWarning.mjWARN_BADQPOS].number + w[mujoco.mjtWarning.mjWARN_BADQVEL].number
+                   + w[mujoco.mjtWarning.mjWARN_BADQACC].number)
 
     def step_control(self) -> None:
         """One control period of physics steps."""

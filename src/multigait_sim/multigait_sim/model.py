@@ -50,7 +50,7 @@ class RobotIds:
     sensor_adr: dict  # sensor name -> (adr, dim)
 
     @classmethod
-    def from_model(cls, m: mujoco.MjModel) -> "RobotIds":
+    def from_model(cls, m: mujoco.MjModel) -> RobotIds:
         def jid(name: str) -> int:
             return mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, name)
 

@@ -25,11 +25,11 @@ import threading
 import time
 
 import numpy as np
-
-from multigait_msgs_py import robot, topics
 from multigait_msgs_py.codec import labelled_msg
 from multigait_msgs_py.rosutil import diagnostic, run_node, stamp_to_sec
 from multigait_msgs_py.rosutil import to_stamp as _stamp
+
+from multigait_msgs_py import robot, topics
 from multigait_sim.core import SimConfig, SimulationDiverged, Simulator
 
 HEIGHT_XS = np.linspace(-0.5, 0.7, 13)
@@ -156,7 +156,6 @@ class SimNode:
             self._diagnose(2, f"sim thread stopped: {exc}")
 
     def _run_realtime(self) -> None:
-        dt = self.cfg.timestep
         t0 = time.perf_counter()
         self._publish(boundary=True)
         while not self._stop.is_set():

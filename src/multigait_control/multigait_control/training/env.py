@@ -24,6 +24,9 @@ import mujoco
 import mujoco.rollout
 import numpy as np
 import torch
+from multigait_msgs_py.gait_table import GAITS
+from multigait_sim.model import RobotIds, load_spec
+from multigait_sim.pd import PDConfig, apply_pd_gains, delayed_targets
 from tensordict import TensorDict
 
 from multigait_control import phase as phase_mod
@@ -35,10 +38,7 @@ from multigait_control.observation import (
 )
 from multigait_control.training import rewards as R
 from multigait_msgs_py import robot
-from multigait_msgs_py.gait_table import GAITS
 from multigait_sim import terrain as T
-from multigait_sim.model import RobotIds, load_spec
-from multigait_sim.pd import PDConfig, apply_pd_gains, delayed_targets
 
 
 @dataclass(frozen=True)
@@ -376,7 +376,8 @@ class GaitEnv:
         if cfg.curriculum:
             sx, sy = self.terrain.size_xy
             ox, oy = self.terrain.origin
-            off_grid = (qpos[:, 0] < ox + 1) | (qpos[:, 0] > ox + sx - 1) | (qpos[:, 1] < oy + 1) | (qpos[:, 1] > oy + sy - 1)
+            x, y = qpos[:, 0], qpos[:, 1]
+            off_grid = (x < ox + 1) | (x > ox + sx - 1) | (y < oy + 1) | (y > oy + sy - 1)
         else:
             off_grid = np.zeros(n, bool)
         time_out = (self.episode_length_buf.numpy() >= self.max_episode_length) | (off_grid & ~fell)

@@ -12,10 +12,10 @@ import json
 from pathlib import Path
 
 import torch
+from multigait_msgs_py.gait_table import GAITS
 
 from multigait_control.policy_core import FORMAT, PolicyConfig
 from multigait_msgs_py import robot
-from multigait_msgs_py.gait_table import GAITS
 
 
 def policy_metadata(env_cfg, record: dict) -> dict:
@@ -56,7 +56,7 @@ def export_policy(alg, env_cfg, record: dict, out: Path) -> Path:
 
 def main(argv: list[str] | None = None) -> int:
     from multigait_control.training.env import GaitEnv
-    from multigait_control.training.train import REPO, build, load_config, make_env_config
+    from multigait_control.training.train import REPO, build, make_env_config
 
     ap = argparse.ArgumentParser(description=__doc__)
     ap.add_argument("gait", choices=sorted(GAITS))

@@ -1,0 +1,123 @@
+"""The A1 model, the PD law and the simulator core (unit and seeded behaviour tests)."""
+
+import mujoco
+import numpy as np
+import pytest
+from multigait_sim.core import SimConfig, SimulationDiverged, Simulator
+from multigait_sim.model import RobotIds, load_spec
+from multigait_sim.pd import PDConfig, apply_pd_gains, delayed_targets, pd_torque
+
+from multigait_msgs_py import robot
+
+
+def test_model_mass_joint_order_and_names():
+    m = load_spec().compile()
+    assert np.sum(m.body_mass) == pytest.approx(robot.NOMINAL_MASS, abs=1e-6)
+    assert np.sum(m.body_mass) == pytest.approx(12.453, abs=0.01)
+    ids = RobotIds.from_model(m)
+    hinge_names = [mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_JOINT, j) for j in range(1, m.njnt)]
+    assert hinge_names == list(robot.JOINT_NAMES)
+    assert list(ids.qpos_adr) == list(range(7, 19))
+    for j, name in enumerate(robot.JOINT_NAMES):
+        jid = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, name)
+        np.testing.assert_allclose(m.jnt_range[jid], [robot.JOINT_LOWER[j], robot.JOINT_UPPER[j]])
+    for g in robot.FOOT_GEOMS:
+        gid = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM, g)
+        assert m.geom_type[gid] == mujoco.mjtGeom.mjGEOM_SPHERE
+        assert m.geom_size[gid][0] == pytest.approx(0.02)
+
+
+def test_pd_law_matches_closed_form_and_clips():
+    m = load_spec().compile()
+    ids = RobotIds.from_model(m)
+    cfg = PDConfig(kp=20.0, kd=0.5)
+    apply_pd_gains(m, ids.actuator, cfg, motor_strength=1.1, pd_factor=0.9)
+    d = mujoco.MjData(m)
+    rng = np.random.default_rng(0)
+    q = robot.DEFAULT_JOINT_POS + rng.uniform(-0.3, 0.3, 12)
+    qd = rng.uniform(-5, 5, 12)
+    target = robot.DEFAULT_JOINT_POS + rng.uniform(-0.5, 0.5, 12)
+    target[4] = q[4] + 3.0  # large error: must clip at 33.5 N m
+    d.qpos[ids.qpos_adr] = q
+    d.qvel[ids.dof_adr] = qd
+    d.ctrl[ids.actuator] = target
+    mujoco.mj_forward(m, d)
+    expected = pd_torque(target, q, qd, cfg, 1.1, 0.9)
+    # Hand-worked: joint 0 = 1.1*0.9*(20*(t-q) - 0.5*qd), before clipping.
+    hand = 0.99 * (20 * (target[0] - q[0]) - 0.5 * qd[0])
+    assert expected[0] == pytest.approx(hand)
+    np.testing.assert_allclose(d.actuator_force[ids.actuator], expected, atol=1e-9)
+    assert d.actuator_force[ids.actuator[4]] == pytest.approx(33.5)
+
+
+def test_delayed_targets_hold_previous_for_latency():
+    prev = np.zeros((2, 12))
+    new = np.ones((2, 12))
+    out = delayed_targets(prev, new, np.array([0, 3]), 5)
+    assert out.shape == (2, 5, 12)
+    np.testing.assert_array_equal(out[0, :, 0], [1, 1, 1, 1, 1])
+    np.testing.assert_array_equal(out[1, :, 0], [0, 0, 0, 1, 1])
+
+
+def test_latency_in_simulator():
+    sim = Simulator(SimConfig(latency_ms=5.0))
+    target = robot.DEFAULT_JOINT_POS + 0.2
+    sim.set_target(target)
+    ctrls = []
+    for _ in range(8):
+        sim.step()
+        ctrls.append(sim.data.ctrl[sim.ids.actuator[0]])
+    np.testing.assert_allclose(ctrls[:5], robot.DEFAULT_JOINT_POS[0])
+    np.testing.assert_allclose(ctrls[5:], target[0])
+
+
+def test_robot_stands_for_10_seconds_without_command():
+    sim = Simulator(SimConfig(seed=3))
+    heights, tilts, torques = [], [], []
+    for k in range(10_000):
+        sim.step()
+        if k % 20 == 0:
+            r = sim.readings()
+            heights.append(r.base_pos[2])
+            w, x, y, z = r.base_quat
+            tilts.append(np.degrees(np.arccos(np.clip(1 - 2 * (x * x + y * y), -1, 1))))
+            torques.append(np.abs(r.tau).max())
+    heights = np.array(heights[25:])
+    assert 0.20 < heights.min() and heights.max() < 0.33
+    assert max(tilts) < 10.0
+    assert max(torques) <= 33.5 + 1e-9
+    assert not sim.has_command
+
+
+def test_divergence_is_detected_and_reset_is_clean():
+    sim = Simulator(SimConfig())
+    sim.data.qvel[7] = np.nan
+    with pytest.raises(SimulationDiverged, match="diverged"):
+        sim.step()
+    sim.reset()
+    sim.step_control()
+    r = sim.readings()
+    assert np.all(np.isfinite(r.q)) and np.all(np.isfinite(r.qd))
+
+
+def test_bad_target_rejected():
+    sim = Simulator(SimConfig())
+    with pytest.raises(ValueError):
+        sim.set_target(np.full(12, np.nan))
+    with pytest.raises(ValueError):
+        sim.set_target(np.zeros(11))
+
+
+def test_target_clamped_to_joint_limits():
+    sim = Simulator(SimConfig())
+    sim.set_target(np.full(12, 10.0))
+    np.testing.assert_allclose(sim.target, robot.JOINT_UPPER)
+
+
+@pytest.mark.parametrize("name", ["fractal", "slope", "gaps", "discrete", "course"])
+def test_terrains_build_and_robot_spawns_above_ground(name):
+    sim = Simulator(SimConfig(terrain=name, seed=1))
+    sim.step_control()
+    r = sim.readings()
+    ground = sim.terrain.height_at(r.base_pos[0], r.base_pos[1])
+    assert r.base_pos[2] - ground > 0.15

@@ -1,0 +1,88 @@
+"""rsl-rl-lib smoke tests: fail loudly if the pinned library's API moves."""
+
+import dataclasses
+
+import numpy as np
+import rsl_rl
+import torch
+from multigait_control.policy_core import load_policy
+from multigait_control.training.env import EnvConfig, GaitEnv
+from multigait_control.training.export import export_policy
+from multigait_control.training.rewards import TERMS
+from multigait_control.training.train import build, load_config
+
+
+def small_env(**kw):
+    cfg = EnvConfig(gait="trot", num_envs=16, num_models=2, nthread=1, terrain_levels=2, tile_size=4.0, **kw)
+    return GaitEnv(cfg)
+
+
+def test_pinned_version():
+    from importlib.metadata import version
+
+    assert version("rsl-rl-lib") == "5.5.1", "the training code is written against rsl-rl-lib 5.5.1"
+    assert hasattr(rsl_rl.algorithms, "PPO")
+
+
+def test_env_step_shapes_and_reward_terms():
+    env = small_env()
+    obs = env.get_observations()
+    assert obs["policy"].shape == (16, 53) and obs["history"].shape == (16, 750)
+    logs = {}
+    for _ in range(30):
+        obs, rew, done, extras = env.step(torch.zeros(16, 12))
+        logs.update(extras["log"])
+        assert torch.isfinite(rew).all()
+        assert (rew > 0).all()  # every kernel term is positive
+    assert "time_outs" in extras
+    assert "/metrics/vel_error" in logs
+
+
+def test_one_ppo_iteration_and_export(tmp_path):
+    env = small_env()
+    cfg = load_config("trot", None, ["runner.num_steps_per_env=4"])
+    alg = build(cfg, env)
+    obs = env.get_observations()
+    with torch.inference_mode():
+        for _ in range(4):
+            a = alg.act(obs)
+            obs, r, d, ex = env.step(a)
+            alg.process_env_step(obs, r, d, ex)
+        alg.compute_returns(obs)
+    losses = alg.update()
+    for key in ("value", "surrogate", "estimator_velocity", "estimator_reconstruction"):
+        assert np.isfinite(losses[key]), key
+    record = {"seed": 1, "iterations": 1, "steps": 64, "wall_time_s": 1.0, "config": cfg}
+    out = export_policy(alg, env.cfg, record, tmp_path / "trot.pt")
+    p = load_policy(out, gait="trot")
+    x = torch.randn(3, 803)
+    with torch.no_grad():
+        a1 = p.module(x)
+    from tensordict import TensorDict
+
+    actor = alg.get_policy()
+    actor.eval()
+    with torch.no_grad():
+        a2 = actor(TensorDict({"policy": x[:, :53], "history": x[:, 53:]}, batch_size=[3]))
+    torch.testing.assert_close(a1, a2, rtol=1e-5, atol=1e-6)
+    assert p.metadata["training"]["steps"] == 64
+
+
+def test_rewards_are_all_logged():
+    env = small_env(episode_length_s=0.1)
+    seen = set()
+    for _ in range(10):
+        _, _, _, ex = env.step(torch.zeros(16, 12))
+        seen |= {k.split("/")[-1] for k in ex["log"] if k.startswith("/reward/")}
+    assert seen == set(TERMS)
+
+
+def test_randomisation_changes_models():
+    env = small_env()
+    params = env.model_params
+    assert params.shape == (2, 4)
+    assert np.all((params[:, 0] >= -2) & (params[:, 0] <= 4))
+    assert np.all((params[:, 1] >= 0.3) & (params[:, 1] <= 1.7))
+    fixed = dataclasses.replace(env.cfg, randomize=False)
+    env2 = GaitEnv(fixed)
+    np.testing.assert_array_equal(env2.model_params, [[0, 1, 1, 1]] * 2)
