@@ -10,11 +10,12 @@ import dataclasses
 from pathlib import Path
 
 import torch
+from tensordict import TensorDict
+
 from multigait_control.observation import PROPRIO_DIM
 from multigait_control.training.env import PRIVILEGED_DIM, EnvConfig
 from multigait_control.training.export import policy_metadata
 from multigait_control.training.model import EstimatorActor
-from tensordict import TensorDict
 
 POLICY_DIM = 30 + 3 + 8 + 12
 

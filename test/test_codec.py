@@ -1,5 +1,6 @@
 import numpy as np
 import pytest
+
 from multigait_msgs_py.codec import (
     CodecError,
     GaitCommand,

@@ -3,11 +3,11 @@
 import mujoco
 import numpy as np
 import pytest
+
+from multigait_msgs_py import robot
 from multigait_sim.core import SimConfig, SimulationDiverged, Simulator
 from multigait_sim.model import RobotIds, load_spec
 from multigait_sim.pd import PDConfig, apply_pd_gains, delayed_targets, pd_torque
-
-from multigait_msgs_py import robot
 
 
 def test_model_mass_joint_order_and_names():

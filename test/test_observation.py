@@ -1,5 +1,6 @@
 import numpy as np
 import pytest
+
 from multigait_control.observation import (
     ObservationBuilder,
     ObservationConfig,
@@ -7,7 +8,6 @@ from multigait_control.observation import (
     proprio_state,
     scale_command,
 )
-
 from multigait_msgs_py import robot
 
 

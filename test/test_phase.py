@@ -1,5 +1,6 @@
 import numpy as np
 import pytest
+
 from multigait_control.phase import PhaseConfig, PhaseGenerator, phase_from_clock, swing_indicator
 from multigait_msgs_py.gait_table import GAITS
 

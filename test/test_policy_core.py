@@ -5,6 +5,7 @@ import json
 import numpy as np
 import pytest
 import torch
+
 from multigait_control.policy_core import (
     PolicyConfig,
     PolicyIncompatible,
@@ -12,10 +13,9 @@ from multigait_control.policy_core import (
     load_policy,
     load_policy_dir,
 )
+from multigait_msgs_py import robot
 from multigait_msgs_py.codec import GaitCommand
 from policy_fixture import make_actor, write_policy, write_policy_dir
-
-from multigait_msgs_py import robot
 
 
 def test_missing_policies_are_named(tmp_path):

@@ -1,5 +1,6 @@
 import numpy as np
 import pytest
+
 from multigait_control.selector_core import CommandFilter, CommandLimits, fixed_select, fsm_select
 
 

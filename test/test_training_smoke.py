@@ -5,6 +5,7 @@ import dataclasses
 import numpy as np
 import rsl_rl
 import torch
+
 from multigait_control.policy_core import load_policy
 from multigait_control.training.env import EnvConfig, GaitEnv
 from multigait_control.training.export import export_policy

@@ -19,6 +19,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+
 from multigait_msgs_py.robot import DEFAULT_JOINT_POS, NUM_JOINTS
 
 PROPRIO_DIM = 30

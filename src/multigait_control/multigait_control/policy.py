@@ -21,12 +21,12 @@ import time
 from pathlib import Path
 
 import numpy as np
-from multigait_msgs_py.codec import CodecError, gait_command_from_msg, labelled_msg
-from multigait_msgs_py.rosutil import diagnostic, run_node, stamp_to_sec, to_stamp
 
 from multigait_control.policy_core import PolicyConfig, PolicyIncompatible, PolicyRunner, load_policy_dir
 from multigait_control.selector_core import CommandFilter, CommandLimits
 from multigait_msgs_py import robot, topics
+from multigait_msgs_py.codec import CodecError, gait_command_from_msg, labelled_msg
+from multigait_msgs_py.rosutil import diagnostic, run_node, stamp_to_sec, to_stamp
 
 REPO_POLICIES = Path(__file__).resolve().parents[3] / "policies"
 EPS = 1e-6
@@ -41,6 +41,10 @@ def default_policy_dir() -> str:
         return str(Path(get_package_share_directory("multigait_control")) / "policies")
     except Exception:  # noqa: BLE001
         return str(REPO_POLICIES)
+
+
+def _key(stamp) -> int:
+    return stamp.sec * 1_000_000_000 + stamp.nanosec
 
 
 class PolicyNode:
@@ -67,6 +71,8 @@ class PolicyNode:
         self.gait_queue: list[tuple[float, object]] = []
         self.js = None
         self.imu = None
+        self.pending_js = None
+        self.imu_by_stamp: dict[int, object] = {}
         self.js_wall = self.imu_wall = None
         self.last_tick: float | None = None
         self.pending_since: float | None = None
@@ -94,9 +100,18 @@ class PolicyNode:
             return
         self.js = msg
         self.js_wall = time.monotonic()
+        t = stamp_to_sec(msg.header.stamp)
+        k = round(t / self.config.control_dt)
+        if abs(k * self.config.control_dt - t) < EPS and (self.last_tick is None or t > self.last_tick + EPS):
+            self.pending_js = msg
         self._try_tick()
 
     def _on_imu(self, msg) -> None:
+        # /imu and /joint_states of one instant arrive on two subscriptions in either order,
+        # so recent IMU messages are kept by stamp and matched to the boundary state.
+        self.imu_by_stamp[_key(msg.header.stamp)] = msg
+        while len(self.imu_by_stamp) > 32:
+            self.imu_by_stamp.pop(next(iter(self.imu_by_stamp)))
         self.imu = msg
         self.imu_wall = time.monotonic()
         self._try_tick()
@@ -141,14 +156,13 @@ class PolicyNode:
         return any(s >= slot - EPS for s, _ in self.gait_queue)
 
     def _try_tick(self) -> None:
-        if self.js is None or self.imu is None:
+        js = self.pending_js
+        if js is None:
             return
-        t = stamp_to_sec(self.js.header.stamp)
-        if abs(stamp_to_sec(self.imu.header.stamp) - t) > EPS:
+        imu = self.imu_by_stamp.get(_key(js.header.stamp))
+        if imu is None:
             return
-        k = round(t / self.config.control_dt)
-        if abs(k * self.config.control_dt - t) > EPS or (self.last_tick is not None and t <= self.last_tick + EPS):
-            return
+        t = stamp_to_sec(js.header.stamp)
         if self.lockstep and not self._lockstep_ready(t):
             if self.pending_since is None:
                 self.pending_since = time.monotonic()
@@ -156,9 +170,10 @@ class PolicyNode:
                 return
             self.log.warn(f"no /gait_command for t={t:.2f} s after {self.lockstep_wait} s; using the last one")
         self.pending_since = None
-        self._tick(t)
+        self.pending_js = None
+        self._tick(t, js, imu)
 
-    def _tick(self, t: float) -> None:
+    def _tick(self, t: float, js, imu) -> None:
         t0 = time.perf_counter()
         self.last_tick = t
         if self.safe:
@@ -166,7 +181,6 @@ class PolicyNode:
             self.safe = False
             self.runner.reset()
         gait = self._gait_for(t)
-        js, imu = self.js, self.imu
         if gait is None:
             target = robot.DEFAULT_JOINT_POS.copy()
             self.log.info("waiting for /gait_command: holding the stance", throttle_duration_sec=5.0)
@@ -201,6 +215,8 @@ class PolicyNode:
         self.pub_cmd.publish(cmd)
 
     def _watchdog(self) -> None:
+        if self.pending_js is not None:
+            self._try_tick()  # a lock-step tick waiting for /gait_command may have timed out
         now = time.monotonic()
         if self.js_wall is None or self.safe:
             return

@@ -13,13 +13,13 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
-from multigait_msgs_py.codec import GaitCommand
-from multigait_msgs_py.gait_table import GAIT_NAMES
-from multigait_sim.pd import PDConfig
 
 from multigait_control.observation import ObservationBuilder, ObservationConfig, gravity_in_body, proprio_state
 from multigait_control.phase import PhaseGenerator
 from multigait_msgs_py import robot
+from multigait_msgs_py.codec import GaitCommand
+from multigait_msgs_py.gait_table import GAIT_NAMES
+from multigait_sim.pd import PDConfig
 
 FORMAT = "multigait-policy/1"
 
@@ -140,6 +140,9 @@ class PolicyRunner:
     def __init__(self, policies: dict[str, LoadedPolicy], config: PolicyConfig = PolicyConfig()):
         import torch
 
+        # One intra-op thread: a 50 Hz single-sample MLP gains nothing from more, and
+        # OpenMP's spinning worker threads would take a core from the 1 kHz sim.
+        torch.set_num_threads(1)
         self.torch = torch
         self.policies = policies
         self.config = config

@@ -5,7 +5,8 @@ Modes (parameter ``mode``):
     fixed   ``gait`` at ``frequency`` Hz (offsets and duty from Table 4; frequency <= 0: nominal);
     learned a TorchScript selector at ``<policy_dir>/selector.pt`` (a clear startup error without it).
 
-A tick is due whenever /joint_states crosses a multiple of ``period`` (0.2 s). /cmd_vel is
+A tick is due whenever /clock crosses a multiple of ``period`` (0.2 s); the sim publishes
+/clock at every control boundary, so in lock-step the tick falls exactly on the slot. /cmd_vel is
 validated by multigait_control.selector_core.CommandFilter (NaN/inf rejected, range
 clamped with a warning, a stale command decays to standing).
 
@@ -18,12 +19,12 @@ import time
 from pathlib import Path
 
 import numpy as np
-from multigait_msgs_py.codec import gait_command_msg
-from multigait_msgs_py.rosutil import diagnostic, run_node, stamp_to_sec
 
 from multigait_control.policy import default_policy_dir
 from multigait_control.selector_core import CommandFilter, CommandLimits, LearnedSelector, fixed_select, fsm_select
 from multigait_msgs_py import robot, topics
+from multigait_msgs_py.codec import gait_command_msg
+from multigait_msgs_py.rosutil import diagnostic, run_node, stamp_to_sec
 
 EPS = 1e-6
 
@@ -32,6 +33,7 @@ class SelectorNode:
     def __init__(self, node, params: dict):
         from diagnostic_msgs.msg import DiagnosticArray
         from geometry_msgs.msg import Twist
+        from rosgraph_msgs.msg import Clock
         from sensor_msgs.msg import Imu, JointState
         from std_msgs.msg import Float32MultiArray
 
@@ -48,14 +50,19 @@ class SelectorNode:
             raise ValueError(f"mode must be learned, fsm or fixed, got {self.mode!r}")
         self.filter = CommandFilter(CommandLimits(timeout=params["cmd_timeout"]))
         self.last_slot: int | None = None
+        self.last_js = None
         self.current = None
         self.switches = 0
         self.pub = node.create_publisher(Float32MultiArray, topics.GAIT_COMMAND, topics.gait_qos())
         self.pub_diag = node.create_publisher(DiagnosticArray, topics.DIAGNOSTICS, 10)
         node.create_subscription(Twist, topics.CMD_VEL, self._on_cmd_vel, topics.command_qos())
-        node.create_subscription(JointState, topics.JOINT_STATES, self._on_js, topics.sensor_qos())
-        node.create_subscription(Imu, topics.IMU, lambda m: None, topics.sensor_qos())
-        node.create_subscription(Float32MultiArray, topics.HEIGHT_MAP, lambda m: None, topics.sensor_qos())
+        node.create_subscription(Clock, topics.CLOCK, self._on_clock, topics.clock_qos())
+        if self.mode == "learned":
+            # Only the learned selector looks at the robot; fsm and fixed need the clock alone,
+            # which spares them 500 to 1000 /joint_states callbacks per second.
+            node.create_subscription(JointState, topics.JOINT_STATES, self._on_js, topics.sensor_qos())
+            node.create_subscription(Imu, topics.IMU, lambda m: None, topics.sensor_qos())
+            node.create_subscription(Float32MultiArray, topics.HEIGHT_MAP, lambda m: None, topics.sensor_qos())
         self.log.info(f"selector: mode={self.mode}")
 
     def _on_cmd_vel(self, msg) -> None:
@@ -64,14 +71,19 @@ class SelectorNode:
             (self.log.warn if ok else self.log.error)(why)
 
     def _on_js(self, msg) -> None:
-        if list(msg.name) != list(robot.JOINT_NAMES):
-            return
-        t = stamp_to_sec(msg.header.stamp)
+        if list(msg.name) == list(robot.JOINT_NAMES):
+            self.last_js = msg
+
+    def _on_clock(self, msg) -> None:
+        t = stamp_to_sec(msg.clock)
         slot = int(np.floor(t / self.period + EPS))
-        if abs(slot * self.period - t) > EPS or (self.last_slot is not None and slot <= self.last_slot):
+        if self.last_slot is not None and slot <= self.last_slot:
+            if slot < self.last_slot:
+                self.log.warn("sim time went backwards: restarting the selector's clock")
+                self.last_slot = None
             return
         self.last_slot = slot
-        self._tick(t)
+        self._tick(slot * self.period)
 
     def _tick(self, t: float) -> None:
         command = self.filter.current(time.monotonic())

@@ -11,6 +11,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+
 from multigait_msgs_py.codec import GaitCommand
 from multigait_msgs_py.gait_table import FSM_TABLE, GAIT_NAMES, GAITS, SPEED_MAX, SPEED_MIN
 

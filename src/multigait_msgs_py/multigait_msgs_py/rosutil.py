@@ -72,6 +72,10 @@ def run_node(name: str, make_shell, params: dict) -> int:
         rclpy.spin(node)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
+    except Exception:
+        if rclpy.ok():
+            raise
+        # SIGINT shut the context down while spin was entering a wait: a normal stop.
     finally:
         if shell is not None and hasattr(shell, "stop"):
             shell.stop()

@@ -23,6 +23,10 @@ from multigait_sim import terrain as T
 from multigait_sim.model import RobotIds, load_spec
 from multigait_sim.pd import PDConfig, apply_pd_gains, delayed_targets
 
+_BADQPOS = int(mujoco.mjtWarning.mjWARN_BADQPOS)
+_BADQVEL = int(mujoco.mjtWarning.mjWARN_BADQVEL)
+_BADQACC = int(mujoco.mjtWarning.mjWARN_BADQACC)
+
 
 class SimulationDiverged(RuntimeError):
     """The physics produced a non-finite or exploding state."""
@@ -121,8 +125,22 @@ class Simulator:
         self.delay_steps = int(round(config.latency_ms * 1e-3 / config.timestep))
         self.rng = np.random.default_rng(config.seed)
         self._sensor = {name: slice(a, a + d) for name, (a, d) in self.ids.sensor_adr.items()}
-        self._tau_slices = [self._sensor[f"{a}_tau"] for a in robot.ACTUATOR_NAMES]
+        adr = self.ids.sensor_adr
+        self._tau_idx = np.array([adr[f"{a}_tau"][0] for a in robot.ACTUATOR_NAMES])
+        self._touch_idx = np.array([adr[t][0] for t in robot.TOUCH_SENSORS])
+        self._accel = self._sensor["accel"]
+        # Contiguous index ranges let the hot path use slices instead of fancy indexing.
+        self._qpos_sl = self._as_slice(self.ids.qpos_adr)
+        self._qvel_sl = self._as_slice(self.ids.dof_adr)
+        self._ctrl_sl = self._as_slice(self.ids.actuator)
         self.reset()
+
+    @staticmethod
+    def _as_slice(idx: np.ndarray):
+        idx = np.asarray(idx)
+        if len(idx) and np.all(np.diff(idx) == 1):
+            return slice(int(idx[0]), int(idx[-1]) + 1)
+        return idx
 
     # ---------------------------------------------------------------- control
     def reset(self, base_xy: tuple[float, float] = (0.0, 0.0), yaw: float = 0.0) -> None:
@@ -135,7 +153,8 @@ class Simulator:
         d.qpos[self.ids.qpos_adr] = robot.DEFAULT_JOINT_POS
         self.target = robot.DEFAULT_JOINT_POS.copy()
         self._schedule = np.zeros((0, 12))
-        d.ctrl[self.ids.actuator] = self.target
+        self._sched_i = 0
+        d.ctrl[self._ctrl_sl] = self.target
         self.step_count = 0
         self.has_command = False
         self._next_projectile = self.config.projectile_interval
@@ -147,40 +166,33 @@ class Simulator:
         if q_target.shape != (12,) or not np.all(np.isfinite(q_target)):
             raise ValueError(f"joint target must be 12 finite numbers, got {q_target!r}")
         new = np.clip(q_target, robot.JOINT_LOWER, robot.JOINT_UPPER)
-        self._schedule = delayed_targets(self.target, new, self.delay_steps, max(self.delay_steps, 1) + 1)[0]
+        self._schedule = delayed_targets(self.target, new, self.delay_steps, self.delay_steps + 1)[0]
+        self._sched_i = 0
         self.target = new
         self.has_command = True
 
     def step(self) -> None:
         """One physics + PD step. Raises SimulationDiverged on a bad state."""
         m, d = self.model, self.data
-        if len(self._schedule):
-            d.ctrl[self.ids.actuator] = self._schedule[0]
-            self._schedule = self._schedule[1:]
-        else:
-            d.ctrl[self.ids.actuator] = self.target
+        if self._sched_i < len(self._schedule):
+            # The schedule holds the previous target for the latency, then the new one.
+            d.ctrl[self._ctrl_sl] = self._schedule[self._sched_i]
+            self._sched_i += 1
         if self.config.projectile_interval > 0 and d.time >= self._next_projectile:
             self._projectile()
             self._next_projectile += self.config.projectile_interval
-        warned = self._bad_state_warnings()
+        warn = d.warning
+        before = warn[_BADQPOS].number + warn[_BADQVEL].number + warn[_BADQACC].number
         mujoco.mj_step(m, d)
         self.step_count += 1
-        # MuJoCo resets mjData by itself on a bad state and only counts a warning, so the
-        # counters are the reliable signal; the explicit checks catch what it lets through.
-        if (
-            self._bad_state_warnings() > warned
-            or not np.all(np.isfinite(d.qpos))
-            or not np.all(np.isfinite(d.qvel))
-            or np.max(np.abs(d.qvel)) > self.config.max_joint_speed
-        ):
+        # On a NaN or huge qpos/qvel/qacc MuJoCo resets mjData itself and only counts a
+        # warning, so the counters are the reliable signal; the speed check (false for NaN
+        # too) catches exploding states it lets through.
+        after = warn[_BADQPOS].number + warn[_BADQVEL].number + warn[_BADQACC].number
+        if after != before or not np.abs(d.qvel).max() <= self.config.max_joint_speed:
             raise SimulationDiverged(
                 f"simulation diverged at t={d.time:.3f} s (max |qvel| = {np.nanmax(np.abs(d.qvel)):.3g})"
             )
-
-    def _bad_state_warnings(self) -> int:
-        w = self.data.warning
-        return int(w[mujoco.mjtWarning.mjWARN_BADQPOS].number + w[mujoco.mjtWarning.mjWARN_BADQVEL].number
-                   + w[mujoco.mjtWarning.mjWARN_BADQACC].number)
 
     def step_control(self) -> None:
         """One control period of physics steps."""
@@ -200,23 +212,23 @@ class Simulator:
         return float(self.data.time)
 
     def readings(self) -> Readings:
-        d, ids = self.data, self.ids
+        d = self.data
         sd = d.sensordata
-        quat = d.qpos[3:7].copy()
-        rot = np.zeros(9)
+        qpos, qvel = d.qpos, d.qvel
+        quat = qpos[3:7].copy()
+        rot = np.empty(9)
         mujoco.mju_quat2Mat(rot, quat)
-        lin_vel_b = rot.reshape(3, 3).T @ d.qvel[0:3]
-        force = np.array([sd[self._sensor[s]][0] for s in robot.TOUCH_SENSORS])
+        force = sd[self._touch_idx]
         return Readings(
             time=float(d.time),
-            q=d.qpos[ids.qpos_adr].copy(),
-            qd=d.qvel[ids.dof_adr].copy(),
-            tau=np.concatenate([sd[s] for s in self._tau_slices]),
-            base_pos=d.qpos[0:3].copy(),
+            q=qpos[self._qpos_sl].copy(),
+            qd=qvel[self._qvel_sl].copy(),
+            tau=sd[self._tau_idx],
+            base_pos=qpos[0:3].copy(),
             base_quat=quat,
-            lin_vel_b=lin_vel_b,
-            ang_vel_b=d.qvel[3:6].copy(),
-            lin_acc_b=sd[self._sensor["accel"]].copy(),
+            lin_vel_b=rot.reshape(3, 3).T @ qvel[0:3],
+            ang_vel_b=qvel[3:6].copy(),
+            lin_acc_b=sd[self._accel].copy(),
             foot_force=force,
             contact=force > 1.0,
         )

@@ -14,6 +14,7 @@ from dataclasses import dataclass
 
 import mujoco
 import numpy as np
+
 from multigait_msgs_py.robot import TORQUE_LIMIT
 
 

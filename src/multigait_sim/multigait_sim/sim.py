@@ -5,12 +5,18 @@ Parameters (``--ros-args -p name:=value``):
                     received /joint_command; deterministic, as fast as the machine allows)
     terrain         flat | fractal | slope | gaps | discrete | course
     seed            RNG seed
-    joint_state_rate  /joint_states rate in Hz (default 500; must divide 1000)
-    imu_rate        /imu rate in Hz (default 500)
-    clock_rate      /clock rate in Hz (default 250)
+    joint_state_rate  /joint_states rate in Hz (default 200; must divide 1000; 1000 works).
+                    The default is a measurement: an rclpy subscriber here pays about 0.5 ms
+                    per message (55 % of a core at 1 kHz, SingleThreadedExecutor and raw
+                    alike), and the policy node, the selector and a recorder each pay it; at
+                    200 Hz the whole stack keeps real time on 2 cores.
+    imu_rate        /imu rate in Hz (default 50; /imu is also sent at every control boundary)
+    clock_rate      /clock rate in Hz (default 50; /clock is also sent at every control boundary)
     latency_ms, motor_strength, pd_factor, payload, friction: see SimConfig
     lockstep_resend_s  in lock-step, re-publish the current state after this wall time
                     without a command (so late subscribers start)
+    max_lag_s       in real time, how far (s) the sim may fall behind the wall clock
+                    before it drops the debt instead of catching up
     viewer          open the MuJoCo viewer (needs a display)
     height_map_rate /height_map rate in Hz (default 5)
 
@@ -25,11 +31,11 @@ import threading
 import time
 
 import numpy as np
+
+from multigait_msgs_py import robot, topics
 from multigait_msgs_py.codec import labelled_msg
 from multigait_msgs_py.rosutil import diagnostic, run_node, stamp_to_sec
 from multigait_msgs_py.rosutil import to_stamp as _stamp
-
-from multigait_msgs_py import robot, topics
 from multigait_sim.core import SimConfig, SimulationDiverged, Simulator
 
 HEIGHT_XS = np.linspace(-0.5, 0.7, 13)
@@ -63,6 +69,7 @@ class SimNode:
         self.clock_every = self._divisor(steps_per_s, params["clock_rate"], "clock_rate")
         self.hm_every = self._divisor(steps_per_s, params["height_map_rate"], "height_map_rate")
         self.resend_s = params["lockstep_resend_s"]
+        self.max_lag = params["max_lag_s"]
         qos = topics.sensor_qos()
         self.pub_js = node.create_publisher(JointState, topics.JOINT_STATES, qos)
         self.pub_imu = node.create_publisher(Imu, topics.IMU, qos)
@@ -158,6 +165,7 @@ class SimNode:
     def _run_realtime(self) -> None:
         t0 = time.perf_counter()
         self._publish(boundary=True)
+        self.overruns = 0
         while not self._stop.is_set():
             p = self._take_pending()
             if p is not None:
@@ -168,6 +176,13 @@ class SimNode:
             lag = t0 + self.sim.time - time.perf_counter()
             if lag > 0:
                 time.sleep(lag)
+            elif lag < -self.max_lag:
+                # Behind the wall clock by more than max_lag: drop the debt instead of
+                # running flat out to catch up, which would publish faster than the rates.
+                self.overruns += 1
+                t0 = time.perf_counter() - self.sim.time
+                if self.overruns % 50 == 1:
+                    self.log.warn(f"real-time overrun #{self.overruns}: {-lag * 1e3:.0f} ms behind the wall clock")
             if self._viewer is not None and self.sim.step_count % 16 == 0:
                 self._viewer.sync()
 
@@ -273,9 +288,9 @@ PARAMS = {
     "mode": "realtime",
     "terrain": "flat",
     "seed": 0,
-    "joint_state_rate": 500.0,
-    "imu_rate": 500.0,
-    "clock_rate": 250.0,
+    "joint_state_rate": 200.0,
+    "imu_rate": 50.0,
+    "clock_rate": 50.0,
     "height_map_rate": 5.0,
     "latency_ms": 0.0,
     "motor_strength": 1.0,
@@ -283,6 +298,7 @@ PARAMS = {
     "payload": 0.0,
     "friction": 1.0,
     "lockstep_resend_s": 0.5,
+    "max_lag_s": 0.02,
     "viewer": False,
 }
 

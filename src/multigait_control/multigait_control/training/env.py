@@ -24,9 +24,6 @@ import mujoco
 import mujoco.rollout
 import numpy as np
 import torch
-from multigait_msgs_py.gait_table import GAITS
-from multigait_sim.model import RobotIds, load_spec
-from multigait_sim.pd import PDConfig, apply_pd_gains, delayed_targets
 from tensordict import TensorDict
 
 from multigait_control import phase as phase_mod
@@ -38,7 +35,10 @@ from multigait_control.observation import (
 )
 from multigait_control.training import rewards as R
 from multigait_msgs_py import robot
+from multigait_msgs_py.gait_table import GAITS
 from multigait_sim import terrain as T
+from multigait_sim.model import RobotIds, load_spec
+from multigait_sim.pd import PDConfig, apply_pd_gains, delayed_targets
 
 
 @dataclass(frozen=True)

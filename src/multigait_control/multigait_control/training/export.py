@@ -12,10 +12,10 @@ import json
 from pathlib import Path
 
 import torch
-from multigait_msgs_py.gait_table import GAITS
 
 from multigait_control.policy_core import FORMAT, PolicyConfig
 from multigait_msgs_py import robot
+from multigait_msgs_py.gait_table import GAITS
 
 
 def policy_metadata(env_cfg, record: dict) -> dict:

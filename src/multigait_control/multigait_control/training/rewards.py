@@ -13,6 +13,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
+
 from multigait_msgs_py.robot import GRAVITY
 
 #: Floor on |v| in the CoT denominator (m/s): CoT is unbounded at standstill.

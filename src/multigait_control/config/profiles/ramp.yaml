@@ -1,0 +1,15 @@
+# Forward-speed ramp through every range of Table 5 (walk, trot, gallop 2.4 Hz, gallop 3.2 Hz).
+# Segments: hold {speed, duration} or ramp {from, to, duration}; speeds m/s, durations s of sim time.
+rate: 20          # /cmd_vel publish rate (Hz of sim time)
+segments:
+  - hold: {speed: 0.0, duration: 2.0}
+  - ramp: {from: 0.0, to: 0.3, duration: 3.0}
+  - hold: {speed: 0.3, duration: 4.0}
+  - ramp: {from: 0.3, to: 0.6, duration: 3.0}
+  - hold: {speed: 0.6, duration: 4.0}
+  - ramp: {from: 0.6, to: 1.2, duration: 4.0}
+  - hold: {speed: 1.2, duration: 4.0}
+  - ramp: {from: 1.2, to: 2.3, duration: 6.0}
+  - hold: {speed: 2.3, duration: 4.0}
+  - ramp: {from: 2.3, to: 0.0, duration: 6.0}
+  - hold: {speed: 0.0, duration: 2.0}

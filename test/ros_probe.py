@@ -1,0 +1,82 @@
+"""A test-side ROS node that records what the stack publishes (stamps, wall receipt times, payloads)."""
+
+from __future__ import annotations
+
+import threading
+import time
+from collections import defaultdict
+
+from multigait_msgs_py import topics
+from multigait_msgs_py.rosutil import stamp_to_sec
+
+
+class Probe:
+    def __init__(self, name: str = "probe"):
+        import rclpy
+        from geometry_msgs.msg import Twist
+        from rclpy.executors import SingleThreadedExecutor
+        from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
+        from sensor_msgs.msg import JointState
+        from std_msgs.msg import Float32MultiArray
+
+        if not rclpy.ok():
+            rclpy.init()
+        self.node = rclpy.create_node(name)
+        self.lock = threading.Lock()
+        self.msgs = defaultdict(list)  # topic -> [(wall, stamp_or_None, msg)]
+        deep = QoSProfile(depth=2000, reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST)
+        self.node.create_subscription(JointState, topics.JOINT_STATES, self._cb(topics.JOINT_STATES), deep)
+        self.node.create_subscription(JointState, topics.JOINT_COMMAND, self._cb(topics.JOINT_COMMAND), deep)
+        self.node.create_subscription(Float32MultiArray, topics.GAIT_COMMAND, self._cb(topics.GAIT_COMMAND),
+                                      topics.gait_qos(depth=50))
+        self.cmd_pub = self.node.create_publisher(Twist, topics.CMD_VEL, topics.command_qos())
+        self.gait_pub = self.node.create_publisher(Float32MultiArray, topics.GAIT_COMMAND, topics.gait_qos())
+        self.executor = SingleThreadedExecutor()
+        self.executor.add_node(self.node)
+        self._stop = False
+        self.thread = threading.Thread(target=self._spin, daemon=True)
+        self.thread.start()
+
+    def _cb(self, topic):
+        def cb(msg):
+            stamp = stamp_to_sec(msg.header.stamp) if hasattr(msg, "header") else None
+            with self.lock:
+                self.msgs[topic].append((time.monotonic(), stamp, msg))
+        return cb
+
+    def _spin(self):
+        while not self._stop:
+            self.executor.spin_once(timeout_sec=0.05)
+
+    def get(self, topic):
+        with self.lock:
+            return list(self.msgs[topic])
+
+    def clear(self):
+        with self.lock:
+            self.msgs.clear()
+
+    def wait_for(self, predicate, timeout: float, what: str):
+        deadline = time.monotonic() + timeout
+        while time.monotonic() < deadline:
+            if predicate():
+                return
+            time.sleep(0.05)
+        raise AssertionError(f"timed out after {timeout} s waiting for {what}")
+
+    def latest_stamp(self, topic=topics.JOINT_STATES) -> float:
+        m = self.get(topic)
+        return m[-1][1] if m else -1.0
+
+    def send_cmd_vel(self, vx: float, wz: float = 0.0):
+        from geometry_msgs.msg import Twist
+
+        t = Twist()
+        t.linear.x, t.angular.z = float(vx), float(wz)
+        self.cmd_pub.publish(t)
+
+    def close(self):
+        self._stop = True
+        self.thread.join(timeout=2)
+        self.executor.remove_node(self.node)
+        self.node.destroy_node()
