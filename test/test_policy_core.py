@@ -15,7 +15,7 @@ from multigait_control.policy_core import (
 )
 from multigait_msgs_py import robot
 from multigait_msgs_py.codec import GaitCommand
-from policy_fixture import make_actor, write_policy, write_policy_dir
+from multigait_control.untrained import make_actor, write_policy, write_policy_dir
 
 
 def test_missing_policies_are_named(tmp_path):

@@ -92,6 +92,9 @@ class PolicyNode:
         node.create_subscription(Float32MultiArray, topics.GAIT_COMMAND, self._on_gait, topics.gait_qos())
         node.create_timer(0.05, self._watchdog)
         self.log.info(f"policy: loaded {', '.join(sorted(policies))} from {policy_dir}; lockstep={self.lockstep}")
+        untrained = sorted(g for g, p in policies.items() if p.metadata.get("untrained"))
+        if untrained:
+            self.log.warn(f"UNTRAINED policies loaded ({', '.join(untrained)}): for tests and benchmarks only")
 
     # ------------------------------------------------------------ callbacks
     def _on_js(self, msg) -> None:

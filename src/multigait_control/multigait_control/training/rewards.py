@@ -14,10 +14,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from multigait_msgs_py.robot import GRAVITY
-
-#: Floor on |v| in the CoT denominator (m/s): CoT is unbounded at standstill.
-COT_SPEED_FLOOR = 0.1
+from multigait_control import metrics
 
 
 def kernel(x: np.ndarray, alpha: float, beta: float) -> np.ndarray:
@@ -61,13 +58,12 @@ def stance_velocity(foot_vel: np.ndarray, swing: np.ndarray) -> np.ndarray:
 
 def cost_of_transport(joint_vel: np.ndarray, torque: np.ndarray, mass: np.ndarray,
                       speed: np.ndarray) -> np.ndarray:
-    """Eqs. 15 and 24, (N,): sum_j |q_dot_j tau_j| / (m g max(|v|, COT_SPEED_FLOOR)).
+    """Eqs. 15 and 24, (N,): sum_j |q_dot_j tau_j| / (m g max(|v|, metrics.COT_SPEED_FLOOR)).
 
     Summed absolute joint powers (section 3.3.2), so negative work cannot cancel
     positive work; joint_vel, torque (N, S, 12); mass (N,) kg; speed (N,) m/s.
     """
-    power = np.mean(np.sum(np.abs(joint_vel * torque), axis=-1), axis=1)
-    return power / (mass * GRAVITY * np.maximum(np.abs(speed), COT_SPEED_FLOOR))
+    return metrics.cost_of_transport(np.mean(metrics.joint_power(joint_vel, torque), axis=1), mass, speed)
 
 
 def torque_rate(torque: np.ndarray, torque_prev: np.ndarray) -> np.ndarray:

@@ -1,12 +1,14 @@
-"""Builds untrained TorchScript gait policies with real metadata, for tests only.
+"""Untrained TorchScript gait policies with real metadata, for tests and compute benchmarks.
 
-They have the trained policies' architecture and metadata (marked ``"untrained": true``),
-so the policy node loads and runs them exactly like trained ones.
+They have the trained policies' architecture and metadata, marked ``"untrained": true``
+(the policy node warns when it loads one), so the node loads and runs them exactly like
+trained ones: the right stand-in wherever behaviour does not matter but compute and
+interfaces do. Never ship one in policies/.
 """
 
 from __future__ import annotations
 
-import dataclasses
+import json
 from pathlib import Path
 
 import torch
@@ -47,7 +49,6 @@ def write_policy(path: Path, gait: str, seed: int = 0, scale: float = 0.1, **met
     meta = policy_metadata(cfg, {"seed": seed, "iterations": 0, "steps": 0})
     meta["untrained"] = True
     meta.update(meta_overrides)
-    import json
 
     path.parent.mkdir(parents=True, exist_ok=True)
     torch.jit.save(module, str(path), _extra_files={"metadata.json": json.dumps(meta)})
@@ -59,5 +60,3 @@ def write_policy_dir(folder: Path, seed: int = 0) -> Path:
         write_policy(folder / f"{gait}.pt", gait, seed + i)
     return folder
 
-
-__all__ = ["write_policy", "write_policy_dir", "make_actor", "dataclasses"]

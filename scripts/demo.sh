@@ -1,0 +1,6 @@
+#!/usr/bin/env bash
+# Set up (if needed) and run the headless demo: lock-step stack, FSM, speed ramp, summary + plots.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+bash scripts/setup.sh
+exec .venv/bin/python -m multigait_control.demo "$@"

@@ -1,0 +1,37 @@
+"""ROS 2 launch file: sim, policy and selector (for ROS 2 Jazzy machines with launch_ros).
+
+    ros2 launch multigait_control multigait.launch.py mode:=lockstep selector:=fsm
+"""
+
+from launch import LaunchDescription
+from launch.actions import DeclareLaunchArgument
+from launch.substitutions import LaunchConfiguration, PythonExpression
+from launch_ros.actions import Node
+
+
+def generate_launch_description():
+    args = {
+        "mode": "realtime",
+        "selector": "fsm",
+        "gait": "trot",
+        "frequency": "0.0",
+        "terrain": "flat",
+        "seed": "0",
+        "joint_state_rate": "200.0",
+        "policy_dir": "",
+    }
+    cfg = {k: LaunchConfiguration(k) for k in args}
+    lockstep = PythonExpression(["'", cfg["mode"], "' == 'lockstep'"])
+    return LaunchDescription(
+        [DeclareLaunchArgument(k, default_value=v) for k, v in args.items()]
+        + [
+            Node(package="multigait_sim", executable="sim", name="sim", output="screen",
+                 parameters=[{"mode": cfg["mode"], "terrain": cfg["terrain"], "seed": cfg["seed"],
+                              "joint_state_rate": cfg["joint_state_rate"]}]),
+            Node(package="multigait_control", executable="policy", name="policy", output="screen",
+                 parameters=[{"policy_dir": cfg["policy_dir"], "lockstep": lockstep}]),
+            Node(package="multigait_control", executable="selector", name="selector", output="screen",
+                 parameters=[{"mode": cfg["selector"], "gait": cfg["gait"], "frequency": cfg["frequency"],
+                              "policy_dir": cfg["policy_dir"]}]),
+        ]
+    )
