@@ -26,6 +26,7 @@ import numpy as np
 import torch
 from tensordict import TensorDict
 
+from multigait_control import metrics
 from multigait_control import phase as phase_mod
 from multigait_control.observation import (
     ObservationBuilder,
@@ -154,6 +155,10 @@ class GaitEnv:
         self._roll_state = np.zeros((n, self.nsub, self.nstate))
         self._roll_sens = np.zeros((n, self.nsub, base.nsensordata))
 
+        # Set by an evaluation: per-env commands (N, 3) and gait frequencies (N,) kept across resets.
+        self.fixed_command: np.ndarray | None = None
+        self.fixed_frequency: np.ndarray | None = None
+
         # Per-env randomisation draws (model pool entries carry friction, mass, gains).
         self.model_of_env = self.rng.integers(0, cfg.num_models, n)
         self.model_params = np.zeros((cfg.num_models, 4))  # payload, friction, strength, pd
@@ -241,14 +246,17 @@ class GaitEnv:
             )
             d.qvel[0:2] = self.rng.uniform(-0.2, 0.2, 2)
             mujoco.mj_getState(self.base_model, d, self.state[e], self.state_spec)
-        # Commands and gait frequency.
+        # Commands and gait frequency (fixed per environment when an evaluation set them).
         vx = self.rng.uniform(*cfg.vx_range, n)
         wz = self.rng.uniform(*cfg.yaw_range, n)
         stand = self.rng.random(n) < cfg.zero_command_prob
         vx[stand] = 0.0
         wz[stand] = 0.0
-        self.command[env_ids] = np.stack([vx, np.zeros(n), wz], axis=1)
         freq = self.rng.uniform(*cfg.freq_range, n)
+        if self.fixed_command is not None:
+            vx, wz = self.fixed_command[env_ids, 0], self.fixed_command[env_ids, 2]
+            freq = self.fixed_frequency[env_ids]
+        self.command[env_ids] = np.stack([vx, np.zeros(n), wz], axis=1)
         theta = np.tile(self.gait.theta(), (n, 1))
         theta[:, 8:12] = (1.0 / freq)[:, None]
         self.theta[env_ids] = theta
@@ -366,7 +374,9 @@ class GaitEnv:
             "jointvel": R.joint_speed(qvel[:, ids.dof_adr]),
         }
         terms = R.reward_terms(errors, cfg.reward)
-        reward = sum(terms.values())
+        # Scaled by the control period, as in legged_gym, so returns stay O(10) and the
+        # critic fits them quickly; the per-term logs stay in kernel units.
+        reward = sum(terms.values()) * cfg.control_dt
         self.last_torque = torque
         self.last_action = a
 
@@ -398,6 +408,11 @@ class GaitEnv:
             if np.any(diverged):
                 self.state[diverged] = 0.0
             self.reset_idx(done_ids)
+        extras["eval"] = {
+            "lin_vel_b": lin_vel_b, "fell": fell, "contact": foot_force[:, -1] > 1.0, "swing": swing,
+            "power": np.mean(metrics.joint_power(sub_qvel, torque_sub), axis=1), "mass": mass,
+            "joint_vel": qvel[:, ids.dof_adr],
+        }
         extras["log"]["/metrics/vel_error"] = float(np.mean(errors["velocity"]))
         extras["log"]["/metrics/cot"] = float(np.mean(errors["energy"]))
         self._obs = self._compute_obs(torque, foot_force[:, -1], height)

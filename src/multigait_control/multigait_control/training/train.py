@@ -33,9 +33,9 @@ PPO_DEFAULTS = {
     "lam": 0.95,
     "value_loss_coef": 1.0,
     "entropy_coef": 0.005,
-    "learning_rate": 5e-4,
+    "learning_rate": 1e-3,
     "max_grad_norm": 1.0,
-    "schedule": "fixed",
+    "schedule": "adaptive",
     "desired_kl": 0.01,
     "estimator_lr": 1e-3,
     "estimator_epochs": 1,
@@ -200,7 +200,8 @@ def main(argv: list[str] | None = None) -> int:
                "mean_reward": sum(done_rewards[-200:]) / max(len(done_rewards[-200:]), 1),
                "mean_episode_length": sum(done_lens[-200:]) / max(len(done_lens[-200:]), 1),
                "collect_s": round(t_collect, 3), "learn_s": round(t_learn, 3),
-               "action_std": float(alg.get_policy().output_std.mean())}
+               "action_std": float(alg.get_policy().output_std.mean()),
+               "learning_rate": float(alg.learning_rate)}
         row.update({k.strip("/").replace("/", "_"): sum(v) / len(v) for k, v in sorted(logs.items())})
         row.update({f"loss_{k}": v for k, v in losses.items()})
         for k, v in row.items():

@@ -1,0 +1,170 @@
+"""Feasibility maps of section 4.3.1 (Figs. 6 to 8) for one exported gait policy.
+
+For each of the gait's two Table 6 frequencies, every forward command of the sweep runs
+as one environment of the batched training environment (flat ground, no randomisation,
+no projectiles, observation noise as trained) for ``duration`` s, with Gaussian noise of
+``command_noise`` m/s added to the command at every control step (the policy sees the
+noisy command; errors are measured against the noiseless one). A fall counts as a
+failure and the robot restarts in place with the same command.
+
+Per command: failure rate (falls per second of the trial: the paper's "failures in a
+time period divided by the length of the episode"), tracking RMSE of the body-frame
+forward speed after the first second, mean contact-state error (|contact - expected
+stance| averaged over feet and steps), and CoT. The feasible range is the longest run of
+consecutive commands meeting all three thresholds (failure 0.05, tracking 0.3 m/s,
+contact 0.3).
+
+    python -m multigait_control.evaluation.feasibility trot [--policy policies/trot.pt]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import time
+from pathlib import Path
+
+import numpy as np
+import torch
+
+from multigait_control import metrics
+from multigait_control.policy_core import load_policy
+from multigait_control.training.env import EnvConfig, GaitEnv
+from multigait_msgs_py.gait_table import GAITS
+
+REPO = Path(__file__).resolve().parents[4]
+THRESHOLDS = {"failure_rate": 0.05, "tracking_rmse": 0.3, "contact_error": 0.3}
+SWEEPS = {"walk": (0.0, 1.0), "trot": (0.0, 2.0), "gallop": (0.0, 3.0)}
+
+
+def evaluate_commands(module, gait: str, frequency: float, commands: np.ndarray, duration: float = 40.0,
+                      command_noise: float = 0.1, seed: int = 0, nthread: int = 2,
+                      physics_dt: float = 0.005) -> dict:
+    """Run each command as one environment; returns per-command metric arrays."""
+    n = len(commands)
+    cfg = EnvConfig(gait=gait, num_envs=n, num_models=1, nthread=nthread, randomize=False, curriculum=False,
+                    projectile_rate=0.0, episode_length_s=duration + 1.0, zero_command_prob=0.0, seed=seed,
+                    physics_dt=physics_dt, init_noise=0.0)
+    env = GaitEnv(cfg)
+    env.fixed_command = np.stack([commands, np.zeros(n), np.zeros(n)], axis=1)
+    env.fixed_frequency = np.full(n, frequency)
+    env.reset_idx(np.arange(n), first=True)
+    obs = env.get_observations()
+    rng = np.random.default_rng(seed + 1)
+    steps = int(round(duration / cfg.control_dt))
+    skip = int(round(1.0 / cfg.control_dt))
+    falls = np.zeros(n)
+    sq_err = np.zeros(n)
+    count = np.zeros(n)
+    contact_err = np.zeros(n)
+    power = np.zeros(n)
+    speed = np.zeros(n)
+    base = env.fixed_command.copy()
+    for k in range(steps):
+        noisy = base.copy()
+        noisy[:, 0] += rng.normal(0.0, command_noise, n)
+        env.command[:] = noisy
+        # The observation of this step was built with the previous command: rebuild its
+        # command segment so the policy sees this step's noisy one.
+        x = torch.cat([obs["policy"], obs["history"]], dim=1)
+        x[:, 30:33] = torch.as_tensor(noisy * [cfg.obs.lin_vel_scale, cfg.obs.lin_vel_scale,
+                                               cfg.obs.yaw_rate_scale], dtype=torch.float32)
+        with torch.inference_mode():
+            actions = module(x)
+        obs, _, _, extras = env.step(actions)
+        ev = extras["eval"]
+        falls += ev["fell"]
+        if k >= skip:
+            ok = ~ev["fell"]
+            sq_err += ok * (ev["lin_vel_b"][:, 0] - base[:, 0]) ** 2
+            count += ok
+            contact_err += ok * np.mean(np.abs(ev["contact"].astype(float) - (1.0 - ev["swing"])), axis=1)
+            power += ok * ev["power"]
+            speed += ok * ev["lin_vel_b"][:, 0]
+    count = np.maximum(count, 1)
+    mean_speed = speed / count
+    return {
+        "command": commands.tolist(),
+        "failure_rate": (falls / duration).tolist(),
+        "tracking_rmse": np.sqrt(sq_err / count).tolist(),
+        "contact_error": (contact_err / count).tolist(),
+        "cot": (power / count / (ev["mass"] * 9.81 * np.maximum(np.abs(mean_speed), metrics.COT_SPEED_FLOOR))).tolist(),
+        "mean_speed": mean_speed.tolist(),
+    }
+
+
+def feasible_range(result: dict, thresholds: dict = THRESHOLDS) -> tuple[float, float] | None:
+    """Longest run of consecutive commands meeting every threshold, as (low, high) m/s."""
+    ok = np.ones(len(result["command"]), bool)
+    for key, limit in thresholds.items():
+        ok &= np.asarray(result[key]) < limit
+    best, start = None, None
+    for i, good in enumerate(list(ok) + [False]):
+        if good and start is None:
+            start = i
+        elif not good and start is not None:
+            if best is None or i - start > best[1] - best[0]:
+                best = (start, i)
+            start = None
+    if best is None:
+        return None
+    c = result["command"]
+    return float(c[best[0]]), float(c[best[1] - 1])
+
+
+def plot(results: dict, gait: str, out: Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(1, 3, figsize=(14, 4))
+    for freq, r in results.items():
+        for a, key in zip(ax, ("failure_rate", "tracking_rmse", "contact_error"), strict=True):
+            a.plot(r["command"], r[key], marker=".", label=f"{freq} Hz")
+    for a, key, title in zip(ax, THRESHOLDS, ("failure rate (1/s)", "tracking RMSE (m/s)", "contact-state error"),
+                             strict=True):
+        a.axhline(THRESHOLDS[key], color="k", ls="--", lw=0.8)
+        a.set_title(f"{gait}: {title}")
+        a.set_xlabel("forward command (m/s)")
+        a.legend()
+    fig.tight_layout()
+    fig.savefig(out, dpi=110)
+    plt.close(fig)
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("gait", choices=sorted(GAITS))
+    ap.add_argument("--policy", default="")
+    ap.add_argument("--step", type=float, default=0.05, help="command spacing (m/s); the paper uses 0.02")
+    ap.add_argument("--duration", type=float, default=40.0)
+    ap.add_argument("--out", default=str(REPO / "results"))
+    ap.add_argument("--nthread", type=int, default=2)
+    a = ap.parse_args(argv)
+    policy = load_policy(a.policy or REPO / "policies" / f"{a.gait}.pt", gait=a.gait)
+    lo, hi = SWEEPS[a.gait]
+    commands = np.round(np.arange(lo, hi + 1e-9, a.step), 4)
+    out = Path(a.out)
+    out.mkdir(parents=True, exist_ok=True)
+    results, summary = {}, {}
+    t0 = time.time()
+    for freq in GAITS[a.gait].eval_frequencies:
+        r = evaluate_commands(policy.module, a.gait, freq, commands, a.duration, nthread=a.nthread)
+        results[str(freq)] = r
+        rng = feasible_range(r)
+        summary[str(freq)] = {"feasible_range": rng,
+                              "cot_avg": (float(np.mean([c for c, v in zip(r["cot"], r["command"], strict=True)
+                                                         if rng and rng[0] <= v <= rng[1]])) if rng else None)}
+        print(f"{a.gait} {freq} Hz: feasible {rng}, CoT_avg {summary[str(freq)]['cot_avg']}")
+    record = {"gait": a.gait, "policy": str(policy.path), "thresholds": THRESHOLDS, "duration_s": a.duration,
+              "command_noise": 0.1, "summary": summary, "results": results, "wall_time_s": round(time.time() - t0, 1),
+              "training": {k: policy.metadata.get("training", {}).get(k) for k in ("steps", "iterations", "commits")}}
+    (out / f"feasibility_{a.gait}.json").write_text(json.dumps(record, indent=1))
+    plot(results, a.gait, out / f"feasibility_{a.gait}.png")
+    print(f"wrote {out / f'feasibility_{a.gait}.json'} and .png in {record['wall_time_s']} s")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
