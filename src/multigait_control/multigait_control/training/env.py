@@ -18,6 +18,7 @@ bounded with a terrain height field in every copy.
 from __future__ import annotations
 
 import copy
+import time
 from dataclasses import dataclass, field
 
 import mujoco
@@ -157,6 +158,8 @@ class GaitEnv:
 
         # Set by an evaluation: per-env commands (N, 3) and gait frequencies (N,) kept across resets.
         self.fixed_command: np.ndarray | None = None
+        #: Wall time inside step() and inside the physics call, and env steps taken (benchmarks).
+        self.timing = {"step_s": 0.0, "physics_s": 0.0, "steps": 0}
         self.fixed_frequency: np.ndarray | None = None
 
         # Per-env randomisation draws (model pool entries carry friction, mass, gains).
@@ -335,16 +338,19 @@ class GaitEnv:
         self.state[hit, vadr + 1] += dv * np.sin(ang)
 
     def step(self, actions: torch.Tensor):
+        t_step = time.perf_counter()
         cfg, n, ids = self.cfg, self.num_envs, self.ids
         a = np.clip(actions.detach().cpu().numpy().astype(float), -10.0, 10.0)
         target = np.clip(robot.DEFAULT_JOINT_POS + cfg.pd.action_scale * a, robot.JOINT_LOWER, robot.JOINT_UPPER)
         ctrl = delayed_targets(self.last_target, target, self.latency_steps, self.nsub)
         self._projectiles()
         models = [self.models[k] for k in self.model_of_env]
+        t_phys = time.perf_counter()
         states, sens = self.rollout.rollout(
             models, self.datas, np.ascontiguousarray(self.state), np.ascontiguousarray(ctrl),
             nstep=self.nsub, skip_checks=True, state=self._roll_state, sensordata=self._roll_sens,
         )
+        self.timing["physics_s"] += time.perf_counter() - t_phys
         self.state = states[:, -1].copy()
         self.last_target = target
         swing = self.phase.swing()  # the schedule during the step just taken
@@ -416,6 +422,8 @@ class GaitEnv:
         extras["log"]["/metrics/vel_error"] = float(np.mean(errors["velocity"]))
         extras["log"]["/metrics/cot"] = float(np.mean(errors["energy"]))
         self._obs = self._compute_obs(torque, foot_force[:, -1], height)
+        self.timing["step_s"] += time.perf_counter() - t_step
+        self.timing["steps"] += n
         return (
             self._obs,
             torch.as_tensor(reward, dtype=torch.float32),

@@ -1,0 +1,127 @@
+"""Sim-to-sim check: a gait policy through the real ROS stack against the batched evaluation.
+
+The stack runs in lock-step (sim node at 1 kHz physics, policy node at 50 Hz, selector in
+``fixed`` mode at the given frequency) with a constant forward command for ``duration`` s
+of sim time. Pass: no fall (trunk above 0.15 m, tilt under 60 deg), and tracking RMSE
+within ``tolerance`` (0.05 m/s) of the batched evaluation (5 ms physics, noiseless
+command) at the same command.
+
+    python -m multigait_control.evaluation.sim2sim trot --speed 0.8 --frequency 2.4
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import sys
+import threading
+import time
+from pathlib import Path
+
+import numpy as np
+
+from multigait_control import metrics
+from multigait_control.bringup import Stack, StackConfig
+from multigait_control.evaluation.feasibility import evaluate_commands
+from multigait_control.policy_core import load_policy
+
+REPO = Path(__file__).resolve().parents[4]
+
+
+def run_stack(gait: str, speed: float, frequency: float, duration: float, policy_dir: str, seed: int = 0,
+              timeout: float = 900.0) -> dict:
+    """Drive the ROS stack; returns odom times, forward speeds, heights and uprightness."""
+    import rclpy
+    from geometry_msgs.msg import Twist
+    from nav_msgs.msg import Odometry
+    from rclpy.executors import SingleThreadedExecutor
+
+    from multigait_msgs_py import topics
+    from multigait_msgs_py.rosutil import stamp_to_sec
+
+    cfg = StackConfig(mode="lockstep", selector="fixed", gait=gait, frequency=frequency, seed=seed,
+                      policy_dir=policy_dir)
+    stack = Stack(cfg, quiet=True)
+    os.environ["ROS_DOMAIN_ID"] = stack.env["ROS_DOMAIN_ID"]
+    os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
+    if not rclpy.ok():
+        rclpy.init()
+    node = rclpy.create_node("sim2sim")
+    data = {"t": [], "v": [], "z": [], "up": []}
+
+    def on_odom(m):
+        data["t"].append(stamp_to_sec(m.header.stamp))
+        data["v"].append(m.twist.twist.linear.x)
+        data["z"].append(m.pose.pose.position.z)
+        q = m.pose.pose.orientation
+        data["up"].append(1.0 - 2.0 * (q.x * q.x + q.y * q.y))  # cos(tilt)
+
+    node.create_subscription(Odometry, topics.ODOM, on_odom, topics.sensor_qos(depth=1000))
+    pub = node.create_publisher(Twist, topics.CMD_VEL, topics.command_qos())
+    ex = SingleThreadedExecutor()
+    ex.add_node(node)
+    stop = threading.Event()
+
+    def spin():
+        while not stop.is_set():
+            ex.spin_once(timeout_sec=0.05)
+
+    th = threading.Thread(target=spin, daemon=True)
+    th.start()
+    cmd = Twist()
+    cmd.linear.x = float(speed)
+    t_wall = time.monotonic()
+    with stack:
+        while time.monotonic() - t_wall < timeout:
+            pub.publish(cmd)  # 10 Hz of wall time keeps the command fresh at any speed-up
+            time.sleep(0.1)
+            if data["t"] and data["t"][-1] >= duration:
+                break
+            if stack.dead():
+                raise RuntimeError(f"stack process exited: {stack.dead()}")
+    stop.set()
+    th.join(timeout=2)
+    node.destroy_node()
+    data["wall_s"] = time.monotonic() - t_wall
+    return data
+
+
+def check(gait: str, speed: float, frequency: float, duration: float = 40.0, policy_dir: str = "",
+          tolerance: float = 0.05) -> dict:
+    policy_dir = policy_dir or str(REPO / "policies")
+    d = run_stack(gait, speed, frequency, duration, policy_dir)
+    t = np.array(d["t"])
+    v = np.array(d["v"])
+    sel = (t >= 1.0) & (t <= duration)
+    fell = bool(np.min(d["z"]) < 0.15 or np.min(d["up"]) < 0.5)
+    stack_rmse = metrics.tracking_rmse(v[sel], np.full(sel.sum(), speed))
+    policy = load_policy(Path(policy_dir) / f"{gait}.pt", gait=gait)
+    batched = evaluate_commands(policy.module, gait, frequency, np.array([speed]), duration, command_noise=0.0,
+                                nthread=1)
+    b_rmse = batched["tracking_rmse"][0]
+    ok = (not fell) and batched["failure_rate"][0] == 0 and abs(stack_rmse - b_rmse) <= tolerance
+    return {"gait": gait, "speed": speed, "frequency": frequency, "duration_s": duration, "fell": fell,
+            "stack_rmse": stack_rmse, "stack_mean_speed": float(v[sel].mean()), "batched_rmse": b_rmse,
+            "batched_failure_rate": batched["failure_rate"][0], "difference": abs(stack_rmse - b_rmse),
+            "tolerance": tolerance, "pass": bool(ok), "stack_wall_s": round(d["wall_s"], 1)}
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("gait", choices=["walk", "trot", "gallop"])
+    ap.add_argument("--speed", type=float, required=True)
+    ap.add_argument("--frequency", type=float, required=True)
+    ap.add_argument("--duration", type=float, default=40.0)
+    ap.add_argument("--policy-dir", default="")
+    ap.add_argument("--json", default="")
+    a = ap.parse_args(argv)
+    r = check(a.gait, a.speed, a.frequency, a.duration, a.policy_dir)
+    print(json.dumps(r, indent=1))
+    if a.json:
+        Path(a.json).write_text(json.dumps(r, indent=1))
+    return 0 if r["pass"] else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,89 @@
+"""Training benchmark (not a test): one run, printed.
+
+Environment steps per second of PPO training (collection + update), the share of wall
+time in physics (the MuJoCo rollout call), in our environment code (the rest of
+``GaitEnv.step``) and in the PPO update (and policy inference), and raw ``mj_step``
+throughput on the same model (one thread, and the rollout on the same thread count).
+Target: our environment code adds at most 50 % to the physics time.
+
+    python -m multigait_control.training.benchmark [--gait trot] [--iterations 5] [--nthread 2]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import time
+
+import mujoco
+import torch
+
+from multigait_control.training.env import GaitEnv
+from multigait_control.training.train import build, load_config, make_env_config
+
+
+def raw_mj_step(model, steps: int = 5000) -> float:
+    d = mujoco.MjData(model)
+    mujoco.mj_resetData(model, d)
+    d.qpos[2] = 0.32
+    t = time.perf_counter()
+    for _ in range(steps):
+        mujoco.mj_step(model, d)
+    return steps / (time.perf_counter() - t)
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--gait", default="trot")
+    ap.add_argument("--iterations", type=int, default=5)
+    ap.add_argument("--nthread", type=int, default=2)
+    ap.add_argument("--json", default="")
+    a = ap.parse_args(argv)
+    torch.set_num_threads(1)
+    cfg = load_config(a.gait, None, [f"env.nthread={a.nthread}"])
+    env = GaitEnv(make_env_config(cfg))
+    alg = build(cfg, env)
+    n_steps = cfg["runner"]["num_steps_per_env"]
+
+    def iteration() -> float:
+        """One PPO iteration; returns the seconds spent in the update."""
+        obs = env.get_observations()
+        with torch.inference_mode():
+            for _ in range(n_steps):
+                actions = alg.act(obs)
+                obs, r, d, ex = env.step(actions)
+                alg.process_env_step(obs, r, d, ex)
+            alg.compute_returns(obs)
+        tu = time.perf_counter()
+        alg.update()
+        return time.perf_counter() - tu
+
+    iteration()  # warm-up
+    env.timing.update(step_s=0.0, physics_s=0.0, steps=0)
+    t0 = time.perf_counter()
+    t_update = sum(iteration() for _ in range(a.iterations))
+    wall = time.perf_counter() - t0
+    tm = env.timing
+    env_code = tm["step_s"] - tm["physics_s"]
+    res = {
+        "num_envs": env.num_envs, "nthread": a.nthread, "physics_dt": env.cfg.physics_dt,
+        "env_steps_per_s": round(tm["steps"] / wall),
+        "share_physics": round(tm["physics_s"] / wall, 3),
+        "share_env_code": round(env_code / wall, 3),
+        "share_ppo_update": round(t_update / wall, 3),
+        "share_inference_and_storage": round((wall - tm["step_s"] - t_update) / wall, 3),
+        "env_code_over_physics": round(env_code / tm["physics_s"], 3),
+        "raw_mj_step_per_s_1thread": round(raw_mj_step(env.base_model)),
+        "rollout_substeps_per_s": round(tm["steps"] * env.nsub / tm["physics_s"]),
+    }
+    for k, v in res.items():
+        print(f"{k:32s} {v}")
+    if a.json:
+        with open(a.json, "w") as f:
+            json.dump(res, f, indent=1)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
+
