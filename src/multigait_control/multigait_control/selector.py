@@ -92,7 +92,11 @@ class SelectorNode:
         elif self.mode == "fsm":
             cmd = fsm_select(command[0])
         else:
-            raise NotImplementedError("learned selector observation assembly arrives with the selector training")
+            # The learned selector's observation (height map, command, proprioceptive history,
+            # previous theta) is defined by the selector-training issue; until a selector.pt
+            # of that format exists this branch is unreachable (startup refuses the mode).
+            self.log.error("learned selector observation not available; using the FSM", throttle_duration_sec=10.0)
+            cmd = fsm_select(command[0])
         if self.current is not None and (
             cmd.active_gait != self.current.active_gait or abs(cmd.frequency - self.current.frequency) > 1e-6
         ):
