@@ -8,3 +8,7 @@ env:
   yaw_range: [-0.4, 0.4]
   zero_command_prob: 0.0
   freq_range: [2.0, 3.2]
+  # From standstill the gallop's speed error (about 1.8 m/s) is beyond the velocity
+  # kernel's reach, so the command range opens up as tracking improves.
+  command_curriculum: true
+  command_curriculum_start: 0.6

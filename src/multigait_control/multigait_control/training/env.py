@@ -58,6 +58,10 @@ class EnvConfig:
         vx_range: forward speed command range (m/s).
         yaw_range: yaw-rate command range (rad/s).
         zero_command_prob: share of episodes commanded to stand still.
+        command_curriculum: start with forward commands up to vx_range[0] +
+            command_curriculum_start (m/s) and raise the top by command_curriculum_step
+            whenever the finished episodes' mean speed error is under
+            command_curriculum_error (m/s); without it the whole vx_range is sampled.
         freq_range: gait frequency range sampled per episode (Hz).
         randomize: apply Table 2's domain randomisation.
         payload_range: added trunk mass (kg).
@@ -86,6 +90,10 @@ class EnvConfig:
     vx_range: tuple[float, float] = (0.0, 1.5)
     yaw_range: tuple[float, float] = (-0.5, 0.5)
     zero_command_prob: float = 0.05
+    command_curriculum: bool = False
+    command_curriculum_start: float = 1.0
+    command_curriculum_step: float = 0.1
+    command_curriculum_error: float = 0.35
     freq_range: tuple[float, float] = (1.2, 2.4)
     randomize: bool = True
     payload_range: tuple[float, float] = (-2.0, 4.0)
@@ -156,6 +164,10 @@ class GaitEnv:
         self._roll_state = np.zeros((n, self.nsub, self.nstate))
         self._roll_sens = np.zeros((n, self.nsub, base.nsensordata))
 
+        self.vx_max = cfg.vx_range[1]
+        if cfg.command_curriculum:
+            self.vx_max = min(cfg.vx_range[0] + cfg.command_curriculum_start, cfg.vx_range[1])
+        self.vel_err_sum = np.zeros(n)
         # Set by an evaluation: per-env commands (N, 3) and gait frequencies (N,) kept across resets.
         self.fixed_command: np.ndarray | None = None
         #: Wall time inside step() and inside the physics call, and env steps taken (benchmarks).
@@ -250,7 +262,7 @@ class GaitEnv:
             d.qvel[0:2] = self.rng.uniform(-0.2, 0.2, 2)
             mujoco.mj_getState(self.base_model, d, self.state[e], self.state_spec)
         # Commands and gait frequency (fixed per environment when an evaluation set them).
-        vx = self.rng.uniform(*cfg.vx_range, n)
+        vx = self.rng.uniform(cfg.vx_range[0], self.vx_max, n)
         wz = self.rng.uniform(*cfg.yaw_range, n)
         stand = self.rng.random(n) < cfg.zero_command_prob
         vx[stand] = 0.0
@@ -402,6 +414,7 @@ class GaitEnv:
 
         for k in R.TERMS:
             self.episode_sums[k] += terms[k]
+        self.vel_err_sum += np.abs(self.command[:, 0] - lin_vel_b[:, 0])
         extras = {"time_outs": torch.as_tensor(time_out & ~fell), "log": {}}
         done_ids = np.flatnonzero(done)
         if len(done_ids):
@@ -410,6 +423,11 @@ class GaitEnv:
                 extras["log"][f"/reward/{k}"] = float(np.mean(self.episode_sums[k][done_ids] / steps))
                 self.episode_sums[k][done_ids] = 0.0
             extras["log"]["/episode/fall_rate"] = float(np.mean(fell[done_ids]))
+            mean_err = float(np.mean(self.vel_err_sum[done_ids] / steps))
+            self.vel_err_sum[done_ids] = 0.0
+            if cfg.command_curriculum and len(done_ids) >= 8 and mean_err < cfg.command_curriculum_error:
+                self.vx_max = min(self.vx_max + cfg.command_curriculum_step, cfg.vx_range[1])
+            extras["log"]["/curriculum/vx_max"] = self.vx_max
             extras["log"]["/curriculum/level"] = float(np.mean(self.level))
             if np.any(diverged):
                 self.state[diverged] = 0.0
