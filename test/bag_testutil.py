@@ -1,8 +1,7 @@
 """Shared helpers of the bag tests (test_bag_*.py): ROS domain, synthetic bags, probes, subprocesses.
 
-Importing this module gives the test process its own ROS domain (10..99 from the pid) and
-keeps discovery on this host, so concurrent test runs do not hear each other; subprocesses
-inherit both through the environment.
+The test process's own ROS domain and localhost-only discovery come from conftest.py;
+subprocesses inherit both through the environment.
 """
 
 from __future__ import annotations
@@ -16,12 +15,9 @@ from pathlib import Path
 
 import numpy as np
 
-os.environ["ROS_DOMAIN_ID"] = str(10 + os.getpid() % 90)
-os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
-
-from multigait_control.bagcore import NS, STAMP_KEY, BagWriter, cdr_stamp_ns, make_qos, serialize, typestore  # noqa: E402
-from multigait_msgs_py import robot, topics  # noqa: E402
-from multigait_msgs_py.codec import GaitCommand, encode_gait_command  # noqa: E402
+from multigait_control.bagcore import NS, STAMP_KEY, BagWriter, cdr_stamp_ns, make_qos, serialize, typestore
+from multigait_msgs_py import robot, topics
+from multigait_msgs_py.codec import GaitCommand, encode_gait_command
 
 REPO = Path(__file__).resolve().parents[1]
 PY = sys.executable
@@ -164,10 +160,24 @@ def env() -> dict:
     return e
 
 
+STARTED: list[subprocess.Popen] = []
+
+
 def start(args: list[str], cwd: Path | None = None, **kw) -> subprocess.Popen:
-    """Start ``python -m ...`` (args after the interpreter) with stdout/stderr captured."""
-    return subprocess.Popen([PY, *args], cwd=cwd, env=env(), stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                            text=True, **kw)
+    """Start ``python -m ...`` (args after the interpreter) with stdout/stderr captured; see ``kill_started``."""
+    p = subprocess.Popen([PY, *args], cwd=cwd, env=env(), stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                         text=True, **kw)
+    STARTED.append(p)
+    return p
+
+
+def kill_started() -> None:
+    """Kill what ``start`` started and is still running: a failed test must not leave a node on the domain."""
+    while STARTED:
+        p = STARTED.pop()
+        if p.poll() is None:
+            p.kill()
+            p.communicate()
 
 
 def run_cli(args: list[str], timeout: float = 60.0, cwd: Path | None = None) -> subprocess.CompletedProcess:
@@ -188,22 +198,25 @@ def stop(proc: subprocess.Popen, sig: int = signal.SIGINT, timeout: float = 30.0
 
 
 def wait_for_line(proc: subprocess.Popen, needle: str, timeout: float = 60.0) -> list[str]:
-    """Read stderr lines until one contains ``needle``; return the lines read."""
+    """Wait until a stderr line of ``proc`` contains ``needle`` (lines read earlier count too)."""
     import selectors
 
+    seen = proc.__dict__.setdefault("seen_lines", [])
+    if any(needle in line for line in seen):
+        return seen
     sel = selectors.DefaultSelector()
     sel.register(proc.stderr, selectors.EVENT_READ)
-    lines, t_end = [], time.monotonic() + timeout
+    t_end = time.monotonic() + timeout
     while time.monotonic() < t_end:
         if proc.poll() is not None:
-            lines += proc.stderr.readlines()
-            raise AssertionError(f"{proc.args} exited {proc.returncode} before {needle!r}: {''.join(lines)[-3000:]}")
+            seen += proc.stderr.readlines()
+            raise AssertionError(f"{proc.args} exited {proc.returncode} before {needle!r}: {''.join(seen)[-3000:]}")
         if sel.select(timeout=0.2):
             line = proc.stderr.readline()
-            lines.append(line)
+            seen.append(line)
             if needle in line:
-                return lines
-    raise AssertionError(f"no {needle!r} from {proc.args} in {timeout} s: {''.join(lines)[-3000:]}")
+                return seen
+    raise AssertionError(f"no {needle!r} from {proc.args} in {timeout} s: {''.join(seen)[-3000:]}")
 
 
 # ------------------------------------------------------------------ in-process ROS probe

@@ -8,9 +8,9 @@ import numpy as np
 import pytest
 
 from multigait_control.bringup import Stack, StackConfig
+from multigait_control.untrained import write_policy_dir
 from multigait_msgs_py import topics
 from multigait_msgs_py.codec import gait_command_from_msg, labelled_msg
-from multigait_control.untrained import write_policy_dir
 from ros_probe import Probe
 
 

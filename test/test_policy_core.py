@@ -13,9 +13,9 @@ from multigait_control.policy_core import (
     load_policy,
     load_policy_dir,
 )
+from multigait_control.untrained import make_actor, write_policy, write_policy_dir
 from multigait_msgs_py import robot
 from multigait_msgs_py.codec import GaitCommand
-from multigait_control.untrained import make_actor, write_policy, write_policy_dir
 
 
 def test_missing_policies_are_named(tmp_path):

@@ -30,6 +30,9 @@ setup(
             "demo = multigait_control.demo:main",
             "train = multigait_control.training.train:main",
             "benchmark = multigait_control.benchmark:main",
+            "record = multigait_control.record:main",
+            "replay = multigait_control.replay:main",
+            "analyze = multigait_control.analyze:main",
         ],
     },
 )

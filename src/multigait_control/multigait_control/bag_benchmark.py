@@ -105,10 +105,12 @@ def run(seconds: float, js_rate: float, storage: str, out_dir: Path) -> dict:
     while len(seen) < len(pubs) and time.monotonic() < t_end and rec.poll() is None:
         line = rec.stderr.readline()
         for t in pubs:
-            if f"] {t}: 1 publisher" in line:
+            if f"]: {t}: 1 publisher" in line:
                 seen.add(t)
     if len(seen) < len(pubs):
         rec.kill()
+        node.destroy_node()
+        rclpy.try_shutdown()
         raise RuntimeError(f"recorder did not match {set(pubs) - seen}")
     sent = {t: 0 for t in pubs}
     period = 1e-3  # a 1 kHz base tick; topic t is published every round(1000 / rate) ticks

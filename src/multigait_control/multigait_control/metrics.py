@@ -34,17 +34,3 @@ def tracking_rmse(v: np.ndarray, v_cmd: np.ndarray) -> float:
     """Root mean squared velocity tracking error (m/s)."""
     e = np.asarray(v, float) - np.asarray(v_cmd, float)
     return float(np.sqrt(np.mean(e * e))) if e.size else float("nan")
-
-
-def joint_velocity_ratio(t: np.ndarray, joint_vel: np.ndarray, t_switch: float, window: float = 1.0) -> float:
-    """Section 4.2.4: max |q_dot| in the first ``window`` s after a switch over the max in the next.
-
-    t (N,) s, joint_vel (N, 12) rad/s. NaN when either window holds no sample.
-    """
-    t = np.asarray(t)
-    qd = np.abs(np.asarray(joint_vel))
-    a = (t >= t_switch) & (t < t_switch + window)
-    b = (t >= t_switch + window) & (t < t_switch + 2 * window)
-    if not a.any() or not b.any():
-        return float("nan")
-    return float(qd[a].max() / max(qd[b].max(), 1e-9))
