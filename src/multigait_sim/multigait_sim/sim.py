@@ -80,6 +80,7 @@ class SimNode:
         self.pub_diag = node.create_publisher(DiagnosticArray, topics.DIAGNOSTICS, 10)
         node.create_subscription(JointState, topics.JOINT_COMMAND, self._on_command, topics.command_qos())
         self._JointState, self._Imu, self._Odometry, self._Clock = JointState, Imu, Odometry, Clock
+        self._names = list(robot.JOINT_NAMES)
         self._lock = threading.Lock()
         self._cmd_event = threading.Event()
         self._pending: tuple[float, np.ndarray] | None = None
@@ -225,17 +226,29 @@ class SimNode:
         return True
 
     def _publish(self, boundary: bool, k: int | None = None) -> None:
+        """Publish what is due at physics step k; at a control boundary /imu then /joint_states
+        go first (the policy's trigger), then /clock, /odom, /foot_contacts, /height_map."""
         k = self.sim.step_count if k is None else k
-        t = self.sim.time
-        r = None
-        stamp = _stamp(t)
-        if k % self.clock_every == 0 or boundary:
-            self.pub_clock.publish(self._Clock(clock=stamp))
-        if boundary or k % self.imu_every == 0:
-            r = self.sim.readings()
+        js_due = boundary or k % self.js_every == 0
+        imu_due = boundary or k % self.imu_every == 0
+        clock_due = boundary or k % self.clock_every == 0
+        if not (js_due or imu_due or clock_due):
+            return
+        stamp = _stamp(self.sim.time)
+        r = self.sim.readings() if (js_due or imu_due or boundary) else None
+        if imu_due:
             self._publish_imu(r, stamp)
+        if js_due:
+            js = self._JointState()
+            js.header.stamp = stamp
+            js.name = self._names
+            js.position = r.q.tolist()
+            js.velocity = r.qd.tolist()
+            js.effort = r.tau.tolist()
+            self.pub_js.publish(js)
+        if clock_due:
+            self.pub_clock.publish(self._Clock(clock=stamp))
         if boundary:
-            r = r or self.sim.readings()
             self._publish_odom(r, stamp)
             self.pub_contacts.publish(labelled_msg([("force", r.foot_force), ("contact", r.contact.astype(float))]))
             if k % self.hm_every == 0:
@@ -243,15 +256,6 @@ class SimNode:
                 self.pub_hm.publish(labelled_msg([("height", hm.ravel())]))
             if k % (self.sim.steps_per_control * 50) == 0:
                 self._diagnose(0, "running")
-        if boundary or k % self.js_every == 0:
-            r = r or self.sim.readings()
-            js = self._JointState()
-            js.header.stamp = stamp
-            js.name = list(robot.JOINT_NAMES)
-            js.position = r.q.tolist()
-            js.velocity = r.qd.tolist()
-            js.effort = r.tau.tolist()
-            self.pub_js.publish(js)
 
     def _publish_imu(self, r, stamp) -> None:
         imu = self._Imu()
