@@ -12,3 +12,7 @@ env:
   # kernel's reach, so the command range opens up as tracking improves.
   command_curriculum: true
   command_curriculum_start: 0.6
+  # The velocity kernel's weight must dominate the motion costs (joint speed, torque rate,
+  # energy, foot slip: 1.1 in all), or a policy settles on one speed whatever the command.
+  reward:
+    alpha: {velocity: 4.0}

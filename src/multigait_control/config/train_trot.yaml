@@ -9,3 +9,7 @@ env:
   vx_range: [0.0, 1.6]
   yaw_range: [-0.5, 0.5]
   freq_range: [1.2, 2.4]
+  # The velocity kernel's weight must dominate the motion costs (joint speed, torque rate,
+  # energy, foot slip: 1.1 in all), or a policy settles on one speed whatever the command.
+  reward:
+    alpha: {velocity: 4.0}

@@ -71,9 +71,20 @@ def load_config(gait: str, config_path: str | None, overrides: list[str]) -> dic
 
 def make_env_config(cfg: dict):
     from multigait_control.training.env import EnvConfig
+    from multigait_control.training.rewards import TERMS, RewardConfig
 
     fields = {f.name for f in dataclasses.fields(EnvConfig)}
     env = {k: (tuple(v) if isinstance(v, list) else v) for k, v in cfg["env"].items()}
+    if "reward" in env:
+        # Partial overrides: env.reward.alpha.velocity=4.0 keeps every other weight.
+        base = RewardConfig()
+        r = dict(env["reward"])
+        for key in ("alpha", "beta"):
+            unknown = set(r.get(key, {})) - set(TERMS)
+            if unknown:
+                raise ValueError(f"unknown reward terms {sorted(unknown)} in env.reward.{key}")
+            r[key] = {**getattr(base, key), **r.get(key, {})}
+        env["reward"] = RewardConfig(**r)
     unknown = set(env) - fields
     if unknown:
         raise ValueError(f"unknown env settings {sorted(unknown)}")
@@ -145,6 +156,13 @@ def main(argv: list[str] | None = None) -> int:
     commit = git_commit()
     if commit not in record["commits"]:
         record["commits"].append(commit)
+    # A resumed run may continue under a changed config (a reward weight, say): keep every
+    # config with the iteration it took effect, so the record says how the policy was made.
+    history = record.setdefault("config_history", [{"iteration": 0, "config": record["config"]}])
+    if history[-1]["config"] != cfg:
+        history.append({"iteration": record["iterations"], "config": cfg})
+        print(f"config changed at iteration {record['iterations']}; recorded in {record_path}")
+    record["config"] = cfg
 
     writer = SummaryWriter(str(run_dir / "tb"))
     curve_path = run_dir / "curve.csv"
