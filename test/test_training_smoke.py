@@ -87,3 +87,14 @@ def test_randomisation_changes_models():
     fixed = dataclasses.replace(env.cfg, randomize=False)
     env2 = GaitEnv(fixed)
     np.testing.assert_array_equal(env2.model_params, [[0, 1, 1, 1]] * 2)
+
+
+def test_each_env_has_its_own_randomised_model_by_default():
+    env = GaitEnv(EnvConfig(gait="trot", num_envs=6, nthread=1, terrain_levels=2, tile_size=4.0))
+    assert len(env.models) == 6 and list(env.model_of_env) == list(range(6))
+    before = env.model_params.copy()
+    env.reset_idx(np.array([2]))
+    changed = np.any(env.model_params != before, axis=1)
+    assert changed[2] and not changed[[0, 1, 3, 4, 5]].any()  # nobody else's dynamics moved
+    m = env.models[2]
+    assert m.geom_friction[0, 0] == env.model_params[2, 1]

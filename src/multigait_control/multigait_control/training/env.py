@@ -10,9 +10,10 @@ Physics step: ``physics_dt`` (default 5 ms, 4 substeps per 20 ms control period)
 for speed; the sim node runs the same model at 1 ms and the sim-to-sim check
 measures the difference. Latency is quantised to the physics step.
 
-Domain randomisation (Table 2) is drawn per environment at every reset into a pool
-of ``num_models`` MjModel copies (each environment picks one), so memory stays
-bounded with a terrain height field in every copy.
+Domain randomisation (Table 2) is drawn per environment at every reset into that
+environment's own MjModel copy (``num_models`` 0, the default), so no robot's dynamics
+change mid-episode; a smaller shared pool (``num_models`` > 0) trades that for memory
+(each copy carries the terrain height field, about 2 MB).
 """
 
 from __future__ import annotations
@@ -50,7 +51,8 @@ class EnvConfig:
     Attributes:
         gait: gait name (walk, trot, gallop); phase offsets and duty from Table 4.
         num_envs: number of parallel robots.
-        num_models: size of the randomised MjModel pool.
+        num_models: 0 gives every environment its own randomised MjModel; N > 0 shares a
+            pool of N models, re-drawn when an environment using one resets.
         nthread: MuJoCo rollout threads.
         physics_dt: physics timestep (s).
         control_dt: policy period (s), 50 Hz.
@@ -82,7 +84,7 @@ class EnvConfig:
 
     gait: str = "trot"
     num_envs: int = 256
-    num_models: int = 32
+    num_models: int = 0
     nthread: int = 2
     physics_dt: float = 0.005
     control_dt: float = 0.02
@@ -152,7 +154,8 @@ class GaitEnv:
         self.ids = RobotIds.from_model(base)
         apply_pd_gains(base, self.ids.actuator, cfg.pd)
         self.base_model = base
-        self.models = [copy.deepcopy(base) for _ in range(cfg.num_models)]
+        self.num_models = cfg.num_models if cfg.num_models > 0 else n
+        self.models = [copy.deepcopy(base) for _ in range(self.num_models)]
         self.nominal_trunk_mass = float(base.body_mass[self.ids.trunk_body])
         self.nominal_trunk_inertia = base.body_inertia[self.ids.trunk_body].copy()
         self.datas = [mujoco.MjData(base) for _ in range(max(cfg.nthread, 1))]
@@ -175,9 +178,9 @@ class GaitEnv:
         self.fixed_frequency: np.ndarray | None = None
 
         # Per-env randomisation draws (model pool entries carry friction, mass, gains).
-        self.model_of_env = self.rng.integers(0, cfg.num_models, n)
-        self.model_params = np.zeros((cfg.num_models, 4))  # payload, friction, strength, pd
-        for k in range(cfg.num_models):
+        self.model_of_env = np.arange(n) if cfg.num_models <= 0 else self.rng.integers(0, cfg.num_models, n)
+        self.model_params = np.zeros((self.num_models, 4))  # payload, friction, strength, pd
+        for k in range(self.num_models):
             self._randomise_model(k)
         self.latency_steps = np.zeros(n, dtype=int)
 
@@ -239,7 +242,8 @@ class GaitEnv:
         if cfg.randomize:
             for k in np.unique(self.model_of_env[env_ids]):
                 self._randomise_model(int(k))
-            self.model_of_env[env_ids] = self.rng.integers(0, cfg.num_models, n)
+            if cfg.num_models > 0:
+                self.model_of_env[env_ids] = self.rng.integers(0, cfg.num_models, n)
             lat = self.rng.uniform(*cfg.latency_range_ms, n) / (1000.0 * cfg.physics_dt)
             self.latency_steps[env_ids] = np.round(lat).astype(int)
         if cfg.curriculum:
