@@ -29,6 +29,7 @@ class StackConfig:
         terrain, seed: sim terrain and seed.
         joint_state_rate: /joint_states rate (Hz).
         policy_dir: folder of walk.pt, trot.pt, gallop.pt ('' = the repo's policies/).
+        gaits: the policies the policy node loads (comma list).
         profile: command profile name or YAML path ('' = none).
         domain: ROS_DOMAIN_ID for every process (None: from this process's id).
         extra_sim_params: more sim parameters, name -> value.
@@ -42,6 +43,7 @@ class StackConfig:
     seed: int = 0
     joint_state_rate: float = 200.0
     policy_dir: str = ""
+    gaits: str = "walk,trot,gallop"
     profile: str = ""
     domain: int | None = None
     extra_sim_params: dict = field(default_factory=dict)
@@ -70,7 +72,7 @@ def commands(cfg: StackConfig) -> dict[str, list[str]]:
     py = sys.executable
     sim_params = {"mode": cfg.mode, "terrain": cfg.terrain, "seed": cfg.seed,
                   "joint_state_rate": cfg.joint_state_rate, **cfg.extra_sim_params}
-    pol_params = {"lockstep": cfg.mode == "lockstep"}
+    pol_params = {"lockstep": cfg.mode == "lockstep", "gaits": cfg.gaits}
     if cfg.policy_dir:
         pol_params["policy_dir"] = cfg.policy_dir
     sel_params = {"mode": cfg.selector, "gait": cfg.gait, "frequency": cfg.frequency}

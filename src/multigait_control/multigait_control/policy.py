@@ -11,8 +11,8 @@ Watchdog: no /joint_states or /imu for ``state_timeout`` wall seconds puts the n
 a safe damped stance (nominal pose targets, said on the log and /diagnostics); a
 non-finite policy output is never published (stance instead).
 
-Parameters: policy_dir, lockstep, state_timeout, cmd_timeout, gait_delay, lockstep_wait_s,
-selector_period.
+Parameters: policy_dir, gaits (comma list of the policies to load, default all three),
+lockstep, state_timeout, cmd_timeout, gait_delay, lockstep_wait_s, selector_period.
 """
 
 from __future__ import annotations
@@ -26,6 +26,7 @@ from multigait_control.policy_core import PolicyConfig, PolicyIncompatible, Poli
 from multigait_control.selector_core import CommandFilter, CommandLimits
 from multigait_msgs_py import robot, topics
 from multigait_msgs_py.codec import CodecError, gait_command_from_msg, labelled_msg
+from multigait_msgs_py.gait_table import GAIT_NAMES
 from multigait_msgs_py.rosutil import diagnostic, run_node, stamp_to_sec, to_stamp
 
 REPO_POLICIES = Path(__file__).resolve().parents[3] / "policies"
@@ -58,8 +59,9 @@ class PolicyNode:
         self.log = node.get_logger()
         self.config = PolicyConfig(gait_delay=params["gait_delay"])
         policy_dir = params["policy_dir"] or default_policy_dir()
+        gaits = tuple(g.strip() for g in params["gaits"].split(",") if g.strip())
         try:
-            policies = load_policy_dir(policy_dir, self.config)
+            policies = load_policy_dir(policy_dir, self.config, gaits)
         except PolicyIncompatible as exc:
             raise ValueError(str(exc)) from None
         self.runner = PolicyRunner(policies, self.config)
@@ -130,6 +132,12 @@ class PolicyNode:
         except CodecError as exc:
             self.rejected += 1
             self.log.error(f"rejected /gait_command: {exc}; keeping the last valid one")
+            return
+        missing = [g for g, w in zip(GAIT_NAMES, cmd.weights) if w > 0 and g not in self.runner.policies]
+        if missing:
+            self.rejected += 1
+            self.log.error(f"rejected /gait_command for {missing}: not loaded (parameter gaits)",
+                           throttle_duration_sec=5.0)
             return
         stamp = self._gait_stamp()
         self.gait_queue.append((stamp, cmd))
@@ -243,6 +251,7 @@ class PolicyNode:
 
 PARAMS = {
     "policy_dir": "",
+    "gaits": "walk,trot,gallop",
     "lockstep": False,
     "state_timeout": 0.5,
     "cmd_timeout": 1.0,

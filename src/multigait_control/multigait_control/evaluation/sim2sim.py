@@ -41,7 +41,7 @@ def run_stack(gait: str, speed: float, frequency: float, duration: float, policy
     from multigait_msgs_py.rosutil import stamp_to_sec
 
     cfg = StackConfig(mode="lockstep", selector="fixed", gait=gait, frequency=frequency, seed=seed,
-                      policy_dir=policy_dir)
+                      policy_dir=policy_dir, gaits=gait)
     stack = Stack(cfg, quiet=True)
     os.environ["ROS_DOMAIN_ID"] = stack.env["ROS_DOMAIN_ID"]
     os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"

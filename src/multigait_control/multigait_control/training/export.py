@@ -54,6 +54,33 @@ def export_policy(alg, env_cfg, record: dict, out: Path) -> Path:
     return out
 
 
+def plot_curve(curve_csv: Path, out_png: Path, gait: str) -> None:
+    """Learning curves of a run: reward, episode length, speed error, CoT, action std."""
+    import csv
+
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    with open(curve_csv) as f:
+        rows = list(csv.DictReader(f))
+    keys = [("mean_reward", "mean episode reward"), ("mean_episode_length", "episode length (steps)"),
+            ("metrics_vel_error", "velocity error (m/s)"), ("metrics_cot", "CoT (with exploration noise)"),
+            ("action_std", "action std"), ("curriculum_level", "terrain level")]
+    steps = [float(r["steps"]) / 1e6 for r in rows]
+    fig, axes = plt.subplots(2, 3, figsize=(13, 6))
+    for ax, (k, title) in zip(axes.ravel(), keys, strict=True):
+        pts = [(x, float(r[k])) for x, r in zip(steps, rows, strict=True) if r.get(k) not in (None, "")]
+        if pts:
+            ax.plot(*zip(*pts, strict=True), lw=0.8)
+        ax.set_title(f"{gait}: {title}")
+        ax.set_xlabel("env steps (M)")
+    fig.tight_layout()
+    fig.savefig(out_png, dpi=100)
+    plt.close(fig)
+
+
 def main(argv: list[str] | None = None) -> int:
     from multigait_control.training.env import GaitEnv
     from multigait_control.training.train import REPO, build, make_env_config
@@ -71,6 +98,12 @@ def main(argv: list[str] | None = None) -> int:
     alg = build(cfg, env)
     alg.load(torch.load(run_dir / "latest.pt", weights_only=False), None, strict=True)
     out = export_policy(alg, env_cfg, record, Path(args.out) if args.out else REPO / "policies" / f"{args.gait}.pt")
+    curve = run_dir / "curve.csv"
+    if curve.exists():
+        import shutil
+
+        shutil.copy(curve, out.parent / f"{args.gait}_curve.csv")
+        plot_curve(curve, out.parent / f"{args.gait}_curve.png", args.gait)
     print(f"exported {out} (iteration {record['iterations']}, {record['steps']} steps)")
     return 0
 
