@@ -9,5 +9,9 @@ env:
   freq_range: [0.8, 1.6]
   # The velocity kernel's weight must dominate the motion costs (joint speed, torque rate,
   # energy, foot slip: 1.1 in all), or a policy settles on one speed whatever the command.
+  # The walk's commands are slow (0 to 0.6 m/s), so standing still errs by 0.3 m/s on
+  # average; a sharper velocity kernel (beta 8, default 2) makes that error cost enough
+  # that the policy leaves the standing optimum (with beta 2 it stood for 125 iterations).
   reward:
     alpha: {velocity: 4.0}
+    beta: {velocity: 8.0}
