@@ -35,6 +35,8 @@ from multigait_msgs_py.gait_table import GAITS
 REPO = Path(__file__).resolve().parents[4]
 THRESHOLDS = {"failure_rate": 0.05, "tracking_rmse": 0.3, "contact_error": 0.3}
 SWEEPS = {"walk": (0.0, 1.0), "trot": (0.0, 2.0), "gallop": (0.0, 3.0)}
+#: Section 4.2.1: RMSE(dv_L), RMSE(dv_M), RMSE(dv_H) are taken at these commands (m/s).
+TABLE6_SPEEDS = (0.375, 0.9, 1.5)
 
 
 def evaluate_commands(module, gait: str, frequency: float, commands: np.ndarray, duration: float = 40.0,
@@ -144,7 +146,8 @@ def main(argv=None) -> int:
     a = ap.parse_args(argv)
     policy = load_policy(a.policy or REPO / "policies" / f"{a.gait}.pt", gait=a.gait)
     lo, hi = SWEEPS[a.gait]
-    commands = np.round(np.arange(lo, hi + 1e-9, a.step), 4)
+    # Section 4.2.1's three RMSE commands are always in the sweep.
+    commands = np.unique(np.round(np.concatenate([np.arange(lo, hi + 1e-9, a.step), TABLE6_SPEEDS]), 4))
     out = Path(a.out)
     out.mkdir(parents=True, exist_ok=True)
     results, summary = {}, {}
@@ -153,10 +156,12 @@ def main(argv=None) -> int:
         r = evaluate_commands(policy.module, a.gait, freq, commands, a.duration, nthread=a.nthread)
         results[str(freq)] = r
         rng = feasible_range(r)
-        summary[str(freq)] = {"feasible_range": rng,
+        at = {f"rmse_at_{v}": r["tracking_rmse"][r["command"].index(v)] for v in TABLE6_SPEEDS}
+        summary[str(freq)] = {"feasible_range": rng, **at,
                               "cot_avg": (float(np.mean([c for c, v in zip(r["cot"], r["command"], strict=True)
                                                          if rng and rng[0] <= v <= rng[1]])) if rng else None)}
-        print(f"{a.gait} {freq} Hz: feasible {rng}, CoT_avg {summary[str(freq)]['cot_avg']}")
+        print(f"{a.gait} {freq} Hz: feasible {rng}, CoT_avg {summary[str(freq)]['cot_avg']}, "
+              + ", ".join(f"RMSE@{v} {at[f'rmse_at_{v}']:.3f}" for v in TABLE6_SPEEDS))
     record = {"gait": a.gait, "policy": str(policy.path), "thresholds": THRESHOLDS, "duration_s": a.duration,
               "command_noise": 0.1, "summary": summary, "results": results, "wall_time_s": round(time.time() - t0, 1),
               "training": {k: policy.metadata.get("training", {}).get(k) for k in ("steps", "iterations", "commits")}}
