@@ -88,11 +88,11 @@ class Readings:
 
 
 def make_terrain(name: str, seed: int = 0) -> T.Terrain | None:
-    """Terrain by name; None for the flat plane of the scene."""
+    """Terrain by name (section 4.2.3's test terrains); None for the flat plane of the scene."""
     if name == "flat":
         return None
     rng = np.random.default_rng(seed)
-    params = T.TABLE3["trot"]
+    params = T.COURSE_PARAMS
     if name == "course":
         return T.test_course(seed)
     kind = {"fractal": "fractal", "slope": "slope", "gaps": "gaps", "discrete": "platforms"}.get(name)
