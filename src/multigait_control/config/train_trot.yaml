@@ -13,3 +13,7 @@ env:
   # energy, foot slip: 1.1 in all), or a policy settles on one speed whatever the command.
   reward:
     alpha: {velocity: 4.0}
+ppo:
+  # From iteration 850 (4.2M steps): with 0.005 the action std kept growing (1.0 -> 1.08)
+  # while the speed error sat at 0.40 m/s.
+  entropy_coef: 0.001
