@@ -15,6 +15,7 @@ import csv
 import dataclasses
 import json
 import os
+import signal
 import subprocess
 import time
 from pathlib import Path
@@ -190,6 +191,16 @@ def main(argv: list[str] | None = None) -> int:
         record_path.write_text(json.dumps(record, indent=1))
         curve.flush()
 
+    stop_requested = []
+
+    def request_stop(signum, frame):
+        stop_requested.append(signum)
+
+    # SIGINT/SIGTERM end the run after the current iteration, with a checkpoint, so that a
+    # session that ends (or a Ctrl-C) loses nothing and the same command resumes.
+    signal.signal(signal.SIGINT, request_stop)
+    signal.signal(signal.SIGTERM, request_stop)
+
     for it in bar:
         t0 = time.time()
         logs: dict[str, list[float]] = {}
@@ -242,6 +253,9 @@ def main(argv: list[str] | None = None) -> int:
             save()
         if args.max_minutes and time.time() - t_session > 60 * args.max_minutes:
             print(f"stopping after {args.max_minutes} min at iteration {it + 1}")
+            break
+        if stop_requested:
+            print(f"signal {stop_requested[0]}: checkpoint at iteration {it + 1} and stop")
             break
     save()
     writer.close()
