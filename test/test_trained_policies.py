@@ -28,9 +28,10 @@ def test_policy_carries_its_training_record(gait):
     assert rec["steps"] == t["steps"]
 
 
-@pytest.mark.parametrize("gait, speed, freq", [("walk", 0.3, 1.6), ("trot", 0.8, 2.4), ("gallop", 1.5, 3.2)])
+@pytest.mark.parametrize("gait, speed, freq", [("walk", 0.15, 1.6), ("trot", 0.8, 2.4), ("gallop", 1.5, 3.2)])
 def test_sim_to_sim_short(gait, speed, freq):
-    """The ROS stack at 1 kHz physics against the batched evaluation, 8 s (the full check is 40 s:
+    """The ROS stack at 1 kHz physics against the batched evaluation, 8 s, at a speed inside each
+    policy's measured feasible range (results/feasibility_<gait>.json; the full check is 40 s:
     python -m multigait_control.evaluation.sim2sim)."""
     trained(gait)
     from multigait_control.evaluation.sim2sim import check

@@ -41,8 +41,11 @@ TABLE6_SPEEDS = (0.375, 0.9, 1.5)
 
 def evaluate_commands(module, gait: str, frequency: float, commands: np.ndarray, duration: float = 40.0,
                       command_noise: float = 0.1, seed: int = 0, nthread: int = 2,
-                      physics_dt: float = 0.005) -> dict:
-    """Run each command as one environment; returns per-command metric arrays."""
+                      physics_dt: float = 0.005, settle: float = 1.0) -> dict:
+    """Run each command as one environment; returns per-command metric arrays.
+
+    Errors, contacts and CoT are taken after the first ``settle`` seconds.
+    """
     n = len(commands)
     cfg = EnvConfig(gait=gait, num_envs=n, num_models=1, nthread=nthread, randomize=False, curriculum=False,
                     projectile_rate=0.0, episode_length_s=duration + 1.0, zero_command_prob=0.0, seed=seed,
@@ -54,7 +57,7 @@ def evaluate_commands(module, gait: str, frequency: float, commands: np.ndarray,
     obs = env.get_observations()
     rng = np.random.default_rng(seed + 1)
     steps = int(round(duration / cfg.control_dt))
-    skip = int(round(1.0 / cfg.control_dt))
+    skip = int(round(settle / cfg.control_dt))
     falls = np.zeros(n)
     sq_err = np.zeros(n)
     count = np.zeros(n)

@@ -2,7 +2,8 @@
 
 The stack runs in lock-step (sim node at 1 kHz physics, policy node at 50 Hz, selector in
 ``fixed`` mode at the given frequency) with a constant forward command for ``duration`` s
-of sim time. Pass: no fall (trunk above 0.15 m, tilt under 60 deg), and tracking RMSE
+of sim time after the command reaches the policy and selector. Pass: no fall (trunk
+above 0.15 m, tilt under 60 deg), and tracking RMSE
 within ``tolerance`` (0.05 m/s) of the batched evaluation (5 ms physics, noiseless
 command) at the same command.
 
@@ -27,6 +28,8 @@ from multigait_control.evaluation.feasibility import evaluate_commands
 from multigait_control.policy_core import load_policy
 
 REPO = Path(__file__).resolve().parents[4]
+#: Seconds after the command reaches the stack (or, batched, after the start) before errors count.
+SETTLE = 2.0
 
 
 def run_stack(gait: str, speed: float, frequency: float, duration: float, policy_dir: str, seed: int = 0,
@@ -72,11 +75,16 @@ def run_stack(gait: str, speed: float, frequency: float, duration: float, policy
     cmd = Twist()
     cmd.linear.x = float(speed)
     t_wall = time.monotonic()
+    t_match = None
     with stack:
         while time.monotonic() - t_wall < timeout:
             pub.publish(cmd)  # 10 Hz of wall time keeps the command fresh at any speed-up
             time.sleep(0.1)
-            if data["t"] and data["t"][-1] >= duration:
+            if t_match is None and pub.get_subscription_count() >= 2 and data["t"]:
+                # Policy and selector both hear the command from (about) this sim time on:
+                # discovery takes a wall-clock time that lock-step turns into any sim time.
+                t_match = data["t"][-1]
+            if t_match is not None and data["t"] and data["t"][-1] >= t_match + duration:
                 break
             if stack.dead():
                 raise RuntimeError(f"stack process exited: {stack.dead()}")
@@ -84,6 +92,7 @@ def run_stack(gait: str, speed: float, frequency: float, duration: float, policy
     th.join(timeout=2)
     node.destroy_node()
     data["wall_s"] = time.monotonic() - t_wall
+    data["t_command"] = t_match if t_match is not None else 0.0
     return data
 
 
@@ -91,14 +100,14 @@ def check(gait: str, speed: float, frequency: float, duration: float = 40.0, pol
           tolerance: float = 0.05) -> dict:
     policy_dir = policy_dir or str(REPO / "policies")
     d = run_stack(gait, speed, frequency, duration, policy_dir)
-    t = np.array(d["t"])
+    t = np.array(d["t"]) - d["t_command"]
     v = np.array(d["v"])
-    sel = (t >= 1.0) & (t <= duration)
+    sel = (t >= SETTLE) & (t <= duration)
     fell = bool(np.min(d["z"]) < 0.15 or np.min(d["up"]) < 0.5)
     stack_rmse = metrics.tracking_rmse(v[sel], np.full(sel.sum(), speed))
     policy = load_policy(Path(policy_dir) / f"{gait}.pt", gait=gait)
     batched = evaluate_commands(policy.module, gait, frequency, np.array([speed]), duration, command_noise=0.0,
-                                nthread=1)
+                                nthread=1, settle=SETTLE)
     b_rmse = batched["tracking_rmse"][0]
     ok = (not fell) and batched["failure_rate"][0] == 0 and abs(stack_rmse - b_rmse) <= tolerance
     return {"gait": gait, "speed": speed, "frequency": frequency, "duration_s": duration, "fell": fell,
