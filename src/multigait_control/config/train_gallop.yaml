@@ -16,3 +16,6 @@ env:
   # energy, foot slip: 1.1 in all), or a policy settles on one speed whatever the command.
   reward:
     alpha: {velocity: 4.0}
+    # energy beta 0.2 (default 1): at the CoT of 2 to 3 these policies reach, beta 1 gives
+    # exp(-4) or less, a term with no gradient; 0.2 keeps it alive.
+    beta: {energy: 0.2}

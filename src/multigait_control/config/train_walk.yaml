@@ -14,4 +14,6 @@ env:
   # that the policy leaves the standing optimum (with beta 2 it stood for 125 iterations).
   reward:
     alpha: {velocity: 4.0}
-    beta: {velocity: 8.0}
+    # energy beta 0.2 (default 1): at the CoT of 2 to 3 these policies reach, beta 1 gives
+    # exp(-4) or less, a term with no gradient; 0.2 keeps it alive.
+    beta: {velocity: 8.0, energy: 0.2}
