@@ -72,7 +72,6 @@ class PolicyNode:
         self.filter = CommandFilter(CommandLimits(timeout=params["cmd_timeout"]))
         self.gait_queue: list[tuple[float, object]] = []
         self.js = None
-        self.imu = None
         self.pending_js = None
         self.imu_by_stamp: dict[int, object] = {}
         self.js_wall = self.imu_wall = None
@@ -117,14 +116,11 @@ class PolicyNode:
         self.imu_by_stamp[_key(msg.header.stamp)] = msg
         while len(self.imu_by_stamp) > 32:
             self.imu_by_stamp.pop(next(iter(self.imu_by_stamp)))
-        self.imu = msg
         self.imu_wall = time.monotonic()
         self._try_tick()
 
     def _on_cmd_vel(self, msg) -> None:
-        ok, why = self.filter.update(msg.linear.x, msg.linear.y, msg.angular.z, time.monotonic())
-        if why:
-            (self.log.warn if ok else self.log.error)(why)
+        self.filter.update_twist(msg, time.monotonic(), self.log)
 
     def _on_gait(self, msg) -> None:
         try:

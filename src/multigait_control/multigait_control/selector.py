@@ -66,9 +66,7 @@ class SelectorNode:
         self.log.info(f"selector: mode={self.mode}")
 
     def _on_cmd_vel(self, msg) -> None:
-        ok, why = self.filter.update(msg.linear.x, msg.linear.y, msg.angular.z, time.monotonic())
-        if why:
-            (self.log.warn if ok else self.log.error)(why)
+        self.filter.update_twist(msg, time.monotonic(), self.log)
 
     def _on_js(self, msg) -> None:
         if list(msg.name) == list(robot.JOINT_NAMES):

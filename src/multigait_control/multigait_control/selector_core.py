@@ -65,6 +65,12 @@ class CommandFilter:
         self._last_now = now
         return True, msg
 
+    def update_twist(self, msg, now: float, log) -> None:
+        """Take a geometry_msgs/Twist (linear.x, linear.y, angular.z), logging a rejection or clamp."""
+        ok, why = self.update(msg.linear.x, msg.linear.y, msg.angular.z, now)
+        if why:
+            (log.warn if ok else log.error)(why)
+
     def stale(self, now: float) -> bool:
         return self._received_at is None or now - self._received_at > self.limits.timeout
 
