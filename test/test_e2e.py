@@ -98,19 +98,21 @@ def run_lockstep(policy_dir, probe, seconds: float, seed: int, rate: float = 200
 
 
 def test_lockstep_runs_with_one_seed_are_identical(policy_dir, probe, tmp_path):
-    a = run_lockstep(policy_dir, probe, 2.0, seed=7, tmp=tmp_path / "a")
-    b = run_lockstep(policy_dir, probe, 2.0, seed=7, tmp=tmp_path / "b")
+    # 3 s of sim time: when this test runs alone the probe may match the sim's publishers
+    # only after the first half second, and 90 boundaries must still be compared.
+    a = run_lockstep(policy_dir, probe, 3.0, seed=7, tmp=tmp_path / "a")
+    b = run_lockstep(policy_dir, probe, 3.0, seed=7, tmp=tmp_path / "b")
 
     def boundary_states(entries):
         out = {}
         for _, stamp, msg in entries:
-            if stamp <= 2.0 and abs(stamp / 0.02 - round(stamp / 0.02)) < 1e-6:
+            if stamp <= 3.0 and abs(stamp / 0.02 - round(stamp / 0.02)) < 1e-6:
                 out[round(stamp, 3)] = np.array(msg.position)
         return out
 
     sa, sb = boundary_states(a), boundary_states(b)
     common = sorted(set(sa) & set(sb))
-    assert len(common) >= 90, len(common)  # 101 boundaries in 2 s
+    assert len(common) >= 90, len(common)  # 151 boundaries in 3 s
     moved = max(np.abs(sa[t] - sa[common[0]]).max() for t in common)
     assert moved > 1e-3  # the robot did something
     for t in common:
