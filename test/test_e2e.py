@@ -86,8 +86,10 @@ def test_realtime_rates_fsm_switching_and_bad_input(policy_dir, probe, tmp_path)
 
 
 def run_lockstep(policy_dir, probe, seconds: float, seed: int, rate: float = 200.0, tmp=None):
+    # The sim holds t = 0 until the policy node and the probe both subscribe.
     cfg = StackConfig(mode="lockstep", selector="fixed", gait="trot", frequency=2.0, seed=seed,
-                      policy_dir=policy_dir, joint_state_rate=rate)
+                      policy_dir=policy_dir, joint_state_rate=rate,
+                      extra_sim_params={"lockstep_wait_subscribers": 2})
     stack = Stack(cfg, log_dir=str(tmp) if tmp else None, quiet=True)
     stack.env["ROS_DOMAIN_ID"] = __import__("os").environ["ROS_DOMAIN_ID"]
     probe.clear()
@@ -98,21 +100,19 @@ def run_lockstep(policy_dir, probe, seconds: float, seed: int, rate: float = 200
 
 
 def test_lockstep_runs_with_one_seed_are_identical(policy_dir, probe, tmp_path):
-    # 3 s of sim time: when this test runs alone the probe may match the sim's publishers
-    # only after the first half second, and 90 boundaries must still be compared.
-    a = run_lockstep(policy_dir, probe, 3.0, seed=7, tmp=tmp_path / "a")
-    b = run_lockstep(policy_dir, probe, 3.0, seed=7, tmp=tmp_path / "b")
+    a = run_lockstep(policy_dir, probe, 2.0, seed=7, tmp=tmp_path / "a")
+    b = run_lockstep(policy_dir, probe, 2.0, seed=7, tmp=tmp_path / "b")
 
     def boundary_states(entries):
         out = {}
         for _, stamp, msg in entries:
-            if stamp <= 3.0 and abs(stamp / 0.02 - round(stamp / 0.02)) < 1e-6:
+            if stamp <= 2.0 and abs(stamp / 0.02 - round(stamp / 0.02)) < 1e-6:
                 out[round(stamp, 3)] = np.array(msg.position)
         return out
 
     sa, sb = boundary_states(a), boundary_states(b)
     common = sorted(set(sa) & set(sb))
-    assert len(common) >= 90, len(common)  # 151 boundaries in 3 s
+    assert len(common) >= 100, len(common)  # 101 boundaries in [0, 2] s
     moved = max(np.abs(sa[t] - sa[common[0]]).max() for t in common)
     assert moved > 1e-3  # the robot did something
     for t in common:
@@ -123,4 +123,5 @@ def test_lockstep_joint_states_at_1khz(policy_dir, probe):
     entries = run_lockstep(policy_dir, probe, 1.0, seed=1, rate=1000.0)
     stamps = np.array(sorted({round(e[1], 6) for e in entries if e[1] <= 1.0}))
     assert len(stamps) >= 990  # 1001 stamps in [0, 1] s at 1 ms
+    assert stamps[0] <= 0.01  # the sim waited for the probe (without it: 0.44 s on CI)
     assert np.allclose(np.diff(stamps)[np.diff(stamps) < 0.0015], 0.001, atol=1e-7)

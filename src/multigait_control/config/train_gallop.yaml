@@ -19,3 +19,7 @@ env:
     # energy beta 0.2 (default 1): at the CoT of 2 to 3 these policies reach, beta 1 gives
     # exp(-4) or less, a term with no gradient; 0.2 keeps it alive.
     beta: {energy: 0.2}
+ppo:
+  # From iteration 600 (3.7M steps): with 0.005 the action std grew past 1.06 while the
+  # speed error sat near 0.5 m/s; trot tracked better after the same change.
+  entropy_coef: 0.001

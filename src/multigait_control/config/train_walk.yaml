@@ -17,3 +17,7 @@ env:
     # energy beta 0.2 (default 1): at the CoT of 2 to 3 these policies reach, beta 1 gives
     # exp(-4) or less, a term with no gradient; 0.2 keeps it alive.
     beta: {velocity: 8.0, energy: 0.2}
+ppo:
+  # From iteration 325 (2.0M steps): with 0.005 the action std sat near 1.0 and a quarter
+  # of the episodes ended in a fall; trot tracked better after the same change.
+  entropy_coef: 0.001

@@ -15,6 +15,9 @@ Parameters (``--ros-args -p name:=value``):
     latency_ms, motor_strength, pd_factor, payload, friction: see SimConfig
     lockstep_resend_s  in lock-step, re-publish the current state after this wall time
                     without a command (so late subscribers start)
+    lockstep_wait_subscribers  in lock-step, hold at t = 0 until /joint_states has at
+                    least this many subscriptions (the policy node plus, say, a recorder or
+                    a test probe), so that none of them misses the start (default 0: no wait)
     max_lag_s       in real time, how far (s) the sim may fall behind the wall clock
                     before it drops the debt instead of catching up
     viewer          open the MuJoCo viewer (needs a display)
@@ -69,6 +72,7 @@ class SimNode:
         self.clock_every = self._divisor(steps_per_s, params["clock_rate"], "clock_rate")
         self.hm_every = self._divisor(steps_per_s, params["height_map_rate"], "height_map_rate")
         self.resend_s = params["lockstep_resend_s"]
+        self.wait_subscribers = int(params["lockstep_wait_subscribers"])
         self.max_lag = params["max_lag_s"]
         qos = topics.sensor_qos()
         self.pub_js = node.create_publisher(JointState, topics.JOINT_STATES, qos)
@@ -188,6 +192,14 @@ class SimNode:
                 self._viewer.sync()
 
     def _run_lockstep(self) -> None:
+        if self.wait_subscribers > 0:
+            self.log.info(f"lock-step: waiting for {self.wait_subscribers} /joint_states subscriptions")
+            while self.pub_js.get_subscription_count() < self.wait_subscribers:
+                if self._stop.wait(0.05):
+                    return
+            # Discovery is two-sided: the subscriber side may still be matching this writer.
+            self._stop.wait(0.2)
+            self._take_pending()
         self._publish(boundary=True)
         last_pub = time.monotonic()
         while not self._stop.is_set():
@@ -302,6 +314,7 @@ PARAMS = {
     "payload": 0.0,
     "friction": 1.0,
     "lockstep_resend_s": 0.5,
+    "lockstep_wait_subscribers": 0,
     "max_lag_s": 0.02,
     "viewer": False,
 }
