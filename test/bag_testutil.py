@@ -68,6 +68,14 @@ def twist(vx: float, vy: float = 0.0, wz: float = 0.0) -> bytes:
                      "geometry_msgs/msg/Twist")
 
 
+def twist_stamped(t_ns: int, vx: float, vy: float = 0.0, wz: float = 0.0) -> bytes:
+    T = _t()
+    v3 = T["geometry_msgs/msg/Vector3"]
+    tw = T["geometry_msgs/msg/Twist"](linear=v3(x=vx, y=vy, z=0.0), angular=v3(x=0.0, y=0.0, z=wz))
+    return serialize(T["geometry_msgs/msg/TwistStamped"](header=header(t_ns), twist=tw),
+                     "geometry_msgs/msg/TwistStamped")
+
+
 def clock(t_ns: int) -> bytes:
     return serialize(_t()["rosgraph_msgs/msg/Clock"](clock=stamp(t_ns)), "rosgraph_msgs/msg/Clock")
 

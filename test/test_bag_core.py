@@ -17,6 +17,7 @@ from multigait_control.bagcore import (
     Bag,
     BagError,
     BagWriter,
+    ExactRedriveSchedule,
     Player,
     PlayOptions,
     RedriveSchedule,
@@ -219,6 +220,41 @@ def test_redrive_schedule_on_bag_sim_time(tmp_path):
     due = s.pop_due(1.0 + 1e-6)  # the cmd_vel at 2.0 s of the bag is due 1 s after the start
     assert sum(1 for t, _ in due if t == topics.CMD_VEL) == 10
     assert s.next_due == pytest.approx(1.1, abs=1e-6)
+
+
+def _applied_run(tmp_path, name: str, t0_ns: int = 0):
+    """Applied commands every 20 ms from t0, gait commands received 7 ms into each 200 ms slot."""
+    ms = 1_000_000
+    applied = [(bt.WALL0 + t0_ns + k * 20 * ms, bt.twist_stamped(t0_ns + k * 20 * ms, 0.1 * k)) for k in range(50)]
+    clock = [(bt.WALL0 + k * 20 * ms, bt.clock(k * 20 * ms)) for k in range(50)]
+    gait = [(bt.WALL0 + k * 200 * ms + 7 * ms, bt.gait_command("walk" if k < 3 else "trot")) for k in range(5)]
+    return bt.write_topic_bag(tmp_path / name, {topics.CMD_VEL_APPLIED: applied, topics.CLOCK: clock,
+                                                topics.GAIT_COMMAND: gait})
+
+
+def test_exact_redrive_schedule(tmp_path):
+    with Bag(_applied_run(tmp_path, "run")) as b:
+        s = ExactRedriveSchedule(b, lead_s=0.1)
+    assert s.absolute and set(s.types) == {topics.CMD_VEL_STAMPED, topics.GAIT_COMMAND}
+    first = s.pop_due(0.0)  # the stamped commands of [0, 0.1] s and the gait command of slot 0
+    assert [t for t, _ in first].count(topics.CMD_VEL_STAMPED) == 6
+    assert [t for t, _ in first].count(topics.GAIT_COMMAND) == 1
+    assert s.next_due == pytest.approx(0.02)  # the command for t = 0.12 s, 0.1 s ahead of it
+    later = s.pop_due(0.2)  # slot 0.2 s: received at 0.207 s, due when the live clock reaches 0.2
+    assert [t for t, _ in later].count(topics.GAIT_COMMAND) == 1
+    assert [cdr_stamp_ns(d) for t, d in later if t == topics.CMD_VEL_STAMPED][-1] == 300_000_000
+
+
+def test_exact_redrive_refuses_what_it_cannot_reproduce(tmp_path):
+    with Bag(_applied_run(tmp_path, "late", t0_ns=440_000_000)) as b, pytest.raises(BagError, match="from t=0"):
+        ExactRedriveSchedule(b)
+    bag = bt.write_synthetic_run(tmp_path / "s")  # no /cmd_vel_applied
+    with Bag(bag) as b, pytest.raises(BagError, match="/cmd_vel_applied"):
+        ExactRedriveSchedule(b)
+    p = bt.run_cli(["-m", "multigait_control.replay", str(bag), "--exact"])
+    assert p.returncode == 2 and "--exact needs --redrive" in p.stderr and "Traceback" not in p.stderr
+    p = bt.run_cli(["-m", "multigait_control.replay", str(bag), "--redrive", "--exact"])
+    assert p.returncode == 2 and "/cmd_vel_applied" in p.stderr and "Traceback" not in p.stderr
 
 
 def test_recorded_stamp_helpers():

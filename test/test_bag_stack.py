@@ -68,3 +68,79 @@ def test_recorder_captures_every_joint_state_of_the_stack(tmp_path):
     p = bt.run_cli(["-m", "multigait_control.analyze", str(tmp_path / "bag"), "-o", str(tmp_path / "an"),
                     "--no-plots"])
     assert p.returncode == 0, p.stderr
+
+
+def _run_until_clock(ros, clock, seconds: float, timeout: float = 120.0) -> None:
+    ros.spin_for(timeout, until=lambda: clock and max(c[0] for c in clock[-5:]) >= seconds * 1e9)
+    assert clock and clock[-1][0] >= seconds * 1e9, "the lock-step stack did not advance"
+
+
+def test_exact_redrive_reproduces_a_recorded_gait_transition(tmp_path):
+    """Record a lock-step run (FSM, a walk -> trot step of /cmd_vel), re-drive it exactly into a
+    fresh lock-step stack without a selector: the joint states are equal, sample for sample."""
+    from rosgraph_msgs.msg import Clock
+
+    from multigait_control.untrained import write_policy_dir
+
+    policies = write_policy_dir(tmp_path / "policies")
+    profile = tmp_path / "step.yaml"
+    profile.write_text("rate: 20\nsegments:\n  - hold: {speed: 0.2, duration: 1.0}\n"
+                       "  - hold: {speed: 0.7, duration: 10.0}\n")
+    sim_args = ["-m", "multigait_sim.sim", "--ros-args", "-p", "mode:=lockstep", "-p", "seed:=5",
+                "-p", "lockstep_wait_subscribers:=2"]  # the policy node and the recorder
+    policy_args = ["-m", "multigait_control.policy", "--ros-args", "-p", f"policy_dir:={policies}",
+                   "-p", "lockstep:=true"]
+    seconds = 2.5
+    bags = {}
+    for run in ("recorded", "redriven"):
+        ros = bt.RosSide(f"clock_{run}")
+        clock = ros.probe(topics.CLOCK, Clock, topics.clock_qos())
+        procs = {}
+        try:
+            bags[run] = tmp_path / run
+            rec_topics = [] if run == "recorded" else ["--topics", topics.JOINT_STATES, topics.GAIT_COMMAND]
+            procs["record"] = bt.start(["-m", "multigait_control.record", "-o", str(bags[run]), *rec_topics])
+            bt.wait_for_line(procs["record"], "recording")
+            procs["policy"] = bt.start(policy_args)
+            if run == "recorded":
+                procs["selector"] = bt.start(["-m", "multigait_control.selector", "--ros-args", "-p", "mode:=fsm"])
+                procs["profile"] = bt.start(["-m", "multigait_control.profile", str(profile)])
+            else:
+                procs["replay"] = bt.start(["-m", "multigait_control.replay", str(bags["recorded"]), "--redrive",
+                                            "--exact", "--clock-timeout", "60"])
+            procs["sim"] = bt.start(sim_args)
+            _run_until_clock(ros, clock, seconds)
+            for name in ("sim", "policy", "selector", "profile", "replay", "record"):
+                if name in procs:
+                    code, _, err = bt.stop(procs.pop(name), signal.SIGINT)
+                    assert code == 0, (name, err[-2000:])
+        finally:
+            for p in procs.values():
+                p.kill()
+                p.communicate()
+            ros.close()
+
+    def states(bag_dir):
+        with Bag(bag_dir) as b:
+            out = {}
+            for *_, d in b.messages([topics.JOINT_STATES]):
+                out.setdefault(cdr_stamp_ns(d), d)  # lock-step re-sends of a state are identical
+            return out
+
+    a, b = states(bags["recorded"]), states(bags["redriven"])
+    horizon = int(2.0e9)
+    ta = sorted(t for t in a if t <= horizon)
+    tb = sorted(t for t in b if t <= horizon)
+    assert ta == tb and len(ta) == 401, (len(ta), len(tb))  # 200 Hz over [0, 2] s, from t = 0 in both
+    differ = [t for t in ta if a[t] != b[t]]
+    assert not differ, f"{len(differ)} joint states differ, first at t={differ[0] / 1e9:.3f} s"
+    from rclpy.serialization import deserialize_message
+    from std_msgs.msg import Float32MultiArray
+
+    from multigait_msgs_py.codec import gait_command_from_msg
+
+    with Bag(bags["recorded"]) as rec:
+        gaits = [gait_command_from_msg(deserialize_message(d, Float32MultiArray)).active_gait
+                 for *_, d in rec.messages([topics.GAIT_COMMAND])]
+    assert "walk" in gaits and "trot" in gaits  # the run holds a gait transition
+    assert a[ta[-1]] != a[ta[0]]  # and the robot moved

@@ -89,7 +89,7 @@ def run_lockstep(policy_dir, probe, seconds: float, seed: int, rate: float = 200
     # The sim holds t = 0 until the policy node and the probe both subscribe.
     cfg = StackConfig(mode="lockstep", selector="fixed", gait="trot", frequency=2.0, seed=seed,
                       policy_dir=policy_dir, joint_state_rate=rate,
-                      extra_sim_params={"lockstep_wait_subscribers": 2})
+                      wait_subscribers=2)
     stack = Stack(cfg, log_dir=str(tmp) if tmp else None, quiet=True)
     stack.env["ROS_DOMAIN_ID"] = __import__("os").environ["ROS_DOMAIN_ID"]
     probe.clear()

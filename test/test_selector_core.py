@@ -60,3 +60,23 @@ def test_stale_command_decays_to_standing():
 
 def test_no_command_means_standing():
     assert np.all(CommandFilter().current(0.0) == 0.0)
+
+
+def test_stamped_commands_apply_by_stamp_and_validate():
+    from multigait_control.selector_core import StampedCommands
+
+    s = StampedCommands()
+    assert not s.active and s.at(0.0) is None and not s.covers(0.0)
+    assert s.add(0.02, 0.5, 0.0, 0.1)[0]
+    assert s.add(0.0, 0.3, 0.0, 0.0)[0]  # out of order: sorted in
+    np.testing.assert_array_equal(s.at(0.0), [0.3, 0.0, 0.0])
+    np.testing.assert_array_equal(s.at(0.019), [0.3, 0.0, 0.0])
+    np.testing.assert_array_equal(s.at(0.02), [0.5, 0.0, 0.1])
+    np.testing.assert_array_equal(s.at(5.0), [0.5, 0.0, 0.1])
+    assert s.covers(0.02) and not s.covers(0.04)
+    ok, why = s.add(0.04, float("nan"), 0.0, 0.0)
+    assert not ok and "non-finite" in why and "/cmd_vel_stamped" in why
+    assert not s.add(float("nan"), 0.1, 0.0, 0.0)[0]
+    ok, why = s.add(0.06, 9.0, 0.0, 0.0)  # clamped to Table 5's range
+    assert ok and "clamped" in why and s.at(0.06)[0] < 9.0
+    assert s.at(-0.5) is None

@@ -827,7 +827,11 @@ class RedriveSchedule:
                 early[t] = d
         self.queue = [(0.0, t, d) for t, d in early.items()] + late
         self.queue.sort(key=lambda x: x[0])
+        self.types = {t: bag.topics[t].msgtype for t in present}
         self._i = 0
+
+    #: pop_due takes the live sim time elapsed since the live stack's first /clock
+    absolute = False
 
     def pop_due(self, elapsed_s: float) -> list[tuple[str, bytes]]:
         out = []
@@ -843,6 +847,51 @@ class RedriveSchedule:
     @property
     def next_due(self) -> float | None:
         return self.queue[self._i][0] if not self.done else None
+
+
+class ExactRedriveSchedule(RedriveSchedule):
+    """Exact re-drive of a lock-step run recorded from t = 0 into a fresh lock-step stack.
+
+    The bag's /cmd_vel_applied (the command each recorded policy tick used, stamped with
+    the tick) goes out on /cmd_vel_stamped ``lead_s`` of sim time ahead of the tick, and
+    each /gait_command when the live clock reaches the selector slot it was received in
+    (the policy node stamps a gait command on receipt, rounded to that slot grid). With
+    the same sim seed and no live selector, the live joint states equal the recorded ones.
+    ``pop_due`` takes the live absolute sim time (s).
+    """
+
+    absolute = True
+
+    def __init__(self, bag: Bag, selector_period: float = 0.2, lead_s: float = 0.5):
+        need = [topics.CMD_VEL_APPLIED, topics.GAIT_COMMAND]
+        missing = [t for t in need if t not in bag.topics or not bag.topics[t].count]
+        if missing:
+            raise BagError(f"bag {bag.path} has no {' or '.join(missing)}: an exact re-drive needs what the "
+                           "policy applied (record every topic of the stack)")
+        applied = [(cdr_stamp_ns(d) / NS, d) for _, _, _, d in bag.messages([topics.CMD_VEL_APPLIED])]
+        first = min(t for t, _ in applied)
+        if first > 1e-6:
+            raise BagError(f"bag {bag.path} starts at t={first:.3f} s: an exact re-drive needs the run from "
+                           "t=0 (record it with the sim's lockstep_wait_subscribers)")
+        gait = [(ts, d) for _, _, ts, d in bag.messages([topics.GAIT_COMMAND])]
+        gts = np.array([g[0] for g in gait], np.int64)
+        if bag.custom_data.get(STAMP_KEY) == "sim":
+            gsim = gts / NS
+        else:
+            ref = sim_time_reference(bag)
+            if ref is None:
+                raise BagError(f"bag {bag.path} has neither {topics.CLOCK} nor {topics.JOINT_STATES} "
+                               f"to place {topics.GAIT_COMMAND} in sim time")
+            gsim = map_to_sim(gts, ref)
+        slots = np.round(gsim / selector_period) * selector_period
+        self.queue = [(max(t - lead_s, 0.0), topics.CMD_VEL_STAMPED, d) for t, d in applied]
+        self.queue += [(float(s), topics.GAIT_COMMAND, d) for s, (_, d) in zip(slots, gait)]
+        self.queue.sort(key=lambda x: x[0])
+        self.types = {topics.CMD_VEL_STAMPED: bag.topics[topics.CMD_VEL_APPLIED].msgtype,
+                      topics.GAIT_COMMAND: bag.topics[topics.GAIT_COMMAND].msgtype}
+        self.time_base = "sim"
+        self.end_s = max(t for t, _ in applied)
+        self._i = 0
 
 
 # ------------------------------------------------------------------ recorder statistics

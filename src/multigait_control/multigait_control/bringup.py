@@ -24,7 +24,8 @@ class StackConfig:
 
     Attributes:
         mode: sim mode, realtime or lockstep.
-        selector: selector mode, fsm, fixed or learned.
+        selector: selector mode, fsm, fixed or learned; none starts no selector (the
+            gait commands come from elsewhere, e.g. ``replay --redrive --exact``).
         gait, frequency: for the fixed selector (Hz; <= 0: Table 4 nominal).
         terrain, seed: sim terrain and seed.
         joint_state_rate: /joint_states rate (Hz).
@@ -32,6 +33,8 @@ class StackConfig:
         gaits: the policies the policy node loads (comma list).
         profile: command profile name or YAML path ('' = none).
         domain: ROS_DOMAIN_ID for every process (None: from this process's id).
+        wait_subscribers: lock-step only: the sim holds t = 0 until /joint_states has this
+            many subscriptions (the policy node counts one; add a recorder, a probe).
         extra_sim_params: more sim parameters, name -> value.
     """
 
@@ -46,6 +49,7 @@ class StackConfig:
     gaits: str = "walk,trot,gallop"
     profile: str = ""
     domain: int | None = None
+    wait_subscribers: int = 0
     extra_sim_params: dict = field(default_factory=dict)
 
 
@@ -71,7 +75,8 @@ def ros_args(params: dict) -> list[str]:
 def commands(cfg: StackConfig) -> dict[str, list[str]]:
     py = sys.executable
     sim_params = {"mode": cfg.mode, "terrain": cfg.terrain, "seed": cfg.seed,
-                  "joint_state_rate": cfg.joint_state_rate, **cfg.extra_sim_params}
+                  "joint_state_rate": cfg.joint_state_rate, "lockstep_wait_subscribers": cfg.wait_subscribers,
+                  **cfg.extra_sim_params}
     pol_params = {"lockstep": cfg.mode == "lockstep", "gaits": cfg.gaits}
     if cfg.policy_dir:
         pol_params["policy_dir"] = cfg.policy_dir
@@ -81,8 +86,9 @@ def commands(cfg: StackConfig) -> dict[str, list[str]]:
     out = {
         "sim": [py, "-m", "multigait_sim.sim", *ros_args(sim_params)],
         "policy": [py, "-m", "multigait_control.policy", *ros_args(pol_params)],
-        "selector": [py, "-m", "multigait_control.selector", *ros_args(sel_params)],
     }
+    if cfg.selector != "none":
+        out["selector"] = [py, "-m", "multigait_control.selector", *ros_args(sel_params)]
     if cfg.profile:
         out["profile"] = [py, "-m", "multigait_control.profile", cfg.profile]
     return out
@@ -141,13 +147,16 @@ class Stack:
 def parse_args(argv=None):
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--mode", choices=["realtime", "lockstep"], default="realtime")
-    ap.add_argument("--selector", choices=["fsm", "fixed", "learned"], default="fsm")
+    ap.add_argument("--selector", choices=["fsm", "fixed", "learned", "none"], default="fsm",
+                    help="none: no selector (gait commands from a re-drive)")
     ap.add_argument("--gait", default="trot")
     ap.add_argument("--frequency", type=float, default=0.0)
     ap.add_argument("--terrain", default="flat")
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--joint-state-rate", type=float, default=200.0)
     ap.add_argument("--policy-dir", default="")
+    ap.add_argument("--wait-subscribers", type=int, default=0, metavar="N",
+                    help="lock-step: hold t=0 until /joint_states has N subscriptions (policy + recorder: 2)")
     ap.add_argument("--profile", default="", help="command profile (name in config/profiles or YAML path)")
     ap.add_argument("--teleop", action="store_true", help="run the keyboard teleop in this terminal")
     ap.add_argument("--domain", type=int, default=None, help="ROS_DOMAIN_ID (default: private)")
@@ -159,7 +168,7 @@ def main(argv=None) -> int:
     a = parse_args(argv)
     cfg = StackConfig(mode=a.mode, selector=a.selector, gait=a.gait, frequency=a.frequency, terrain=a.terrain,
                       seed=a.seed, joint_state_rate=a.joint_state_rate, policy_dir=a.policy_dir,
-                      profile=a.profile, domain=a.domain)
+                      profile=a.profile, domain=a.domain, wait_subscribers=a.wait_subscribers)
     stack = Stack(cfg, log_dir=a.log_dir)
 
     def on_term(signum, frame):

@@ -7,6 +7,12 @@ In lock-step mode (``lockstep:=true``) a tick also waits (up to ``lockstep_wait_
 wall seconds) for the selector's command of the latest 200 ms slot, so that two runs
 with one seed are identical.
 
+Velocity command: from /cmd_vel through CommandFilter; once a /cmd_vel_stamped message
+arrives the node follows that stream instead (the newest command stamped at or before the
+tick; in lock-step a tick waits for the command of its own stamp), which is how
+``replay --redrive --exact`` reproduces a recorded run. Every tick publishes the command
+it used on /cmd_vel_applied (TwistStamped, stamp = the tick).
+
 Watchdog: no /joint_states or /imu for ``state_timeout`` wall seconds puts the node in
 a safe damped stance (nominal pose targets, said on the log and /diagnostics); a
 non-finite policy output is never published (stance instead).
@@ -23,7 +29,7 @@ from pathlib import Path
 import numpy as np
 
 from multigait_control.policy_core import PolicyConfig, PolicyIncompatible, PolicyRunner, load_policy_dir
-from multigait_control.selector_core import CommandFilter, CommandLimits
+from multigait_control.selector_core import CommandFilter, CommandLimits, StampedCommands
 from multigait_msgs_py import robot, topics
 from multigait_msgs_py.codec import CodecError, gait_command_from_msg, labelled_msg
 from multigait_msgs_py.gait_table import GAIT_NAMES
@@ -51,7 +57,7 @@ def _key(stamp) -> int:
 class PolicyNode:
     def __init__(self, node, params: dict):
         from diagnostic_msgs.msg import DiagnosticArray
-        from geometry_msgs.msg import Twist
+        from geometry_msgs.msg import Twist, TwistStamped
         from sensor_msgs.msg import Imu, JointState
         from std_msgs.msg import Float32MultiArray
 
@@ -70,6 +76,7 @@ class PolicyNode:
         self.lockstep_wait = params["lockstep_wait_s"]
         self.selector_period = params["selector_period"]
         self.filter = CommandFilter(CommandLimits(timeout=params["cmd_timeout"]))
+        self.stamped = StampedCommands(CommandLimits(timeout=params["cmd_timeout"]))
         self.gait_queue: list[tuple[float, object]] = []
         self.js = None
         self.pending_js = None
@@ -83,13 +90,17 @@ class PolicyNode:
         self.rejected = 0
         self.tick_times: list[float] = []
         self._JointState = JointState
+        self._TwistStamped = TwistStamped
         qos = topics.sensor_qos()
         self.pub_cmd = node.create_publisher(JointState, topics.JOINT_COMMAND, topics.command_qos())
+        self.pub_applied = node.create_publisher(TwistStamped, topics.CMD_VEL_APPLIED, topics.command_qos(50))
         self.pub_phase = node.create_publisher(Float32MultiArray, topics.GAIT_PHASE, qos)
         self.pub_diag = node.create_publisher(DiagnosticArray, topics.DIAGNOSTICS, 10)
         node.create_subscription(JointState, topics.JOINT_STATES, self._on_js, qos)
         node.create_subscription(Imu, topics.IMU, self._on_imu, qos)
         node.create_subscription(Twist, topics.CMD_VEL, self._on_cmd_vel, topics.command_qos())
+        node.create_subscription(TwistStamped, topics.CMD_VEL_STAMPED, self._on_cmd_stamped,
+                                 topics.command_qos(1000))
         node.create_subscription(Float32MultiArray, topics.GAIT_COMMAND, self._on_gait, topics.gait_qos())
         node.create_timer(0.05, self._watchdog)
         self.log.info(f"policy: loaded {', '.join(sorted(policies))} from {policy_dir}; lockstep={self.lockstep}")
@@ -121,6 +132,16 @@ class PolicyNode:
 
     def _on_cmd_vel(self, msg) -> None:
         self.filter.update_twist(msg, time.monotonic(), self.log)
+
+    def _on_cmd_stamped(self, msg) -> None:
+        first = not self.stamped.active
+        t, v, w = stamp_to_sec(msg.header.stamp), msg.twist.linear, msg.twist.angular
+        ok, why = self.stamped.add(t, v.x, v.y, w.z)
+        if why:
+            (self.log.warn if ok else self.log.error)(why, throttle_duration_sec=1.0)
+        if ok and first:
+            self.log.info(f"{topics.CMD_VEL_STAMPED} from t={t:.3f} s: following it instead of {topics.CMD_VEL}")
+        self._try_tick()
 
     def _on_gait(self, msg) -> None:
         try:
@@ -158,9 +179,14 @@ class PolicyNode:
         usable = [c for s, c in self.gait_queue if s <= t - self.config.gait_delay + EPS]
         return usable[-1] if usable else None
 
-    def _lockstep_ready(self, t: float) -> bool:
+    def _lockstep_missing(self, t: float) -> str:
+        """What the lock-step tick at t still waits for ('' = nothing)."""
         slot = np.floor(max(t - self.config.gait_delay, 0.0) / self.selector_period + EPS) * self.selector_period
-        return any(s >= slot - EPS for s, _ in self.gait_queue)
+        if not any(s >= slot - EPS for s, _ in self.gait_queue):
+            return topics.GAIT_COMMAND
+        if self.stamped.active and not self.stamped.covers(t):
+            return topics.CMD_VEL_STAMPED
+        return ""
 
     def _try_tick(self) -> None:
         js = self.pending_js
@@ -170,12 +196,13 @@ class PolicyNode:
         if imu is None:
             return
         t = stamp_to_sec(js.header.stamp)
-        if self.lockstep and not self._lockstep_ready(t):
+        missing = self._lockstep_missing(t) if self.lockstep else ""
+        if missing:
             if self.pending_since is None:
                 self.pending_since = time.monotonic()
             if time.monotonic() - self.pending_since < self.lockstep_wait:
                 return
-            self.log.warn(f"no /gait_command for t={t:.2f} s after {self.lockstep_wait} s; using the last one")
+            self.log.warn(f"no {missing} for t={t:.2f} s after {self.lockstep_wait} s; using the last one")
         self.pending_since = None
         self.pending_js = None
         self._tick(t, js, imu)
@@ -188,6 +215,10 @@ class PolicyNode:
             self.safe = False
             self.runner.reset()
         gait = self._gait_for(t)
+        command = self.stamped.at(t) if self.stamped.active else None
+        if command is None:
+            command = self.filter.current(time.monotonic())
+        self._publish_applied(t, command)
         if gait is None:
             target = robot.DEFAULT_JOINT_POS.copy()
             self.log.info("waiting for /gait_command: holding the stance", throttle_duration_sec=5.0)
@@ -197,7 +228,6 @@ class PolicyNode:
             qd = np.asarray(js.velocity, float)
             o, w = imu.orientation, imu.angular_velocity
             quat = np.array([o.w, o.x, o.y, o.z])
-            command = self.filter.current(time.monotonic())
             res = self.runner.tick(q, qd, quat, np.array([w.x, w.y, w.z]), command, gait)
             if res.safe:
                 self.log.error(f"{res.reason}: publishing the stance instead")
@@ -220,6 +250,12 @@ class PolicyNode:
         cmd.name = list(robot.JOINT_NAMES)
         cmd.position = [float(x) for x in target]
         self.pub_cmd.publish(cmd)
+
+    def _publish_applied(self, t: float, command: np.ndarray) -> None:
+        msg = self._TwistStamped()
+        msg.header.stamp = to_stamp(t)
+        msg.twist.linear.x, msg.twist.linear.y, msg.twist.angular.z = (float(c) for c in command)
+        self.pub_applied.publish(msg)
 
     def _watchdog(self) -> None:
         if self.pending_js is not None:

@@ -56,7 +56,9 @@ def subscription_qos(topic: str, depth: int):
         topics.JOINT_STATES: topics.sensor_qos, topics.IMU: topics.sensor_qos, topics.ODOM: topics.sensor_qos,
         topics.FOOT_CONTACTS: topics.sensor_qos, topics.HEIGHT_MAP: topics.sensor_qos,
         topics.GAIT_PHASE: topics.sensor_qos, topics.CMD_VEL: topics.command_qos,
-        topics.JOINT_COMMAND: topics.command_qos, topics.GAIT_COMMAND: topics.gait_qos, topics.CLOCK: topics.clock_qos,
+        topics.JOINT_COMMAND: topics.command_qos, topics.CMD_VEL_APPLIED: topics.command_qos,
+        topics.CMD_VEL_STAMPED: topics.command_qos, topics.GAIT_COMMAND: topics.gait_qos,
+        topics.CLOCK: topics.clock_qos,
     }.get(topic)
     base = nominal() if nominal is not None else QoSProfile(depth=10)  # /diagnostics and others: rclpy's default
     return QoSProfile(depth=depth, reliability=base.reliability, durability=base.durability,

@@ -2,6 +2,7 @@
 
     python -m multigait_control.replay BAG [--rate R] [--start-offset S] [--loop] [--topics T ...]
     python -m multigait_control.replay BAG --redrive [--with-gait-command] [--rate R] [--start-offset S]
+    python -m multigait_control.replay BAG --redrive --exact
 
 Play mode publishes every selected topic (the bag's /clock included, as recorded) at wall
 time ``(t_msg - t_start) / rate`` after the start, with the QoS reliability and durability
@@ -12,6 +13,13 @@ Re-drive mode (``--redrive``) publishes only /cmd_vel (and /gait_command with
 messages are placed on the bag's sim-time axis (from its /clock, else its /joint_states
 stamps) and each is sent when the live /clock has advanced as far from the start. Without a
 live /clock within ``--clock-timeout`` seconds it paces by wall time instead (said on the log).
+
+Exact re-drive (``--redrive --exact``) reproduces a lock-step run recorded from t = 0 with
+every topic: start the sim in lock-step with the recorded seed and the policy node with
+``lockstep:=true``, but no selector (``bringup --selector none``); the bag's
+/cmd_vel_applied goes out on /cmd_vel_stamped ahead of the live clock and /gait_command
+at the selector slot it arrived in (see bagcore.ExactRedriveSchedule). The live joint
+states then equal the recorded ones, sample for sample.
 
 Exit status: 0 when done or stopped by SIGINT/SIGTERM; 2 for a bad bag (truncated, corrupt,
 missing topics, a message type not installed) or bad arguments, with one line on stderr.
@@ -25,7 +33,7 @@ import sys
 import threading
 import time
 
-from multigait_control.bagcore import Bag, BagError, Player, PlayOptions, RedriveSchedule
+from multigait_control.bagcore import Bag, BagError, ExactRedriveSchedule, Player, PlayOptions, RedriveSchedule
 from multigait_control.record import message_class, subscription_qos
 from multigait_msgs_py import topics
 
@@ -55,6 +63,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--topics", nargs="+", metavar="TOPIC", help="replay only these topics")
     p.add_argument("--redrive", action="store_true", help="publish only /cmd_vel into a live stack, on its sim time")
     p.add_argument("--with-gait-command", action="store_true", help="re-drive /gait_command as well")
+    p.add_argument("--exact", action="store_true",
+                   help="re-drive: reproduce a lock-step run exactly (/cmd_vel_applied and /gait_command)")
     p.add_argument("--clock-timeout", type=float, default=5.0, metavar="S",
                    help="re-drive: wait this long for a live /clock before pacing by wall time")
     p.add_argument("--wait-subscribers", type=float, default=2.0, metavar="S",
@@ -70,19 +80,24 @@ def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(remove_ros_args(sys.argv if argv is None else ["replay", *argv])[1:])
     try:
         bag = Bag(args.bag)
+        if args.exact and not args.redrive:
+            raise BagError("--exact needs --redrive")
+        if args.exact and (args.rate != 1.0 or args.start_offset != 0.0):
+            raise BagError("--exact reproduces the whole run at its own pace: drop --rate and --start-offset")
         if args.redrive:
-            sched = RedriveSchedule(bag, args.with_gait_command, args.rate, args.start_offset)
-            selected = sorted({t for _, t, _ in sched.queue})
+            sched = (ExactRedriveSchedule(bag) if args.exact
+                     else RedriveSchedule(bag, args.with_gait_command, args.rate, args.start_offset))
+            types = dict(sched.types)
             player = None
         else:
             if args.with_gait_command:
                 raise BagError("--with-gait-command needs --redrive")
             player = Player(bag, PlayOptions(args.rate, args.start_offset, args.loop, args.topics), None)
-            selected = args.topics or sorted(bag.topics)
+            types = {t: bag.topics[t].msgtype for t in (args.topics or sorted(bag.topics)) if t in bag.topics}
         classes = {}
-        for t in selected:
+        for t, msgtype in types.items():
             try:
-                classes[t] = message_class(bag.topics[t].msgtype)
+                classes[t] = message_class(msgtype)
             except BagError as exc:
                 raise BagError(f"cannot replay {t}: {exc} (leave it out with --topics)") from None
     except BagError as exc:
@@ -160,12 +175,18 @@ def _redrive(node, sched: RedriveSchedule, publish, stop: threading.Event, clock
                     mode = "sim"
                     log.info(f"re-driving {len(sched.queue)} messages on the live sim time (from t={live['t0']:.3f} s)")
                 elif time.monotonic() - t_wall0 > clock_timeout:
+                    if sched.absolute:
+                        raise BagError(f"no live {topics.CLOCK} after {clock_timeout} s: an exact re-drive "
+                                       "needs a lock-step sim running")
                     mode = "wall"
                     t_wall0 = time.monotonic()
                     log.warn(f"no live /clock after {clock_timeout} s: re-driving on wall time")
                 else:
                     continue
-            elapsed = live["t"] - live["t0"] if mode == "sim" else time.monotonic() - t_wall0
+            if sched.absolute:
+                elapsed = live["t"]
+            else:
+                elapsed = live["t"] - live["t0"] if mode == "sim" else time.monotonic() - t_wall0
             for topic, data in sched.pop_due(elapsed):
                 publish(topic, data)
                 n += 1

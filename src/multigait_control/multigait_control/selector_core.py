@@ -6,6 +6,7 @@ GaitCommand (one-hot weights w and theta, eq. 1).
 
 from __future__ import annotations
 
+import bisect
 import json
 from dataclasses import dataclass
 from pathlib import Path
@@ -84,6 +85,47 @@ class CommandFilter:
             self._decayed = np.sign(self._decayed) * np.maximum(np.abs(self._decayed) - step, 0.0)
         self._last_now = now
         return self._decayed.copy() if self.stale(now) else self.command.copy()
+
+
+class StampedCommands:
+    """Velocity commands keyed by the sim time (s) of the tick that applies them.
+
+    A re-drive publishes the commands a recorded run applied (/cmd_vel_applied) back on
+    /cmd_vel_stamped ahead of the live clock; the tick at t uses the newest one stamped
+    at or before t, so the observation is bit-identical to the recorded one. Values are
+    validated and clamped as by CommandFilter; entries are (stamp, (vx, vy, wz)).
+    """
+
+    def __init__(self, limits: CommandLimits = CommandLimits(), keep: int = 2000):
+        self._filter = CommandFilter(limits)
+        self.keep = keep
+        self.entries: list[tuple[float, np.ndarray]] = []
+
+    @property
+    def active(self) -> bool:
+        """True once any valid stamped command has arrived."""
+        return bool(self.entries)
+
+    def add(self, stamp: float, vx: float, vy: float, wz: float) -> tuple[bool, str]:
+        """Store one command; (accepted, message) as CommandFilter.update."""
+        if not np.isfinite(stamp) or stamp < 0:
+            return False, f"rejected stamped command with stamp {stamp}"
+        ok, why = self._filter.update(vx, vy, wz, 0.0)
+        if ok:
+            self.entries.append((float(stamp), self._filter.command.copy()))
+            if len(self.entries) > 1 and self.entries[-2][0] > stamp:
+                self.entries.sort(key=lambda e: e[0])
+            del self.entries[:-self.keep]
+        return ok, why.replace("/cmd_vel", "/cmd_vel_stamped")
+
+    def at(self, t: float, eps: float = 1e-6) -> np.ndarray | None:
+        """The command for the tick at t (3,), or None if none is stamped at or before t."""
+        i = bisect.bisect_right(self.entries, t + eps, key=lambda e: e[0])
+        return self.entries[i - 1][1].copy() if i else None
+
+    def covers(self, t: float, eps: float = 1e-6) -> bool:
+        """True when a command stamped at or after t has arrived (the tick at t may run)."""
+        return bool(self.entries) and self.entries[-1][0] >= t - eps
 
 
 def fsm_select(speed: float) -> GaitCommand:

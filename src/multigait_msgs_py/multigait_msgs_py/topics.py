@@ -13,6 +13,12 @@ GAIT_COMMAND = "/gait_command"
 GAIT_PHASE = "/gait_phase"
 DIAGNOSTICS = "/diagnostics"
 CLOCK = "/clock"
+#: Beyond DESIGN.md: the velocity command the policy node put in each tick's observation
+#: (stamp = the tick's sim time), so a recorded run can be re-driven exactly.
+CMD_VEL_APPLIED = "/cmd_vel_applied"
+#: Beyond DESIGN.md: a velocity command for the policy tick at its stamp (sim time). Once
+#: one arrives, the policy node follows this stream instead of /cmd_vel (replay --exact).
+CMD_VEL_STAMPED = "/cmd_vel_stamped"
 
 #: Message type of every topic, as rosbag2 names it.
 TOPIC_TYPES: dict[str, str] = {
@@ -27,6 +33,8 @@ TOPIC_TYPES: dict[str, str] = {
     GAIT_PHASE: "std_msgs/msg/Float32MultiArray",
     DIAGNOSTICS: "diagnostic_msgs/msg/DiagnosticArray",
     CLOCK: "rosgraph_msgs/msg/Clock",
+    CMD_VEL_APPLIED: "geometry_msgs/msg/TwistStamped",
+    CMD_VEL_STAMPED: "geometry_msgs/msg/TwistStamped",
 }
 
 
