@@ -7,21 +7,18 @@ import time
 from collections import defaultdict
 
 from multigait_msgs_py import topics
-from multigait_msgs_py.rosutil import stamp_to_sec
+from multigait_msgs_py.rosutil import SpinningNode, stamp_to_sec
 
 
 class Probe:
     def __init__(self, name: str = "probe"):
-        import rclpy
         from geometry_msgs.msg import Twist
-        from rclpy.executors import SingleThreadedExecutor
         from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
         from sensor_msgs.msg import JointState
         from std_msgs.msg import Float32MultiArray
 
-        if not rclpy.ok():
-            rclpy.init()
-        self.node = rclpy.create_node(name)
+        self._spinner = SpinningNode(name)
+        self.node = self._spinner.node
         self.lock = threading.Lock()
         self.msgs = defaultdict(list)  # topic -> [(wall, stamp_or_None, msg)]
         deep = QoSProfile(depth=2000, reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST)
@@ -31,11 +28,7 @@ class Probe:
                                       topics.gait_qos(depth=50))
         self.cmd_pub = self.node.create_publisher(Twist, topics.CMD_VEL, topics.command_qos())
         self.gait_pub = self.node.create_publisher(Float32MultiArray, topics.GAIT_COMMAND, topics.gait_qos())
-        self.executor = SingleThreadedExecutor()
-        self.executor.add_node(self.node)
-        self._stop = False
-        self.thread = threading.Thread(target=self._spin, daemon=True)
-        self.thread.start()
+        self._spinner.start()
 
     def _cb(self, topic):
         def cb(msg):
@@ -43,10 +36,6 @@ class Probe:
             with self.lock:
                 self.msgs[topic].append((time.monotonic(), stamp, msg))
         return cb
-
-    def _spin(self):
-        while not self._stop:
-            self.executor.spin_once(timeout_sec=0.05)
 
     def get(self, topic):
         with self.lock:
@@ -76,7 +65,4 @@ class Probe:
         self.cmd_pub.publish(t)
 
     def close(self):
-        self._stop = True
-        self.thread.join(timeout=2)
-        self.executor.remove_node(self.node)
-        self.node.destroy_node()
+        self._spinner.close()

@@ -13,7 +13,10 @@ env:
   # average; a sharper velocity kernel (beta 8, default 2) makes that error cost enough
   # that the policy leaves the standing optimum (with beta 2 it stood for 125 iterations).
   reward:
-    alpha: {velocity: 4.0}
+    # swing and stance 1.0 (default 0.5) from iteration ~600 (3.7M steps): the walk then
+    # tracked 0.1-0.4 m/s within 0.13 m/s RMSE but its contact error was 0.34-0.42 (the
+    # feasibility threshold is 0.3): it did not keep to the phase.
+    alpha: {velocity: 4.0, swing: 1.0, stance: 1.0}
     # energy beta 0.2 (default 1): at the CoT of 2 to 3 these policies reach, beta 1 gives
     # exp(-4) or less, a term with no gradient; 0.2 keeps it alive.
     beta: {velocity: 8.0, energy: 0.2}

@@ -14,7 +14,6 @@ import argparse
 import json
 import os
 import sys
-import threading
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -52,21 +51,18 @@ class Collector:
     """A ROS node in this process that records the topics the summary needs."""
 
     def __init__(self, trace: Trace):
-        import rclpy
         from geometry_msgs.msg import Twist
         from nav_msgs.msg import Odometry
-        from rclpy.executors import SingleThreadedExecutor
         from sensor_msgs.msg import JointState
         from std_msgs.msg import Float32MultiArray
 
         from multigait_msgs_py import topics
         from multigait_msgs_py.codec import CodecError, gait_command_from_msg
-        from multigait_msgs_py.rosutil import stamp_to_sec
+        from multigait_msgs_py.rosutil import SpinningNode, stamp_to_sec
 
-        if not rclpy.ok():
-            rclpy.init()
         self.trace = trace
-        self.node = rclpy.create_node("demo_collector")
+        self._spinner = SpinningNode("demo_collector")
+        self.node = self._spinner.node
         self.last_t = 0.0
         tr = trace
 
@@ -99,20 +95,10 @@ class Collector:
         self.node.create_subscription(JointState, topics.JOINT_STATES, on_js, qos)
         self.node.create_subscription(Float32MultiArray, topics.GAIT_COMMAND, on_gait, topics.gait_qos(50))
         self.node.create_subscription(Twist, topics.CMD_VEL, on_cmd, topics.command_qos())
-        self.executor = SingleThreadedExecutor()
-        self.executor.add_node(self.node)
-        self._stop = False
-        self.thread = threading.Thread(target=self._spin, daemon=True)
-        self.thread.start()
-
-    def _spin(self):
-        while not self._stop:
-            self.executor.spin_once(timeout_sec=0.05)
+        self._spinner.start()
 
     def close(self):
-        self._stop = True
-        self.thread.join(timeout=2)
-        self.node.destroy_node()
+        self._spinner.close()
 
 
 def command_at(profile: VelocityProfile, t: np.ndarray, t0: float) -> np.ndarray:

@@ -82,3 +82,52 @@ def run_node(name: str, make_shell, params: dict) -> int:
         node.destroy_node()
         rclpy.try_shutdown()
     return 0
+
+
+class SpinningNode:
+    """An rclpy node of this process spun by a background thread (demo, evaluation, tests).
+
+    Inits rclpy's default context if needed (ROS_DOMAIN_ID is read then); callbacks run
+    on the spinning thread, so what they store must be read under the caller's own care
+    (appends to lists are atomic in CPython). ``close()`` stops the thread and destroys
+    the node; the context stays for the next one. Usable as a context manager.
+    """
+
+    def __init__(self, name: str):
+        import threading
+
+        import rclpy
+        from rclpy.executors import SingleThreadedExecutor
+
+        if not rclpy.ok():
+            rclpy.init()
+        self.node = rclpy.create_node(name)
+        self.executor = SingleThreadedExecutor()
+        self.executor.add_node(self.node)
+        self._stop = threading.Event()
+        self._thread = threading.Thread(target=self._spin, name=f"spin_{name}", daemon=True)
+        self._started = False
+
+    def start(self) -> SpinningNode:
+        """Start spinning (after the subscriptions are made)."""
+        if not self._started:
+            self._started = True
+            self._thread.start()
+        return self
+
+    def _spin(self) -> None:
+        while not self._stop.is_set():
+            self.executor.spin_once(timeout_sec=0.05)
+
+    def close(self) -> None:
+        self._stop.set()
+        if self._started:
+            self._thread.join(timeout=2)
+        self.executor.remove_node(self.node)
+        self.node.destroy_node()
+
+    def __enter__(self) -> SpinningNode:
+        return self.start()
+
+    def __exit__(self, *exc) -> None:
+        self.close()

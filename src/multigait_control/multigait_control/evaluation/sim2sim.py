@@ -16,7 +16,6 @@ import argparse
 import json
 import os
 import sys
-import threading
 import time
 from pathlib import Path
 
@@ -35,22 +34,19 @@ SETTLE = 2.0
 def run_stack(gait: str, speed: float, frequency: float, duration: float, policy_dir: str, seed: int = 0,
               timeout: float = 900.0) -> dict:
     """Drive the ROS stack; returns odom times, forward speeds, heights and uprightness."""
-    import rclpy
     from geometry_msgs.msg import Twist
     from nav_msgs.msg import Odometry
-    from rclpy.executors import SingleThreadedExecutor
 
     from multigait_msgs_py import topics
-    from multigait_msgs_py.rosutil import stamp_to_sec
+    from multigait_msgs_py.rosutil import SpinningNode, stamp_to_sec
 
     cfg = StackConfig(mode="lockstep", selector="fixed", gait=gait, frequency=frequency, seed=seed,
                       policy_dir=policy_dir, gaits=gait)
     stack = Stack(cfg, quiet=True)
     os.environ["ROS_DOMAIN_ID"] = stack.env["ROS_DOMAIN_ID"]
     os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
-    if not rclpy.ok():
-        rclpy.init()
-    node = rclpy.create_node("sim2sim")
+    spinner = SpinningNode("sim2sim")
+    node = spinner.node
     data = {"t": [], "v": [], "z": [], "up": []}
 
     def on_odom(m):
@@ -62,16 +58,7 @@ def run_stack(gait: str, speed: float, frequency: float, duration: float, policy
 
     node.create_subscription(Odometry, topics.ODOM, on_odom, topics.sensor_qos(depth=1000))
     pub = node.create_publisher(Twist, topics.CMD_VEL, topics.command_qos())
-    ex = SingleThreadedExecutor()
-    ex.add_node(node)
-    stop = threading.Event()
-
-    def spin():
-        while not stop.is_set():
-            ex.spin_once(timeout_sec=0.05)
-
-    th = threading.Thread(target=spin, daemon=True)
-    th.start()
+    spinner.start()
     cmd = Twist()
     cmd.linear.x = float(speed)
     t_wall = time.monotonic()
@@ -88,9 +75,7 @@ def run_stack(gait: str, speed: float, frequency: float, duration: float, policy
                 break
             if stack.dead():
                 raise RuntimeError(f"stack process exited: {stack.dead()}")
-    stop.set()
-    th.join(timeout=2)
-    node.destroy_node()
+    spinner.close()
     data["wall_s"] = time.monotonic() - t_wall
     data["t_command"] = t_match if t_match is not None else 0.0
     return data
