@@ -3,6 +3,11 @@ ranges, the FSM choosing walk, trot and gallop; a printed summary and PNG plots.
 
     python -m multigait_control.demo                 # results/demo/
     python -m multigait_control.demo --profile steps --out /tmp/demo
+    python -m multigait_control.demo --record bags/demo   # and a rosbag2 bag of every topic
+
+The sim holds t = 0 until the policy node, this process's collector (and the recorder)
+all subscribe, so the summary and the bag cover the run from its first step; with one
+seed the bag can be re-driven exactly (``replay bags/demo --redrive --exact``).
 
 Needs the trained policies (policies/walk.pt, trot.pt, gallop.pt); without them it stops
 at once and names what is missing.
@@ -11,8 +16,11 @@ at once and names what is missing.
 from __future__ import annotations
 
 import argparse
+import atexit
 import json
 import os
+import signal
+import subprocess
 import sys
 import time
 from dataclasses import dataclass, field
@@ -174,6 +182,37 @@ def plot(tr: Trace, profile: VelocityProfile, t0: float, summary: dict, out_dir:
     return [p]
 
 
+def start_recorder(bag: str, env: dict, log_dir: Path) -> subprocess.Popen:
+    """The recorder on the stack's domain, started (and subscribed) before the stack."""
+    log_dir.mkdir(parents=True, exist_ok=True)
+    log = log_dir / "record.log"
+    with open(log, "w") as f:
+        p = subprocess.Popen([sys.executable, "-m", "multigait_control.record", "-o", bag], env=env,
+                             stdout=f, stderr=subprocess.STDOUT, start_new_session=True)
+    deadline = time.monotonic() + 60.0
+    while time.monotonic() < deadline and p.poll() is None and "recording" not in log.read_text():
+        time.sleep(0.1)
+    return p
+
+
+def stop_recorder(p: subprocess.Popen | None, bag: str) -> None:
+    """Close the bag (SIGINT, as Ctrl-C would) after the stack has stopped publishing."""
+    if p is None or getattr(p, "stopped", False):
+        return
+    p.stopped = True
+    if p.poll() is None:
+        p.send_signal(signal.SIGINT)
+    try:
+        code = p.wait(timeout=30)
+    except subprocess.TimeoutExpired:
+        p.kill()
+        code = p.wait()
+    if code == 0:
+        print(f"demo: recorded {bag} (analyze: python -m multigait_control.analyze {bag} -o <dir>)")
+    else:
+        print(f"demo: the recorder exited with {code}; see its log", file=sys.stderr)
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--profile", default="ramp")
@@ -181,6 +220,7 @@ def main(argv=None) -> int:
     ap.add_argument("--out", default=str(REPO / "results" / "demo"))
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--timeout", type=float, default=900.0, help="wall-clock limit (s)")
+    ap.add_argument("--record", default="", metavar="BAG", help="also record every topic to this new bag")
     a = ap.parse_args(argv)
     policy_dir = a.policy_dir or default_policy_dir()
     try:
@@ -191,8 +231,17 @@ def main(argv=None) -> int:
     profile = VelocityProfile.load(a.profile)
     out_dir = Path(a.out)
     out_dir.mkdir(parents=True, exist_ok=True)
-    cfg = StackConfig(mode="lockstep", selector="fsm", policy_dir=policy_dir, profile=a.profile, seed=a.seed)
+    if a.record and Path(a.record).exists():
+        print(f"demo: cannot start: {a.record} exists already (a bag is never overwritten)", file=sys.stderr)
+        return 2
+    cfg = StackConfig(mode="lockstep", selector="fsm", policy_dir=policy_dir, profile=a.profile, seed=a.seed,
+                      wait_subscribers=3 if a.record else 2)  # the policy node, the collector, the recorder
     stack = Stack(cfg, log_dir=str(out_dir / "logs"))
+    recorder = start_recorder(a.record, stack.env, out_dir / "logs") if a.record else None
+    atexit.register(stop_recorder, recorder, a.record)  # Ctrl-C too: the bag is closed readable
+    if recorder is not None and recorder.poll() is not None:
+        print(f"demo: the recorder exited at once; see {out_dir / 'logs' / 'record.log'}", file=sys.stderr)
+        return 1
     # The collector joins the stack's private domain: rclpy reads it at init.
     os.environ["ROS_DOMAIN_ID"] = stack.env["ROS_DOMAIN_ID"]
     os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
@@ -211,6 +260,7 @@ def main(argv=None) -> int:
             if any(n != "profile" for n in dead):
                 print(f"demo: {dead} exited early; see {out_dir / 'logs'}", file=sys.stderr)
                 collector.close()
+                stop_recorder(recorder, a.record)
                 return 1
             if t0 is not None and collector.last_t > t0 + profile.duration + 0.5:
                 break
@@ -219,6 +269,7 @@ def main(argv=None) -> int:
         else:
             print("demo: wall-clock limit reached", file=sys.stderr)
     collector.close()
+    stop_recorder(recorder, a.record)
     wall = time.monotonic() - t_wall
     if t0 is None:
         print("demo: the command profile never started", file=sys.stderr)
