@@ -4,6 +4,7 @@ import dataclasses
 
 import numpy as np
 import rsl_rl
+import rsl_rl.algorithms
 import torch
 
 from multigait_control.policy_core import load_policy
@@ -98,3 +99,45 @@ def test_each_env_has_its_own_randomised_model_by_default():
     assert changed[2] and not changed[[0, 1, 3, 4, 5]].any()  # nobody else's dynamics moved
     m = env.models[2]
     assert m.geom_friction[0, 0] == env.model_params[2, 1]
+
+
+def test_train_command_stages_resume_and_record(tmp_path):
+    """The training command end to end on a tiny env: a stage boundary changes the config in
+    the same run, a second call resumes, and the record keeps the config history."""
+    import csv
+    import json
+
+    import pytest
+    import yaml
+
+    from multigait_control.training import train
+
+    cfg = {"gait": "trot", "seed": 3, "iterations": 3,
+           "env": {"num_envs": 8, "num_models": 1, "nthread": 1, "terrain_levels": 2, "tile_size": 4.0},
+           "runner": {"num_steps_per_env": 4, "save_interval": 1},
+           "stages": [{"from": 2, "set": {"ppo.entropy_coef": 0.002, "env.reward.alpha.velocity": 3.0}}]}
+    path = tmp_path / "tiny.yaml"
+    path.write_text(yaml.safe_dump(cfg))
+    assert train.load_config("trot", str(path), [], iteration=1)["ppo"]["entropy_coef"] == 0.005
+    at2 = train.load_config("trot", str(path), ["ppo.entropy_coef=0.003"], iteration=2)
+    assert at2["ppo"]["entropy_coef"] == 0.003 and at2["env"]["reward"]["alpha"]["velocity"] == 3.0
+    assert train.next_stage(at2, 1) == 2 and train.next_stage(at2, 2) is None
+
+    run = tmp_path / "run"
+    assert train.main(["trot", "--config", str(path), "--run-dir", str(run)]) == 0
+    rec = json.loads((run / "record.json").read_text())
+    assert rec["iterations"] == 3 and rec["steps"] == 3 * 4 * 8 and rec["seed"] == 3
+    assert [h["iteration"] for h in rec["config_history"]] == [0, 2]
+    assert rec["config_history"][1]["config"]["ppo"]["entropy_coef"] == 0.002
+    assert rec["config"]["env"]["reward"]["alpha"]["velocity"] == 3.0
+    assert len(list(csv.DictReader(open(run / "curve.csv")))) == 3
+
+    assert train.main(["trot", "--config", str(path), "--run-dir", str(run), "--iterations", "4"]) == 0
+    rec = json.loads((run / "record.json").read_text())
+    assert rec["iterations"] == 4 and len(rec["config_history"]) == 2  # resumed, same config
+    assert [int(r["iteration"]) for r in csv.DictReader(open(run / "curve.csv"))] == [1, 2, 3, 4]
+
+    bad = tmp_path / "bad.yaml"
+    bad.write_text(yaml.safe_dump({**cfg, "stages": [{"from": 2, "ppo.entropy_coef": 0.1}]}))
+    with pytest.raises(ValueError, match="each stage"):
+        train.load_config("trot", str(bad), [])

@@ -1,3 +1,7 @@
+# Training configuration for the gallop policy. Keys under env: map to
+# multigait_control.training.env.EnvConfig; ppo: and runner: to the PPO settings.
+# stages: the settings changed from an iteration on; together they are the recipe the
+# committed policy was trained with, so one command replays it from scratch.
 gait: gallop
 seed: 1
 iterations: 1500
@@ -12,14 +16,13 @@ env:
   # kernel's reach, so the command range opens up as tracking improves.
   command_curriculum: true
   command_curriculum_start: 0.6
+stages:
   # The velocity kernel's weight must dominate the motion costs (joint speed, torque rate,
   # energy, foot slip: 1.1 in all), or a policy settles on one speed whatever the command.
-  reward:
-    alpha: {velocity: 4.0}
-    # energy beta 0.2 (default 1): at the CoT of 2 to 3 these policies reach, beta 1 gives
-    # exp(-4) or less, a term with no gradient; 0.2 keeps it alive.
-    beta: {energy: 0.2}
-ppo:
-  # From iteration 600 (3.7M steps): with 0.005 the action std grew past 1.06 while the
-  # speed error sat near 0.5 m/s; trot tracked better after the same change.
-  entropy_coef: 0.001
+  - from: 125
+    set: {env.reward.alpha.velocity: 4.0}
+  # energy beta 0.2 (default 1): at the CoT of 2 to 3 these policies reach, beta 1 gives
+  # exp(-4) or less, a term with no gradient; 0.2 keeps it alive. Entropy 0.001 (default
+  # 0.005): the action std grew past 1.06 while the speed error sat near 0.5 m/s.
+  - from: 600
+    set: {env.reward.beta.energy: 0.2, ppo.entropy_coef: 0.001}

@@ -1,5 +1,7 @@
 # Training configuration for the trot policy. Keys under env: map to
 # multigait_control.training.env.EnvConfig; ppo: and runner: to the PPO settings.
+# stages: the settings changed from an iteration on; together they are the recipe the
+# committed policy was trained with, so one command replays it from scratch.
 gait: trot
 seed: 1
 iterations: 1500
@@ -9,14 +11,16 @@ env:
   vx_range: [0.0, 1.6]
   yaw_range: [-0.5, 0.5]
   freq_range: [1.2, 2.4]
+stages:
   # The velocity kernel's weight must dominate the motion costs (joint speed, torque rate,
   # energy, foot slip: 1.1 in all), or a policy settles on one speed whatever the command.
-  reward:
-    alpha: {velocity: 4.0}
-    # energy beta 0.2 (default 1): at the CoT of 2 to 3 these policies reach, beta 1 gives
-    # exp(-4) or less, a term with no gradient; 0.2 keeps it alive.
-    beta: {energy: 0.2}
-ppo:
-  # From iteration 850 (4.2M steps): with 0.005 the action std kept growing (1.0 -> 1.08)
-  # while the speed error sat at 0.40 m/s.
-  entropy_coef: 0.001
+  - from: 400
+    set: {env.reward.alpha.velocity: 4.0}
+  # With entropy 0.005 the action std kept growing (1.0 -> 1.08) while the speed error sat
+  # at 0.40 m/s.
+  - from: 850
+    set: {ppo.entropy_coef: 0.001}
+  # energy beta 0.2 (default 1): at the CoT of 2 to 3 these policies reach, beta 1 gives
+  # exp(-4) or less, a term with no gradient; 0.2 keeps it alive.
+  - from: 1375
+    set: {env.reward.beta.energy: 0.2}

@@ -1,3 +1,7 @@
+# Training configuration for the walk policy. Keys under env: map to
+# multigait_control.training.env.EnvConfig; ppo: and runner: to the PPO settings.
+# stages: the settings changed from an iteration on; together they are the recipe the
+# committed policy was trained with, so one command replays it from scratch.
 gait: walk
 seed: 1
 iterations: 1500
@@ -13,14 +17,15 @@ env:
   # average; a sharper velocity kernel (beta 8, default 2) makes that error cost enough
   # that the policy leaves the standing optimum (with beta 2 it stood for 125 iterations).
   reward:
-    # swing and stance 1.0 (default 0.5) from iteration ~600 (3.7M steps): the walk then
-    # tracked 0.1-0.4 m/s within 0.13 m/s RMSE but its contact error was 0.34-0.42 (the
-    # feasibility threshold is 0.3): it did not keep to the phase.
-    alpha: {velocity: 4.0, swing: 1.0, stance: 1.0}
-    # energy beta 0.2 (default 1): at the CoT of 2 to 3 these policies reach, beta 1 gives
-    # exp(-4) or less, a term with no gradient; 0.2 keeps it alive.
-    beta: {velocity: 8.0, energy: 0.2}
-ppo:
-  # From iteration 325 (2.0M steps): with 0.005 the action std sat near 1.0 and a quarter
-  # of the episodes ended in a fall; trot tracked better after the same change.
-  entropy_coef: 0.001
+    alpha: {velocity: 4.0}
+    beta: {velocity: 8.0}
+stages:
+  # energy beta 0.2 (default 1): at the CoT of 2 to 3 these policies reach, beta 1 gives
+  # exp(-4) or less, a term with no gradient; 0.2 keeps it alive. Entropy 0.001 (default
+  # 0.005): the action std sat near 1.0 and a quarter of the episodes ended in a fall.
+  - from: 325
+    set: {env.reward.beta.energy: 0.2, ppo.entropy_coef: 0.001}
+  # swing and stance 1.0 (default 0.5): the walk then tracked 0.1-0.4 m/s within 0.13 m/s
+  # RMSE, but its contact error was 0.34-0.42 (the feasibility threshold is 0.3).
+  - from: 601
+    set: {env.reward.alpha.swing: 1.0, env.reward.alpha.stance: 1.0}

@@ -6,6 +6,12 @@ checkpoint every ``save_interval`` iterations, and exports the TorchScript polic
 with its metadata at the end (``--export``).
 
 Overrides: ``--set env.num_envs=128 --set ppo.learning_rate=3e-4``.
+
+Stages: the YAML's ``stages`` list changes settings from a given iteration on, e.g.
+``- {from: 850, set: {ppo.entropy_coef: 0.001}}``, so that one command replays the whole
+recipe a committed policy was trained with. At a stage boundary the run checkpoints and
+continues in the same process under the new config (exactly what a resume would do);
+``--set`` overrides win over every stage.
 """
 
 from __future__ import annotations
@@ -52,22 +58,50 @@ def git_commit() -> str:
         return "unknown"
 
 
-def load_config(gait: str, config_path: str | None, overrides: list[str]) -> dict:
+def _set(cfg: dict, key: str, value) -> None:
+    node = cfg
+    parts = key.split(".")
+    for p in parts[:-1]:
+        node = node.setdefault(p, {})
+    node[parts[-1]] = value
+
+
+def load_config(gait: str, config_path: str | None, overrides: list[str], iteration: int = 0) -> dict:
+    """The config in force at ``iteration``: YAML, then its stages with ``from`` <= iteration,
+    then the ``--set`` overrides. The stages themselves are returned under ``stages``."""
     path = Path(config_path) if config_path else Path(__file__).resolve().parents[2] / "config" / f"train_{gait}.yaml"
     with open(path) as f:
         cfg = yaml.safe_load(f) or {}
+    stages = cfg.pop("stages", None) or []
+    for st in stages:
+        if not isinstance(st, dict) or set(st) != {"from", "set"} or not isinstance(st["set"], dict):
+            raise ValueError(f"{path}: each stage must be {{from: <iteration>, set: {{key: value}}}}, got {st!r}")
     cfg.setdefault("gait", gait)
     cfg.setdefault("env", {})
     cfg["ppo"] = {**PPO_DEFAULTS, **cfg.get("ppo", {})}
     cfg["runner"] = {**RUNNER_DEFAULTS, **cfg.get("runner", {})}
+    for st in sorted(stages, key=lambda st: st["from"]):
+        if st["from"] <= iteration:
+            for key, value in st["set"].items():
+                _set(cfg, key, value)
     for ov in overrides:
         key, _, value = ov.partition("=")
-        node = cfg
-        parts = key.split(".")
-        for p in parts[:-1]:
-            node = node.setdefault(p, {})
-        node[parts[-1]] = yaml.safe_load(value)
+        _set(cfg, key, yaml.safe_load(value))
+    cfg["stages"] = stages
     return cfg
+
+
+def _recipe(cfg: dict) -> dict:
+    """What makes the policy: the config without the iteration budget and the thread count."""
+    out = {k: v for k, v in cfg.items() if k != "iterations"}
+    out["env"] = {k: v for k, v in cfg.get("env", {}).items() if k != "nthread"}
+    return out
+
+
+def next_stage(cfg: dict, iteration: int) -> int | None:
+    """The first stage boundary after ``iteration`` (None: no more stages)."""
+    later = [st["from"] for st in cfg.get("stages", []) if st["from"] > iteration]
+    return min(later) if later else None
 
 
 def make_env_config(cfg: dict):
@@ -129,11 +163,28 @@ def main(argv: list[str] | None = None) -> int:
     args = ap.parse_args(argv)
 
     torch.set_num_threads(args.torch_threads)
-    cfg = load_config(args.gait, args.config, args.set)
-    if args.iterations:
-        cfg["iterations"] = args.iterations
     run_dir = Path(args.run_dir or REPO / "runs" / args.gait)
     run_dir.mkdir(parents=True, exist_ok=True)
+    t_start = time.time()
+    while True:
+        done = json.loads((run_dir / "record.json").read_text())["iterations"] if (run_dir / "latest.pt").exists() \
+            else 0
+        cfg = load_config(args.gait, args.config, args.set, iteration=done)
+        if args.iterations:
+            cfg["iterations"] = args.iterations
+        minutes_left = None if args.max_minutes is None else args.max_minutes - (time.time() - t_start) / 60.0
+        if minutes_left is not None and minutes_left <= 0:
+            print(f"stopping after {args.max_minutes} min at iteration {done}")
+            return 0
+        outcome = train_session(args, cfg, run_dir, minutes_left)
+        if outcome != "stage":
+            return 0
+
+
+def train_session(args, cfg: dict, run_dir: Path, max_minutes: float | None) -> str:
+    """Train from the latest checkpoint under ``cfg`` until the iteration budget, the next
+    stage boundary, ``max_minutes`` or a signal; returns "done", "stage" or "stopped"."""
+    stages = cfg.pop("stages")
     torch.manual_seed(cfg.get("seed", 1))
 
     from torch.utils.tensorboard import SummaryWriter
@@ -160,10 +211,11 @@ def main(argv: list[str] | None = None) -> int:
     # A resumed run may continue under a changed config (a reward weight, say): keep every
     # config with the iteration it took effect, so the record says how the policy was made.
     history = record.setdefault("config_history", [{"iteration": 0, "config": record["config"]}])
-    if history[-1]["config"] != cfg:
+    if _recipe(history[-1]["config"]) != _recipe(cfg):
         history.append({"iteration": record["iterations"], "config": cfg})
         print(f"config changed at iteration {record['iterations']}; recorded in {record_path}")
     record["config"] = cfg
+    record["stages"] = stages
 
     writer = SummaryWriter(str(run_dir / "tb"))
     curve_path = run_dir / "curve.csv"
@@ -174,6 +226,8 @@ def main(argv: list[str] | None = None) -> int:
     n_steps = cfg["runner"]["num_steps_per_env"]
     start_it = record["iterations"]
     total_it = cfg["iterations"]
+    stage_at = next_stage({"stages": stages}, start_it)
+    end_it = min(total_it, stage_at) if stage_at is not None else total_it
     t_session = time.time()
     obs = env.get_observations()
     alg.train_mode()
@@ -181,7 +235,8 @@ def main(argv: list[str] | None = None) -> int:
     ep_len = torch.zeros(env.num_envs)
     done_rewards: list[float] = []
     done_lens: list[float] = []
-    bar = tqdm(range(start_it, total_it), initial=start_it, total=total_it, desc=f"train {args.gait}")
+    bar = tqdm(range(start_it, end_it), initial=start_it, total=total_it, desc=f"train {args.gait}")
+    outcome = "stage" if end_it < total_it else "done"
 
     def save():
         d = alg.save()
@@ -251,21 +306,27 @@ def main(argv: list[str] | None = None) -> int:
         record["final_metrics"] = row
         if (it + 1) % cfg["runner"]["save_interval"] == 0:
             save()
-        if args.max_minutes and time.time() - t_session > 60 * args.max_minutes:
+        if max_minutes is not None and time.time() - t_session > 60 * max_minutes:
             print(f"stopping after {args.max_minutes} min at iteration {it + 1}")
+            outcome = "stopped"
             break
         if stop_requested:
             print(f"signal {stop_requested[0]}: checkpoint at iteration {it + 1} and stop")
+            outcome = "stopped"
             break
     save()
     writer.close()
     curve.close()
+    bar.close()
+    if outcome == "stage":
+        print(f"stage boundary at iteration {end_it}: continuing under the next stage's config")
+        return outcome
     if args.export:
         from multigait_control.training.export import export_policy
 
         out = export_policy(alg, env_cfg, record, REPO / "policies" / f"{args.gait}.pt")
         print(f"exported {out}")
-    return 0
+    return outcome
 
 
 if __name__ == "__main__":
