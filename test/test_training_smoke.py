@@ -132,7 +132,13 @@ def test_train_command_stages_resume_and_record(tmp_path):
     assert rec["config"]["env"]["reward"]["alpha"]["velocity"] == 3.0
     assert len(list(csv.DictReader(open(run / "curve.csv")))) == 3
 
+    state = torch.load(run / "latest.pt", weights_only=False)
+    assert len(state["curriculum"]["level"]) == 8 and "vx_max" in state["curriculum"]
+    state["curriculum"]["level"] = [1] * 8  # as if the robots had climbed a level
+    torch.save(state, run / "latest.pt")
     assert train.main(["trot", "--config", str(path), "--run-dir", str(run), "--iterations", "4"]) == 0
+    # no episode ended in the one iteration since, so the restored levels are saved unchanged
+    assert torch.load(run / "latest.pt", weights_only=False)["curriculum"]["level"] == [1] * 8
     rec = json.loads((run / "record.json").read_text())
     assert rec["iterations"] == 4 and len(rec["config_history"]) == 2  # resumed, same config
     assert [int(r["iteration"]) for r in csv.DictReader(open(run / "curve.csv"))] == [1, 2, 3, 4]

@@ -233,6 +233,22 @@ class GaitEnv:
         lvl[top] = self.rng.integers(0, self.cfg.terrain_levels, top.sum())
         self.level[env_ids] = np.clip(lvl, 0, self.cfg.terrain_levels - 1)
 
+    def curriculum_state(self) -> dict:
+        """The curricula's progress (terrain level and tile kind per env, command range top),
+        for a checkpoint: a resumed run continues where it was instead of from level 0."""
+        return {"level": self.level.tolist(), "kind": self.kind.tolist(), "vx_max": self.vx_max}
+
+    def load_curriculum_state(self, state: dict) -> None:
+        """Restore ``curriculum_state()``; a different env count or level count raises ValueError.
+        Robots move to their restored tiles at their next reset."""
+        level, kind = np.asarray(state["level"], int), np.asarray(state["kind"], int)
+        if level.shape != self.level.shape:
+            raise ValueError(f"curriculum state for {level.size} envs, this env has {self.level.size}")
+        if level.size and (level.max() >= self.cfg.terrain_levels or kind.max() >= max(len(self.terrain.kinds), 1)):
+            raise ValueError("curriculum state has levels or terrain kinds this env does not have")
+        self.level[:], self.kind[:] = level, kind
+        self.vx_max = float(state["vx_max"])
+
     def reset_idx(self, env_ids: np.ndarray, first: bool = False) -> None:
         cfg, n = self.cfg, len(env_ids)
         if n == 0:

@@ -26,6 +26,7 @@ import subprocess
 import time
 from pathlib import Path
 
+import numpy as np
 import torch
 import yaml
 
@@ -205,6 +206,12 @@ def train_session(args, cfg: dict, run_dir: Path, max_minutes: float | None) -> 
         alg.load(state, None, strict=True)
         record = json.loads(record_path.read_text()) if record_path.exists() else record
         print(f"resumed from {latest} at iteration {record['iterations']}")
+        if "curriculum" in state:
+            try:
+                env.load_curriculum_state(state["curriculum"])
+                env.reset_idx(np.arange(env.num_envs), first=True)
+            except ValueError as exc:
+                print(f"curriculum restarts from level 0: {exc}")
     commit = git_commit()
     if commit not in record["commits"]:
         record["commits"].append(commit)
@@ -241,6 +248,7 @@ def train_session(args, cfg: dict, run_dir: Path, max_minutes: float | None) -> 
     def save():
         d = alg.save()
         d["iter"] = record["iterations"]
+        d["curriculum"] = env.curriculum_state()
         torch.save(d, run_dir / "latest.tmp")
         os.replace(run_dir / "latest.tmp", latest)
         record_path.write_text(json.dumps(record, indent=1))
