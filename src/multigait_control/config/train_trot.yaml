@@ -24,3 +24,8 @@ stages:
   # exp(-4) or less, a term with no gradient; 0.2 keeps it alive.
   - from: 1375
     set: {env.reward.beta.energy: 0.2}
+  # energy alpha 1.0 (default 0.3): with range and tracking targets met at iteration 1584,
+  # the CoT (2.6 / 3.0 against the paper's 0.69 / 0.60) is what is left; at 0.3 the energy
+  # term weighed too little against the velocity term (alpha 4) to move it.
+  - from: 1584
+    set: {env.reward.alpha.energy: 1.0}
