@@ -29,3 +29,9 @@ stages:
   # RMSE, but its contact error was 0.34-0.42 (the feasibility threshold is 0.3).
   - from: 601
     set: {env.reward.alpha.swing: 1.0, env.reward.alpha.stance: 1.0}
+  # swing beta 1/25^2 (default 1/40^2): at iteration 1027 the walk stood still for commands
+  # up to 0.3 m/s (mean speed 0.01-0.14 m/s, contact error 0.23 = standing on all four
+  # feet); standing on a foot that should swing now costs 0.76 of the swing kernel
+  # instead of 0.43 (30 N), so stepping pays at low speed too.
+  - from: 1027
+    set: {env.reward.beta.swing: 0.0016}
