@@ -226,7 +226,7 @@ def train_session(args, cfg: dict, run_dir: Path, max_minutes: float | None) -> 
 
     writer = SummaryWriter(str(run_dir / "tb"))
     curve_path = run_dir / "curve.csv"
-    new_curve = not curve_path.exists()
+    new_curve = not curve_path.exists() or curve_path.stat().st_size == 0
     curve = open(curve_path, "a", newline="")
     curve_writer = None
 
@@ -303,8 +303,13 @@ def train_session(args, cfg: dict, run_dir: Path, max_minutes: float | None) -> 
         if curve_writer is None:
             from multigait_control.training.rewards import TERMS
 
-            fixed = [f"reward_{k}" for k in TERMS] + ["episode_fall_rate", "curriculum_level"]
+            fixed = [f"reward_{k}" for k in TERMS] + ["episode_fall_rate", "curriculum_level", "curriculum_vx_max"]
             names = list(row.keys()) + [k for k in fixed if k not in row]
+            if not new_curve:
+                # Appending: keep the file's own column order (a resumed run's first row may
+                # carry its keys in another order, or ones the header does not have).
+                with open(curve_path, newline="") as f:
+                    names = next(csv.reader(f), names)
             curve_writer = csv.DictWriter(curve, fieldnames=names, extrasaction="ignore", restval="")
             if new_curve:
                 curve_writer.writeheader()
