@@ -35,3 +35,8 @@ stages:
   # instead of 0.43 (30 N), so stepping pays at low speed too.
   - from: 1027
     set: {env.reward.beta.swing: 0.0016}
+  # swing and stance alpha 2.0: at iteration 1425 the walk tracked 0.38-0.5 m/s within
+  # 0.1 m/s RMSE but with a contact error of 0.36-0.41 (threshold 0.3): it moved its feet
+  # out of the walk's sequence; the phase terms now weigh half the velocity term.
+  - from: 1445
+    set: {env.reward.alpha.swing: 2.0, env.reward.alpha.stance: 2.0}
