@@ -293,7 +293,7 @@ def train_session(args, cfg: dict, run_dir: Path, max_minutes: float | None) -> 
                "mean_reward": sum(done_rewards[-200:]) / max(len(done_rewards[-200:]), 1),
                "mean_episode_length": sum(done_lens[-200:]) / max(len(done_lens[-200:]), 1),
                "collect_s": round(t_collect, 3), "learn_s": round(t_learn, 3),
-               "action_std": float(alg.get_policy().output_std.mean()),
+               "action_std": float(alg.get_policy().output_std.detach().mean()),
                "learning_rate": float(alg.learning_rate)}
         row.update({k.strip("/").replace("/", "_"): sum(v) / len(v) for k, v in sorted(logs.items())})
         row.update({f"loss_{k}": v for k, v in losses.items()})
