@@ -121,7 +121,7 @@ def test_train_command_stages_resume_and_record(tmp_path):
     assert train.load_config("trot", str(path), [], iteration=1)["ppo"]["entropy_coef"] == 0.005
     at2 = train.load_config("trot", str(path), ["ppo.entropy_coef=0.003"], iteration=2)
     assert at2["ppo"]["entropy_coef"] == 0.003 and at2["env"]["reward"]["alpha"]["velocity"] == 3.0
-    assert train.next_stage(at2, 1) == 2 and train.next_stage(at2, 2) is None
+    assert train.next_stage(at2["stages"], 1) == 2 and train.next_stage(at2["stages"], 2) is None
 
     run = tmp_path / "run"
     assert train.main(["trot", "--config", str(path), "--run-dir", str(run)]) == 0

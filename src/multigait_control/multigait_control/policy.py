@@ -215,7 +215,7 @@ class PolicyNode:
             self.safe = False
             self.runner.reset()
         gait = self._gait_for(t)
-        command = self.stamped.at(t) if self.stamped.active else None
+        command = self.stamped.at(t)
         if command is None:
             command = self.filter.current(time.monotonic())
         self._publish_applied(t, command)

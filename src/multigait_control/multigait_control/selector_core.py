@@ -36,6 +36,22 @@ class CommandLimits:
     decay: float = 1.0
 
 
+def validate_command(limits: CommandLimits, vx: float, vy: float, wz: float,
+                     topic: str = "/cmd_vel") -> tuple[np.ndarray | None, str]:
+    """(vx, vy, wz) clamped to ``limits`` (3,), or None for non-finite values; the message
+    is non-empty for a rejection or a clamp, naming ``topic``."""
+    raw = np.array([vx, vy, wz], float)
+    if not np.all(np.isfinite(raw)):
+        return None, f"rejected {topic} with non-finite values {raw.tolist()}"
+    lo = np.array([limits.vx[0], limits.vy[0], limits.wz[0]])
+    hi = np.array([limits.vx[1], limits.vy[1], limits.wz[1]])
+    clamped = np.clip(raw, lo, hi)
+    msg = ""
+    if not np.allclose(clamped, raw):
+        msg = f"{topic} {raw.tolist()} outside the supported range; clamped to {clamped.tolist()}"
+    return clamped, msg
+
+
 class CommandFilter:
     """Validates /cmd_vel: rejects NaN/inf, clamps out-of-range values, decays a stale command.
 
@@ -51,15 +67,9 @@ class CommandFilter:
         self._last_now: float | None = None
 
     def update(self, vx: float, vy: float, wz: float, now: float) -> tuple[bool, str]:
-        raw = np.array([vx, vy, wz], float)
-        if not np.all(np.isfinite(raw)):
-            return False, f"rejected /cmd_vel with non-finite values {raw.tolist()}; keeping {self.command.tolist()}"
-        lo = np.array([self.limits.vx[0], self.limits.vy[0], self.limits.wz[0]])
-        hi = np.array([self.limits.vx[1], self.limits.vy[1], self.limits.wz[1]])
-        clamped = np.clip(raw, lo, hi)
-        msg = ""
-        if not np.allclose(clamped, raw):
-            msg = f"/cmd_vel {raw.tolist()} outside the supported range; clamped to {clamped.tolist()}"
+        clamped, msg = validate_command(self.limits, vx, vy, wz)
+        if clamped is None:
+            return False, f"{msg}; keeping {self.command.tolist()}"
         self.command = clamped
         self._decayed = clamped.copy()
         self._received_at = now
@@ -97,7 +107,7 @@ class StampedCommands:
     """
 
     def __init__(self, limits: CommandLimits = CommandLimits(), keep: int = 2000):
-        self._filter = CommandFilter(limits)
+        self.limits = limits
         self.keep = keep
         self.entries: list[tuple[float, np.ndarray]] = []
 
@@ -110,13 +120,13 @@ class StampedCommands:
         """Store one command; (accepted, message) as CommandFilter.update."""
         if not np.isfinite(stamp) or stamp < 0:
             return False, f"rejected stamped command with stamp {stamp}"
-        ok, why = self._filter.update(vx, vy, wz, 0.0)
-        if ok:
-            self.entries.append((float(stamp), self._filter.command.copy()))
+        cmd, why = validate_command(self.limits, vx, vy, wz, "/cmd_vel_stamped")
+        if cmd is not None:
+            self.entries.append((float(stamp), cmd))
             if len(self.entries) > 1 and self.entries[-2][0] > stamp:
                 self.entries.sort(key=lambda e: e[0])
             del self.entries[:-self.keep]
-        return ok, why.replace("/cmd_vel", "/cmd_vel_stamped")
+        return cmd is not None, why
 
     def at(self, t: float, eps: float = 1e-6) -> np.ndarray | None:
         """The command for the tick at t (3,), or None if none is stamped at or before t."""

@@ -99,9 +99,9 @@ def _recipe(cfg: dict) -> dict:
     return out
 
 
-def next_stage(cfg: dict, iteration: int) -> int | None:
+def next_stage(stages: list[dict], iteration: int) -> int | None:
     """The first stage boundary after ``iteration`` (None: no more stages)."""
-    later = [st["from"] for st in cfg.get("stages", []) if st["from"] > iteration]
+    later = [st["from"] for st in stages if st["from"] > iteration]
     return min(later) if later else None
 
 
@@ -233,7 +233,7 @@ def train_session(args, cfg: dict, run_dir: Path, max_minutes: float | None) -> 
     n_steps = cfg["runner"]["num_steps_per_env"]
     start_it = record["iterations"]
     total_it = cfg["iterations"]
-    stage_at = next_stage({"stages": stages}, start_it)
+    stage_at = next_stage(stages, start_it)
     end_it = min(total_it, stage_at) if stage_at is not None else total_it
     t_session = time.time()
     obs = env.get_observations()
