@@ -5,7 +5,10 @@ as one environment of the batched training environment (flat ground, no randomis
 no projectiles, observation noise as trained) for ``duration`` s, with Gaussian noise of
 ``command_noise`` m/s added to the command at every control step (the policy sees the
 noisy command; errors are measured against the noiseless one). A fall counts as a
-failure and the robot restarts in place with the same command.
+failure and the robot restarts in place with the same command. The flat ground is
+sized so that no run can reach its edge (``flat_ground_size``): on a fixed 60 m square
+every run faster than about 0.8 m/s walked off the height field once in 40 s and that
+counted as a fall.
 
 Per command: failure rate (falls per second of the trial: the paper's "failures in a
 time period divided by the length of the episode"), tracking RMSE of the body-frame
@@ -39,6 +42,13 @@ SWEEPS = {"walk": (0.0, 1.0), "trot": (0.0, 2.0), "gallop": (0.0, 3.0)}
 TABLE6_SPEEDS = (0.375, 0.9, 1.5)
 
 
+def flat_ground_size(commands: np.ndarray, duration: float, margin: float = 5.0) -> float:
+    """Edge (m) of a flat ground square that a robot spawned near its centre cannot leave
+    in ``duration`` s at the fastest of ``commands`` (m/s) in any heading, with ``margin``
+    m to spare (the spawn heading is random, and the command noise adds speed)."""
+    return 2.0 * (float(np.max(np.abs(commands))) * 1.2 * duration + margin)
+
+
 def evaluate_commands(module, gait: str, frequency: float, commands: np.ndarray, duration: float = 40.0,
                       command_noise: float = 0.1, seed: int = 0, nthread: int = 2,
                       physics_dt: float = 0.005, settle: float = 1.0) -> dict:
@@ -49,7 +59,8 @@ def evaluate_commands(module, gait: str, frequency: float, commands: np.ndarray,
     n = len(commands)
     cfg = EnvConfig(gait=gait, num_envs=n, num_models=1, nthread=nthread, randomize=False, curriculum=False,
                     projectile_rate=0.0, episode_length_s=duration + 1.0, zero_command_prob=0.0, seed=seed,
-                    physics_dt=physics_dt, init_noise=0.0)
+                    physics_dt=physics_dt, init_noise=0.0,
+                    flat_size=max(60.0, flat_ground_size(commands, duration + 1.0)))
     env = GaitEnv(cfg)
     env.fixed_command = np.stack([commands, np.zeros(n), np.zeros(n)], axis=1)
     env.fixed_frequency = np.full(n, frequency)

@@ -72,6 +72,9 @@ class EnvConfig:
         pd_factor_range: multiplier on kp and kd.
         latency_range_ms: action latency (ms).
         curriculum: use the Table 3 terrain curriculum (else flat ground).
+        flat_size: edge of the square flat ground used without the curriculum (m); the
+            robot spawns within 1 m of its centre, and a robot that walks off the height
+            field falls, so evaluations size it for their longest run.
         terrain_levels: curriculum difficulty levels.
         tile_size: curriculum tile edge (m).
         terrain_resolution: height-field cell size (m).
@@ -104,6 +107,7 @@ class EnvConfig:
     pd_factor_range: tuple[float, float] = (0.9, 1.1)
     latency_range_ms: tuple[float, float] = (0.0, 20.0)
     curriculum: bool = True
+    flat_size: float = 60.0
     terrain_levels: int = 6
     tile_size: float = 6.0
     terrain_resolution: float = 0.05
@@ -147,7 +151,7 @@ class GaitEnv:
             )
             self.tile_origin = np.array([0.0, 0.0])
         else:
-            self.terrain = T.flat_terrain(size=60.0, resolution=0.5)
+            self.terrain = T.flat_terrain(size=cfg.flat_size, resolution=0.5)
         self.terrain.add_to_spec(spec)
         base = spec.compile()
         base.opt.timestep = cfg.physics_dt
