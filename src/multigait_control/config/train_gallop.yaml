@@ -26,3 +26,8 @@ stages:
   # 0.005): the action std grew past 1.06 while the speed error sat near 0.5 m/s.
   - from: 600
     set: {env.reward.beta.energy: 0.2, ppo.entropy_coef: 0.001}
+  # entropy 0 (was 0.001): from iteration 1500 to 2217 the action std only fell from 0.95
+  # to 0.91 while the speed error sat at 0.42-0.45 m/s and one env in 40 fell in most
+  # 40 s feasibility runs; the exploration noise, not the policy mean, dominated.
+  - from: 2217
+    set: {ppo.entropy_coef: 0.0}
