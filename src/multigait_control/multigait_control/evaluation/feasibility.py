@@ -37,7 +37,7 @@ from multigait_msgs_py.gait_table import GAITS
 
 REPO = Path(__file__).resolve().parents[4]
 THRESHOLDS = {"failure_rate": 0.05, "tracking_rmse": 0.3, "contact_error": 0.3}
-SWEEPS = {"walk": (0.0, 1.0), "trot": (0.0, 2.0), "gallop": (0.0, 3.0)}
+SWEEPS = {"walk": (0.0, 1.0), "trot": (0.0, 2.5), "gallop": (0.0, 3.0)}
 #: Section 4.2.1: RMSE(dv_L), RMSE(dv_M), RMSE(dv_H) are taken at these commands (m/s).
 TABLE6_SPEEDS = (0.375, 0.9, 1.5)
 
