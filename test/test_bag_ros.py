@@ -234,8 +234,10 @@ def test_replay_preserves_timing(tmp_path):
     print(f"replay interval error ms: median {np.median(err_ms):.3f} p90 {np.percentile(err_ms, 90):.3f} "
           f"p99 {np.percentile(err_ms, 99):.3f} max {err_ms.max():.3f}; span error {span_ms:.3f}")
     # within 1 ms for most intervals; the rest is preemption by the background load of this 2-core machine
-    # (measured: median 0.01-0.03 ms, p90 0.8 ms at load 3, up to 4.7 ms at load 4)
-    assert np.median(err_ms) < 0.3 and np.percentile(err_ms, 75) < 1.0
+    # (measured: median 0.01-0.03 ms, p90 0.8 ms at load 3, up to 4.7 ms at load 4; median 0.35 ms
+    # once with the host taking most of the CPU as steal time). A replay that ignored the
+    # stamps (a burst) would err by about the whole 1 ms period on every interval.
+    assert np.median(err_ms) < 0.5 and np.percentile(err_ms, 75) < 1.0
     assert span_ms < 10.0  # the schedule is absolute: no drift accumulates
 
 
