@@ -29,6 +29,6 @@ stages:
   # entropy 0 (was 0.001): from iteration 1500 to 2217 the action std only fell from 0.95
   # to 0.91 while the speed error sat at 0.42-0.45 m/s. (The one fall per 40 s run seen
   # then was the evaluation's ground edge, since fixed.) Not in the committed policy
-  # (2217): by 2493 the std was 0.87, 3.2 Hz RMSE 0.14/0.12/0.11, CoT 3.43 against 3.21.
+  # (2217): by 2493 the std was 0.86, 3.2 Hz RMSE 0.14/0.12/0.11, CoT 3.43 against 3.21.
   - from: 2217
     set: {ppo.entropy_coef: 0.0}
