@@ -40,19 +40,15 @@ def compare_curves(a: dict[int, dict[str, float]], b: dict[int, dict[str, float]
     """Windows [start, start + window) of the iterations present in both curves, each
     as {"start", "end", "n", <column>: (mean in a, mean in b)}; windows with no shared
     iteration are left out."""
-    common = sorted(set(a) & set(b))
-    if not common:
-        return []
+    windows: dict[int, list[int]] = {}
+    for i in sorted(set(a) & set(b)):
+        windows.setdefault(i // window * window, []).append(i)
     rows = []
-    start = (common[0] // window) * window
-    while start <= common[-1]:
-        its = [i for i in common if start <= i < start + window]
-        if its:
-            row = {"start": start, "end": start + window, "n": len(its)}
-            for c in columns:
-                row[c] = (_mean([a[i].get(c, math.nan) for i in its]), _mean([b[i].get(c, math.nan) for i in its]))
-            rows.append(row)
-        start += window
+    for start, its in windows.items():
+        row = {"start": start, "end": start + window, "n": len(its)}
+        for c in columns:
+            row[c] = (_mean([a[i].get(c, math.nan) for i in its]), _mean([b[i].get(c, math.nan) for i in its]))
+        rows.append(row)
     return rows
 
 
