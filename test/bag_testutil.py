@@ -202,29 +202,51 @@ def stop(proc: subprocess.Popen, sig: int = signal.SIGINT, timeout: float = 30.0
         proc.kill()
         out, err = proc.communicate()
         raise AssertionError(f"process {proc.args} did not stop after {sig}: {err[-2000:]}") from None
-    return proc.returncode, out, err
+    # a line that wait_for_line had begun reading belongs to what follows
+    return proc.returncode, out, proc.__dict__.pop("partial_line", b"").decode(errors="replace") + err
 
 
 def wait_for_line(proc: subprocess.Popen, needle: str, timeout: float = 60.0) -> list[str]:
-    """Wait until a stderr line of ``proc`` contains ``needle`` (lines read earlier count too)."""
+    """Wait until a stderr line of ``proc`` contains ``needle`` (lines read earlier count too).
+
+    Reads the pipe's file descriptor directly: a buffered ``readline`` after ``select`` would pull a
+    burst of lines into Python's buffer and return one, and ``select`` on the descriptor then never
+    reports the rest (the test waited its full timeout for a line already received).
+    """
     import selectors
 
     seen = proc.__dict__.setdefault("seen_lines", [])
     if any(needle in line for line in seen):
         return seen
+    fd = proc.stderr.fileno()
     sel = selectors.DefaultSelector()
-    sel.register(proc.stderr, selectors.EVENT_READ)
+    sel.register(fd, selectors.EVENT_READ)
     t_end = time.monotonic() + timeout
-    while time.monotonic() < t_end:
-        if proc.poll() is not None:
-            seen += proc.stderr.readlines()
-            raise AssertionError(f"{proc.args} exited {proc.returncode} before {needle!r}: {''.join(seen)[-3000:]}")
-        if sel.select(timeout=0.2):
-            line = proc.stderr.readline()
-            seen.append(line)
-            if needle in line:
-                return seen
+    try:
+        while time.monotonic() < t_end:
+            if sel.select(timeout=0.2):
+                chunk = os.read(fd, 65536)
+                if chunk:
+                    if _take_lines(proc, chunk, needle):
+                        return seen
+                    continue
+            if proc.poll() is not None:
+                _take_lines(proc, b"".join(iter(lambda: os.read(fd, 65536), b"")), needle)
+                raise AssertionError(f"{proc.args} exited {proc.returncode} before {needle!r}: "
+                                     f"{''.join(seen)[-3000:]}")
+    finally:
+        sel.close()
     raise AssertionError(f"no {needle!r} from {proc.args} in {timeout} s: {''.join(seen)[-3000:]}")
+
+
+def _take_lines(proc: subprocess.Popen, chunk: bytes, needle: str) -> bool:
+    """Split ``chunk`` into the process's complete stderr lines (the tail waits for its newline);
+    True if one of the new lines contains ``needle``."""
+    data = proc.__dict__.get("partial_line", b"") + chunk
+    *lines, proc.__dict__["partial_line"] = data.split(b"\n")
+    new = [line.decode(errors="replace") + "\n" for line in lines]
+    proc.__dict__["seen_lines"].extend(new)
+    return any(needle in line for line in new)
 
 
 # ------------------------------------------------------------------ in-process ROS probe
