@@ -17,6 +17,7 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import select
 import signal
 import subprocess
 import sys
@@ -102,11 +103,12 @@ def run(seconds: float, js_rate: float, storage: str, out_dir: Path) -> dict:
     pubs = {t: node.create_publisher(makers[t][0], t, subscription_qos(t, 50)) for t in rates}
     # wait until the recorder's subscriptions see this process's publishers (see record.report_matches)
     seen, t_end = set(), time.monotonic() + 60
+    fd, text = rec.stderr.fileno(), ""
     while len(seen) < len(pubs) and time.monotonic() < t_end and rec.poll() is None:
-        line = rec.stderr.readline()
-        for t in pubs:
-            if f"]: {t}: 1 publisher" in line:
-                seen.add(t)
+        # why: the raw fd with select, so a silent recorder cannot block past the deadline
+        if select.select([fd], [], [], 0.2)[0]:
+            text += os.read(fd, 65536).decode(errors="replace")
+        seen.update(t for t in pubs if f"]: {t}: 1 publisher" in text)
     if len(seen) < len(pubs):
         rec.kill()
         node.destroy_node()
