@@ -243,6 +243,7 @@ def train_session(args, cfg: dict, run_dir: Path, max_minutes: float | None) -> 
     done_rewards: list[float] = []
     done_lens: list[float] = []
     bar = tqdm(range(start_it, end_it), initial=start_it, total=total_it, desc=f"train {args.gait}")
+    shown = {"mean_reward": 0.0, "mean_episode_length": 0.0, "metrics_vel_error": 0.0, "curriculum_level": 0.0}
     outcome = "stage" if end_it < total_it else "done"
 
     def save():
@@ -314,8 +315,11 @@ def train_session(args, cfg: dict, run_dir: Path, max_minutes: float | None) -> 
             if new_curve:
                 curve_writer.writeheader()
         curve_writer.writerow(row)
-        bar.set_postfix(rew=f"{row['mean_reward']:.1f}", len=f"{row['mean_episode_length']:.0f}",
-                        verr=f"{row.get('metrics_vel_error', 0):.2f}", lvl=f"{row.get('curriculum_level', 0):.1f}")
+        # why: episode statistics are absent from an iteration in which no episode ended; show the last ones
+        shown.update({k: row[k] for k in ("mean_reward", "mean_episode_length", "metrics_vel_error",
+                                          "curriculum_level") if k in row})
+        bar.set_postfix(rew=f"{shown['mean_reward']:.1f}", len=f"{shown['mean_episode_length']:.0f}",
+                        verr=f"{shown['metrics_vel_error']:.2f}", lvl=f"{shown['curriculum_level']:.1f}")
         record["final_metrics"] = row
         if (it + 1) % cfg["runner"]["save_interval"] == 0:
             save()
