@@ -32,3 +32,8 @@ stages:
   # (2217): by 2493 the std was 0.86, 3.2 Hz RMSE 0.14/0.12/0.11, CoT 3.43 against 3.21.
   - from: 2217
     set: {ppo.entropy_coef: 0.0}
+  # swing and stance alpha 1.5 (default 0.5), swing beta 1/25^2 (default 1/40^2): at 2.0 Hz
+  # (one foot in stance at a time, 0.125 s each) the gallop kept 20-45 % of its scheduled
+  # swing on the ground, contact error 0.31-0.49 at every command, so no feasible range.
+  - from: 2493
+    set: {env.reward.alpha.swing: 1.5, env.reward.alpha.stance: 1.5, env.reward.beta.swing: 0.0016}

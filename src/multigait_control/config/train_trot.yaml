@@ -29,3 +29,8 @@ stages:
   # term weighed too little against the velocity term (alpha 4) to move it.
   - from: 1584
     set: {env.reward.alpha.energy: 1.0}
+  # velocity beta 5 (default 2): at 1.2 Hz the trot's mean speed matched 0.375 m/s (0.36)
+  # but its RMSE there was 0.11 (target 0.10), most of it speed swing within the stride;
+  # with beta 2 a 0.1 m/s error costs 2 % of the velocity kernel, too flat to act on.
+  - from: 2731
+    set: {env.reward.beta.velocity: 5.0}
