@@ -37,3 +37,7 @@ stages:
   # swing on the ground, contact error 0.31-0.49 at every command, so no feasible range.
   - from: 2493
     set: {env.reward.alpha.swing: 1.5, env.reward.alpha.stance: 1.5, env.reward.beta.swing: 0.0016}
+  # Not in the committed policy (2217): 2.0 Hz gained a range (0.9-1.7 m/s at 2800, 0.9-1.6
+  # at 3100, contact error 0.27-0.30), but 3.2 Hz lost its top (0.375-2.2 at 2800, 0.3-2.3 at
+  # 3100, against 0.6-2.8: the speed falls short, 2.16 m/s at a 2.5 command) and its CoT_avg
+  # rose to 3.56 / 3.96 (committed 3.21).

@@ -32,5 +32,7 @@ stages:
   # velocity beta 5 (default 2): at 1.2 Hz the trot's mean speed matched 0.375 m/s (0.36)
   # but its RMSE there was 0.11 (target 0.10), most of it speed swing within the stride;
   # with beta 2 a 0.1 m/s error costs 2 % of the velocity kernel, too flat to act on.
+  # By 3000 (committed): RMSE at 0.375 m/s 0.11 -> 0.093 (1.2 Hz), 2.4 Hz range to 2.5 m/s,
+  # CoT_avg 1.87 / 2.37 -> 1.97 / 2.44.
   - from: 2731
     set: {env.reward.beta.velocity: 5.0}
