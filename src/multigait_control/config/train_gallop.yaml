@@ -41,3 +41,7 @@ stages:
   # at 3100, contact error 0.27-0.30), but 3.2 Hz lost its top (0.375-2.2 at 2800, 0.3-2.3 at
   # 3100, against 0.6-2.8: the speed falls short, 2.16 m/s at a 2.5 command) and its CoT_avg
   # rose to 3.56 / 3.96 (committed 3.21).
+  # velocity beta 5 (default 2), as for the trot from 2731: at 3100 the gallop fell short of
+  # fast commands (3.2 Hz RMSE 0.13 at 1.5 m/s, range to 2.3 m/s).
+  - from: 3100
+    set: {env.reward.beta.velocity: 5.0}
