@@ -45,3 +45,5 @@ stages:
   # fast commands (3.2 Hz RMSE 0.13 at 1.5 m/s, range to 2.3 m/s).
   - from: 3100
     set: {env.reward.beta.velocity: 5.0}
+  # Not in the committed policy either: at 3400, 3.2 Hz 0.3-2.7 m/s, RMSE 0.14 / 0.10 / 0.15,
+  # CoT_avg 3.78; 2.0 Hz 0.9-1.6 m/s, CoT_avg 2.96.
