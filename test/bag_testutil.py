@@ -231,7 +231,8 @@ def wait_for_line(proc: subprocess.Popen, needle: str, timeout: float = 60.0) ->
                         return seen
                     continue
             if proc.poll() is not None:
-                _take_lines(proc, b"".join(iter(lambda: os.read(fd, 65536), b"")), needle)
+                if _take_lines(proc, b"".join(iter(lambda: os.read(fd, 65536), b"")) + b"\n", needle):
+                    return seen  # its last words (a final line without newline counts too)
                 raise AssertionError(f"{proc.args} exited {proc.returncode} before {needle!r}: "
                                      f"{''.join(seen)[-3000:]}")
     finally:

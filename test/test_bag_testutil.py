@@ -37,3 +37,9 @@ def test_wait_for_line_reports_an_exit_with_its_output():
     p = bt.start(["-c", "import sys; sys.stderr.write('boom\\n'); sys.exit(3)"])
     with pytest.raises(AssertionError, match="exited 3 before 'never'.*boom"):
         bt.wait_for_line(p, "never", timeout=10)
+
+
+def test_wait_for_line_finds_the_last_line_of_a_process_that_exited():
+    p = bt.start(["-c", "import sys; sys.stderr.write('first\\ndone: 7')"])
+    p.wait(timeout=10)
+    assert any("done: 7" in line for line in bt.wait_for_line(p, "done: 7", timeout=10))
