@@ -147,3 +147,23 @@ def test_train_command_stages_resume_and_record(tmp_path):
     bad.write_text(yaml.safe_dump({**cfg, "stages": [{"from": 2, "ppo.entropy_coef": 0.1}]}))
     with pytest.raises(ValueError, match="each stage"):
         train.load_config("trot", str(bad), [])
+
+
+def test_git_commit_marks_uncommitted_source(tmp_path):
+    import subprocess
+
+    from multigait_control.training.train import git_commit
+
+    assert git_commit(tmp_path) == "unknown"
+    run = lambda *a: subprocess.run(["git", "-C", str(tmp_path), *a], check=True, capture_output=True)  # noqa: E731
+    run("init", "-q")
+    (tmp_path / "src").mkdir()
+    (tmp_path / "src" / "train.yaml").write_text("a: 1\n")
+    run("add", ".")
+    run("-c", "user.name=t", "-c", "user.email=t@t", "commit", "-qm", "x")
+    sha = subprocess.check_output(["git", "-C", str(tmp_path), "rev-parse", "HEAD"], text=True).strip()
+    assert git_commit(tmp_path) == sha
+    (tmp_path / "runs.log").write_text("outside src: not code\n")
+    assert git_commit(tmp_path) == sha
+    (tmp_path / "src" / "train.yaml").write_text("a: 2\n")
+    assert git_commit(tmp_path) == sha + "+dirty"

@@ -51,12 +51,18 @@ PPO_DEFAULTS = {
 RUNNER_DEFAULTS = {"num_steps_per_env": 24, "save_interval": 25}
 
 
-def git_commit() -> str:
+def git_commit(repo: Path = REPO) -> str:
+    """HEAD of ``repo``, with ``+dirty`` when tracked files under ``src/`` (code and configs)
+    differ from it, so a record says when its run did not start from committed code;
+    ``unknown`` outside a git checkout."""
     try:
-        return subprocess.check_output(["git", "-C", str(REPO), "rev-parse", "HEAD"], text=True,
-                                       stderr=subprocess.DEVNULL).strip()
+        sha = subprocess.check_output(["git", "-C", str(repo), "rev-parse", "HEAD"], text=True,
+                                      stderr=subprocess.DEVNULL).strip()
+        changed = subprocess.run(["git", "-C", str(repo), "diff", "--quiet", "HEAD", "--", "src"],
+                                 stderr=subprocess.DEVNULL).returncode != 0
     except Exception:  # noqa: BLE001
         return "unknown"
+    return sha + "+dirty" if changed else sha
 
 
 def _set(cfg: dict, key: str, value) -> None:
