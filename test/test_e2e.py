@@ -45,9 +45,19 @@ def test_realtime_rates_fsm_switching_and_bad_input(policy_dir, probe, tmp_path)
         probe.clear()
         time.sleep(4.0)
         js, jc, gc = (probe.get(t) for t in (topics.JOINT_STATES, topics.JOINT_COMMAND, topics.GAIT_COMMAND))
-        assert wall_rate(js) == pytest.approx(200.0, rel=0.05)
-        assert wall_rate(jc) == pytest.approx(50.0, rel=0.05)
-        assert wall_rate(gc) == pytest.approx(5.0, rel=0.05)
+        # All three nodes run on sim time, so each wall rate is its nominal rate times the sim's
+        # real-time factor. The sim is paced to the wall clock and never runs ahead of it; when
+        # the CPU cannot keep up (on this VM the host took 30 % of it as steal time at times) it
+        # drops the debt and says so in its log, which is the only excuse for falling short.
+        rtf = (js[-1][1] - js[0][1]) / (js[-1][0] - js[0][0])
+        print(f"real-time factor {rtf:.3f}, /joint_states {wall_rate(js):.1f} Hz")
+        assert rtf < 1.02, rtf
+        if rtf < 0.95:
+            assert "real-time overrun" in (tmp_path / "logs" / "sim.log").read_text(), rtf
+            assert rtf > 0.8, rtf
+        assert wall_rate(js) == pytest.approx(200.0 * rtf, rel=0.05)
+        assert wall_rate(jc) == pytest.approx(50.0 * rtf, rel=0.05)
+        assert wall_rate(gc) == pytest.approx(5.0 * rtf, rel=0.05)
         # In sim time the rates are exact: stamps on the 5 ms, 20 ms grids.
         js_stamps = np.array([e[1] for e in js])
         np.testing.assert_allclose(np.diff(js_stamps)[np.diff(js_stamps) < 0.01], 0.005, atol=1e-6)
