@@ -17,7 +17,10 @@
 
   <default>
     <default class="a1">
-      <joint armature="0.01" damping="1.0" frictionloss="0.2"/>
+      <!-- Passive joint dynamics: the paper's simulator (no damping, no friction loss) and a
+           small armature. multigait_sim.dynamics.JointDynamics is the source: the sim,
+           training and evaluation write its values into the model after loading. -->
+      <joint armature="0.01" damping="0" frictionloss="0"/>
       <geom contype="2" conaffinity="1" friction="1.0 0.005 0.0001" condim="3"
             rgba="0.25 0.25 0.28 1"/>
       <position kp="20" kv="0.5" forcerange="-33.5 33.5"/>

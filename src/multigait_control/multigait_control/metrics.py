@@ -34,3 +34,72 @@ def tracking_rmse(v: np.ndarray, v_cmd: np.ndarray) -> float:
     """Root mean squared velocity tracking error (m/s)."""
     e = np.asarray(v, float) - np.asarray(v_cmd, float)
     return float(np.sqrt(np.mean(e * e))) if e.size else float("nan")
+
+
+# ------------------------------------------------------------------ power accounting
+#: Actions above this frequency (Hz) count as jitter: the policy runs at 50 Hz (Nyquist
+#: 25 Hz) and the fastest gait steps at 3.2 Hz, so 10 Hz leaves its first two harmonics
+#: below the cut.
+JITTER_CUTOFF_HZ = 10.0
+
+
+def joint_power_terms(joint_vel: np.ndarray, torque: np.ndarray, damping=0.0, frictionloss=0.0) -> dict:
+    """Instantaneous joint power terms (W) from joint velocities and motor torques (..., 12).
+
+    Returns, each (...,) summed over the joints: ``abs`` sum_j |q_dot_j tau_j| (the CoT's
+    numerator, eq. 15), ``positive`` (motor work done on the legs), ``negative`` (work the
+    legs do on the motors, <= 0), ``damping`` (dissipated in passive joint damping,
+    d q_dot^2) and ``friction`` (dissipated in joint friction loss, f |q_dot|); and
+    ``per_joint`` (..., 12) |q_dot_j tau_j|. ``damping`` and ``frictionloss`` (N m s/rad, N m)
+    broadcast against (...,), so a batch may carry per-environment values.
+    """
+    qd = np.asarray(joint_vel, float)
+    p = qd * np.asarray(torque, float)
+    return {
+        "abs": np.sum(np.abs(p), axis=-1),
+        "positive": np.sum(np.maximum(p, 0.0), axis=-1),
+        "negative": np.sum(np.minimum(p, 0.0), axis=-1),
+        "damping": np.asarray(damping) * np.sum(qd * qd, axis=-1),
+        "friction": np.asarray(frictionloss) * np.sum(np.abs(qd), axis=-1),
+        "per_joint": np.abs(p),
+    }
+
+
+def action_jitter(actions: np.ndarray, control_dt: float, cutoff_hz: float = JITTER_CUTOFF_HZ) -> float:
+    """High-frequency share of the actions: the part of their variance (summed over joints)
+    above ``cutoff_hz``, in [0, 1]. actions (T, 12) at period control_dt (s); nan if T < 4."""
+    a = np.asarray(actions, float)
+    if a.shape[0] < 4:
+        return float("nan")
+    spec = np.abs(np.fft.rfft(a - a.mean(axis=0), axis=0)) ** 2
+    freq = np.fft.rfftfreq(a.shape[0], control_dt)
+    total = float(spec[1:].sum())
+    return float(spec[freq > cutoff_hz].sum() / total) if total > 0 else 0.0
+
+
+def power_breakdown(joint_vel: np.ndarray, torque: np.ndarray, mass: float, speed: np.ndarray,
+                    damping: float = 0.0, frictionloss: float = 0.0, actions: np.ndarray | None = None,
+                    control_dt: float = 0.02, joint_names: tuple[str, ...] | None = None) -> dict:
+    """Where the joint power of a segment goes, JSON-ready.
+
+    joint_vel, torque (T, 12) samples (rad/s, N m) at any fixed rate; speed (T,) forward
+    speed (m/s); mass (kg); actions (K, 12) at ``control_dt`` (s) for the jitter share.
+    Mean powers in W: ``abs`` (sum |q_dot tau|), ``positive``, ``negative``, ``damping``,
+    ``friction``; their shares of ``abs``; ``cot`` (eq. 15 over the segment, mean_cot) and
+    ``cot_positive`` (positive work only); ``per_joint`` {name: mean |q_dot tau|};
+    ``jitter`` (action_jitter, nan without actions).
+    """
+    terms = joint_power_terms(joint_vel, torque, damping, frictionloss)
+    mean = {k: float(np.mean(terms[k])) for k in ("abs", "positive", "negative", "damping", "friction")}
+    names = joint_names or tuple(f"j{i}" for i in range(terms["per_joint"].shape[-1]))
+    per_joint = np.mean(terms["per_joint"].reshape(-1, len(names)), axis=0)
+    share = lambda x: x / mean["abs"] if mean["abs"] > 0 else 0.0  # noqa: E731
+    return {
+        **{f"{k}_w": round(v, 3) for k, v in mean.items()},
+        "damping_share": round(share(mean["damping"]), 4),
+        "friction_share": round(share(mean["friction"]), 4),
+        "cot": round(mean_cot(terms["abs"], mass, speed), 4),
+        "cot_positive": round(mean_cot(terms["positive"], mass, speed), 4),
+        "per_joint_w": {n: round(float(v), 3) for n, v in zip(names, per_joint, strict=True)},
+        "jitter": round(action_jitter(actions, control_dt), 4) if actions is not None else float("nan"),
+    }

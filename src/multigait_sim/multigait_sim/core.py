@@ -20,6 +20,7 @@ import numpy as np
 
 from multigait_msgs_py import robot
 from multigait_sim import terrain as T
+from multigait_sim.dynamics import JointDynamics, apply_joint_dynamics
 from multigait_sim.model import RobotIds, load_spec
 from multigait_sim.pd import PDConfig, apply_pd_gains, delayed_targets
 
@@ -49,6 +50,7 @@ class SimConfig:
         max_joint_speed: |q_dot| (rad/s) beyond which the state counts as diverged.
         projectile_interval: seconds between projectile hits (0: none); section 4.2.3 uses 0.5 s.
         pd: PD gains.
+        joint: passive joint dynamics (damping, friction loss, armature).
     """
 
     timestep: float = 0.001
@@ -63,6 +65,7 @@ class SimConfig:
     max_joint_speed: float = 1000.0
     projectile_interval: float = 0.0
     pd: PDConfig = field(default_factory=PDConfig)
+    joint: JointDynamics = field(default_factory=JointDynamics)
 
 
 @dataclass
@@ -117,6 +120,7 @@ class Simulator:
         m.opt.timestep = config.timestep
         self.ids = RobotIds.from_model(m)
         apply_pd_gains(m, self.ids.actuator, config.pd, config.motor_strength, config.pd_factor)
+        apply_joint_dynamics(m, self.ids.dof_adr, config.joint)
         m.geom_friction[:, 0] = config.friction
         m.body_mass[self.ids.trunk_body] += config.payload
         self.mass = float(np.sum(m.body_mass))

@@ -13,6 +13,8 @@ Parameters (``--ros-args -p name:=value``):
     imu_rate        /imu rate in Hz (default 50; /imu is also sent at every control boundary)
     clock_rate      /clock rate in Hz (default 50; /clock is also sent at every control boundary)
     latency_ms, motor_strength, pd_factor, payload, friction: see SimConfig
+    joint_damping, joint_frictionloss, joint_armature: passive joint dynamics
+                    (multigait_sim.dynamics.JointDynamics; default the paper's: 0, 0, 0.01)
     lockstep_resend_s  in lock-step, re-publish the current state after this wall time
                     without a command (so late subscribers start)
     lockstep_wait_subscribers  in lock-step, hold at t = 0 until /joint_states has at
@@ -40,6 +42,7 @@ from multigait_msgs_py.codec import labelled_msg
 from multigait_msgs_py.rosutil import diagnostic, run_node, stamp_to_sec
 from multigait_msgs_py.rosutil import to_stamp as _stamp
 from multigait_sim.core import SimConfig, SimulationDiverged, Simulator
+from multigait_sim.dynamics import JointDynamics
 
 HEIGHT_XS = np.linspace(-0.5, 0.7, 13)
 HEIGHT_YS = np.linspace(-0.3, 0.3, 7)
@@ -64,6 +67,8 @@ class SimNode:
             terrain=params["terrain"], seed=params["seed"], latency_ms=params["latency_ms"],
             motor_strength=params["motor_strength"], pd_factor=params["pd_factor"],
             payload=params["payload"], friction=params["friction"],
+            joint=JointDynamics(damping=params["joint_damping"], frictionloss=params["joint_frictionloss"],
+                                armature=params["joint_armature"]),
         )
         self.sim = Simulator(self.cfg)
         steps_per_s = int(round(1.0 / self.cfg.timestep))
@@ -313,6 +318,9 @@ PARAMS = {
     "pd_factor": 1.0,
     "payload": 0.0,
     "friction": 1.0,
+    "joint_damping": JointDynamics.damping,
+    "joint_frictionloss": JointDynamics.frictionloss,
+    "joint_armature": JointDynamics.armature,
     "lockstep_resend_s": 0.5,
     "lockstep_wait_subscribers": 0,
     "max_lag_s": 0.02,

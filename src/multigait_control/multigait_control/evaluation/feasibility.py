@@ -37,6 +37,11 @@ from multigait_msgs_py.gait_table import GAITS
 
 REPO = Path(__file__).resolve().parents[4]
 THRESHOLDS = {"failure_rate": 0.05, "tracking_rmse": 0.3, "contact_error": 0.3}
+#: The fourth criterion (ours, not the paper's): at commands of at least MIN_COMMAND m/s the
+#: mean forward speed is at least SPEED_RATIO of the command, so that a policy cannot
+#: "track" a small command by marching in place within the 0.3 m/s RMSE threshold.
+SPEED_RATIO = 0.8
+MIN_COMMAND = 0.1
 SWEEPS = {"walk": (0.0, 1.0), "trot": (0.0, 2.5), "gallop": (0.0, 3.0)}
 #: Section 4.2.1: RMSE(dv_L), RMSE(dv_M), RMSE(dv_H) are taken at these commands (m/s).
 TABLE6_SPEEDS = (0.375, 0.9, 1.5)
@@ -73,8 +78,9 @@ def evaluate_commands(module, gait: str, frequency: float, commands: np.ndarray,
     sq_err = np.zeros(n)
     count = np.zeros(n)
     contact_err = np.zeros(n)
-    power = np.zeros(n)
+    power = {k: np.zeros(n) for k in ("abs", "positive", "negative", "damping", "friction")}
     speed = np.zeros(n)
+    taken = []  # per step, the (n, 12) actions, for the jitter share
     base = env.fixed_command.copy()
     for k in range(steps):
         noisy = base.copy()
@@ -95,25 +101,42 @@ def evaluate_commands(module, gait: str, frequency: float, commands: np.ndarray,
             sq_err += ok * (ev["lin_vel_b"][:, 0] - base[:, 0]) ** 2
             count += ok
             contact_err += ok * np.mean(np.abs(ev["contact"].astype(float) - (1.0 - ev["swing"])), axis=1)
-            power += ok * ev["power"]
+            for key in power:
+                power[key] += ok * ev["power_terms"][key]
             speed += ok * ev["lin_vel_b"][:, 0]
+            taken.append(ev["action"])
     count = np.maximum(count, 1)
     mean_speed = speed / count
+    mgv = ev["mass"] * metrics.GRAVITY * np.maximum(np.abs(mean_speed), metrics.COT_SPEED_FLOOR)
+    taken = np.asarray(taken)  # (steps, n, 12)
     return {
         "command": commands.tolist(),
         "failure_rate": (falls / duration).tolist(),
         "tracking_rmse": np.sqrt(sq_err / count).tolist(),
         "contact_error": (contact_err / count).tolist(),
-        "cot": (power / count / (ev["mass"] * 9.81 * np.maximum(np.abs(mean_speed), metrics.COT_SPEED_FLOOR))).tolist(),
+        "cot": (power["abs"] / count / mgv).tolist(),
         "mean_speed": mean_speed.tolist(),
+        "speed_ratio": (mean_speed / np.maximum(commands, 1e-9)).tolist(),
+        # metrics.power_breakdown's terms per command, from the batched run (W, shares, CoT).
+        "power": [{**{f"{k}_w": round(float(v[i] / count[i]), 3) for k, v in power.items()},
+                   "damping_share": round(float(power["damping"][i] / max(power["abs"][i], 1e-9)), 4),
+                   "friction_share": round(float(power["friction"][i] / max(power["abs"][i], 1e-9)), 4),
+                   "cot_positive": round(float(power["positive"][i] / count[i] / mgv[i]), 4),
+                   "jitter": round(metrics.action_jitter(taken[:, i], cfg.control_dt), 4)}
+                  for i in range(n)],
     }
 
 
-def feasible_range(result: dict, thresholds: dict = THRESHOLDS) -> tuple[float, float] | None:
-    """Longest run of consecutive commands meeting every threshold, as (low, high) m/s."""
+def feasible_range(result: dict, thresholds: dict = THRESHOLDS, speed_ratio: float | None = None
+                   ) -> tuple[float, float] | None:
+    """Longest run of consecutive commands meeting every threshold, as (low, high) m/s; with
+    ``speed_ratio``, commands of at least MIN_COMMAND must also reach that share of the command."""
     ok = np.ones(len(result["command"]), bool)
     for key, limit in thresholds.items():
         ok &= np.asarray(result[key]) < limit
+    if speed_ratio is not None:
+        c = np.asarray(result["command"])
+        ok &= (c < MIN_COMMAND) | (np.asarray(result["mean_speed"]) >= speed_ratio * c)
     best, start = None, None
     for i, good in enumerate(list(ok) + [False]):
         if good and start is None:
@@ -171,12 +194,17 @@ def main(argv=None) -> int:
         results[str(freq)] = r
         rng = feasible_range(r)
         at = {f"rmse_at_{v}": r["tracking_rmse"][r["command"].index(v)] for v in TABLE6_SPEEDS}
-        summary[str(freq)] = {"feasible_range": rng, **at,
+        cot_at = {f"cot_at_{v}": r["cot"][r["command"].index(v)] for v in TABLE6_SPEEDS}
+        summary[str(freq)] = {"feasible_range": rng,
+                              "feasible_range_speed_ratio": feasible_range(r, speed_ratio=SPEED_RATIO),
+                              **at, **cot_at,
                               "cot_avg": (float(np.mean([c for c, v in zip(r["cot"], r["command"], strict=True)
                                                          if rng and rng[0] <= v <= rng[1]])) if rng else None)}
-        print(f"{a.gait} {freq} Hz: feasible {rng}, CoT_avg {summary[str(freq)]['cot_avg']}, "
+        print(f"{a.gait} {freq} Hz: feasible {rng} (with the speed criterion "
+              f"{summary[str(freq)]['feasible_range_speed_ratio']}), CoT_avg {summary[str(freq)]['cot_avg']}, "
               + ", ".join(f"RMSE@{v} {at[f'rmse_at_{v}']:.3f}" for v in TABLE6_SPEEDS))
-    record = {"gait": a.gait, "policy": str(policy.path), "thresholds": THRESHOLDS, "duration_s": a.duration,
+    record = {"gait": a.gait, "policy": str(policy.path), "thresholds": THRESHOLDS,
+              "speed_criterion": {"ratio": SPEED_RATIO, "min_command": MIN_COMMAND}, "duration_s": a.duration,
               "command_noise": 0.1, "summary": summary, "results": results, "wall_time_s": round(time.time() - t0, 1),
               "training": {k: policy.metadata.get("training", {}).get(k) for k in ("steps", "iterations", "commits")}}
     (out / f"feasibility_{a.gait}.json").write_text(json.dumps(record, indent=1))

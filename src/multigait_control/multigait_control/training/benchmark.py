@@ -37,10 +37,14 @@ def main(argv=None) -> int:
     ap.add_argument("--gait", default="trot")
     ap.add_argument("--iterations", type=int, default=5)
     ap.add_argument("--nthread", type=int, default=2)
+    ap.add_argument("--collect-threads", type=int, default=None, help="torch threads while collecting")
+    ap.add_argument("--update-threads", type=int, default=None, help="torch threads in the PPO update")
+    ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="override a config entry")
     ap.add_argument("--json", default="")
     a = ap.parse_args(argv)
-    torch.set_num_threads(1)
-    cfg = load_config(a.gait, None, [f"env.nthread={a.nthread}"])
+    cfg = load_config(a.gait, None, [f"env.nthread={a.nthread}", *a.set])
+    collect_threads = a.collect_threads or cfg["runner"]["collect_threads"]
+    update_threads = a.update_threads or cfg["runner"]["update_threads"]
     env = GaitEnv(make_env_config(cfg))
     alg = build(cfg, env)
     n_steps = cfg["runner"]["num_steps_per_env"]
@@ -48,6 +52,7 @@ def main(argv=None) -> int:
     def iteration() -> float:
         """One PPO iteration; returns the seconds spent in the update."""
         obs = env.get_observations()
+        torch.set_num_threads(collect_threads)
         with torch.inference_mode():
             for _ in range(n_steps):
                 actions = alg.act(obs)
@@ -55,6 +60,7 @@ def main(argv=None) -> int:
                 alg.process_env_step(obs, r, d, ex)
             alg.compute_returns(obs)
         tu = time.perf_counter()
+        torch.set_num_threads(update_threads)
         alg.update()
         return time.perf_counter() - tu
 
@@ -66,7 +72,8 @@ def main(argv=None) -> int:
     tm = env.timing
     env_code = tm["step_s"] - tm["physics_s"]
     res = {
-        "num_envs": env.num_envs, "nthread": a.nthread, "physics_dt": env.cfg.physics_dt,
+        "num_envs": env.num_envs, "nthread": a.nthread, "collect_threads": collect_threads,
+        "update_threads": update_threads, "num_models": env.num_models, "physics_dt": env.cfg.physics_dt,
         "env_steps_per_s": round(tm["steps"] / wall),
         "share_physics": round(tm["physics_s"] / wall, 3),
         "share_env_code": round(env_code / wall, 3),

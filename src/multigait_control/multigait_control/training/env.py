@@ -40,6 +40,7 @@ from multigait_control.training import rewards as R
 from multigait_msgs_py import robot
 from multigait_msgs_py.gait_table import GAITS
 from multigait_sim import terrain as T
+from multigait_sim.dynamics import JointDynamics, apply_joint_dynamics
 from multigait_sim.model import RobotIds, load_spec
 from multigait_sim.pd import PDConfig, apply_pd_gains, delayed_targets
 
@@ -71,6 +72,8 @@ class EnvConfig:
         motor_strength_range: torque multiplier.
         pd_factor_range: multiplier on kp and kd.
         latency_range_ms: action latency (ms).
+        joint_damping_range: passive joint damping (N m s/rad) drawn per model at reset
+            (an option for users modelling a drivetrain; None keeps ``joint.damping``).
         curriculum: use the Table 3 terrain curriculum (else flat ground).
         flat_size: edge of the square flat ground used without the curriculum (m); the
             robot spawns within 1 m of its centre, and a robot that walks off the height
@@ -106,6 +109,7 @@ class EnvConfig:
     motor_strength_range: tuple[float, float] = (0.8, 1.2)
     pd_factor_range: tuple[float, float] = (0.9, 1.1)
     latency_range_ms: tuple[float, float] = (0.0, 20.0)
+    joint_damping_range: tuple[float, float] | None = None
     curriculum: bool = True
     flat_size: float = 60.0
     terrain_levels: int = 6
@@ -118,6 +122,7 @@ class EnvConfig:
     seed: int = 1
     obs: ObservationConfig = field(default_factory=ObservationConfig)
     pd: PDConfig = field(default_factory=PDConfig)
+    joint: JointDynamics = field(default_factory=JointDynamics)
     reward: R.RewardConfig = field(default_factory=R.RewardConfig)
 
 
@@ -157,6 +162,7 @@ class GaitEnv:
         base.opt.timestep = cfg.physics_dt
         self.ids = RobotIds.from_model(base)
         apply_pd_gains(base, self.ids.actuator, cfg.pd)
+        apply_joint_dynamics(base, self.ids.dof_adr, cfg.joint)
         self.base_model = base
         self.num_models = cfg.num_models if cfg.num_models > 0 else n
         self.models = [copy.deepcopy(base) for _ in range(self.num_models)]
@@ -184,6 +190,7 @@ class GaitEnv:
         # Per-env randomisation draws (model pool entries carry friction, mass, gains).
         self.model_of_env = np.arange(n) if cfg.num_models <= 0 else self.rng.integers(0, cfg.num_models, n)
         self.model_params = np.zeros((self.num_models, 4))  # payload, friction, strength, pd
+        self.model_damping = np.full(self.num_models, cfg.joint.damping)  # N m s/rad, for the power logs
         for k in range(self.num_models):
             self._randomise_model(k)
         self.latency_steps = np.zeros(n, dtype=int)
@@ -222,6 +229,9 @@ class GaitEnv:
         m.body_inertia[ids.trunk_body] = self.nominal_trunk_inertia * mass / self.nominal_trunk_mass
         m.geom_friction[:, 0] = friction
         apply_pd_gains(m, ids.actuator, cfg.pd, motor_strength=strength, pd_factor=pdf)
+        if cfg.randomize and cfg.joint_damping_range is not None:
+            self.model_damping[k] = self.rng.uniform(*cfg.joint_damping_range)
+            apply_joint_dynamics(m, ids.dof_adr, cfg.joint, damping=self.model_damping[k])
         self.model_params[k] = (payload, friction, strength, pdf)
 
     def _update_curriculum(self, env_ids: np.ndarray) -> None:
@@ -456,11 +466,16 @@ class GaitEnv:
             if np.any(diverged):
                 self.state[diverged] = 0.0
             self.reset_idx(done_ids)
+        power = metrics.joint_power_terms(sub_qvel, torque_sub, self.model_damping[self.model_of_env][:, None],
+                                          cfg.joint.frictionloss)
+        power = {k: np.mean(v, axis=1) for k, v in power.items()}  # over the substeps
         extras["eval"] = {
             "lin_vel_b": lin_vel_b, "fell": fell, "contact": foot_force[:, -1] > 1.0, "swing": swing,
-            "power": np.mean(metrics.joint_power(sub_qvel, torque_sub), axis=1), "mass": mass,
-            "joint_vel": qvel[:, ids.dof_adr],
+            "power": power["abs"], "power_terms": power, "mass": mass, "joint_vel": qvel[:, ids.dof_adr],
+            "action": a,
         }
+        for k in ("abs", "positive", "negative", "damping", "friction"):
+            extras["log"][f"/power/{k}"] = float(np.mean(power[k]))
         extras["log"]["/metrics/vel_error"] = float(np.mean(errors["velocity"]))
         extras["log"]["/metrics/cot"] = float(np.mean(errors["energy"]))
         self._obs = self._compute_obs(torque, foot_force[:, -1], height)

@@ -29,6 +29,10 @@ def policy_metadata(env_cfg, record: dict) -> dict:
         "action_dim": robot.NUM_JOINTS,
         "pd": {"kp": env_cfg.pd.kp, "kd": env_cfg.pd.kd},
         "physics_dt": env_cfg.physics_dt,
+        # The passive joint dynamics it was trained on (multigait_sim.dynamics); policies
+        # exported before this field trained on damping 1.0, friction loss 0.2, armature 0.01.
+        "joint_dynamics": env_cfg.joint.to_metadata(),
+        "joint_damping_range": list(env_cfg.joint_damping_range) if env_cfg.joint_damping_range else None,
         "gait_params": {
             "phase_offset": list(gait.phase_offset), "duty_cycle": gait.duty,
             "nominal_frequency": gait.frequency, "trained_frequency_range": list(env_cfg.freq_range),

@@ -48,7 +48,7 @@ PPO_DEFAULTS = {
     "estimator_lr": 1e-3,
     "estimator_epochs": 1,
 }
-RUNNER_DEFAULTS = {"num_steps_per_env": 24, "save_interval": 25}
+RUNNER_DEFAULTS = {"num_steps_per_env": 24, "save_interval": 25, "collect_threads": 1, "update_threads": 1}
 
 
 def git_commit(repo: Path = REPO) -> str:
@@ -127,6 +127,10 @@ def make_env_config(cfg: dict):
                 raise ValueError(f"unknown reward terms {sorted(unknown)} in env.reward.{key}")
             r[key] = {**getattr(base, key), **r.get(key, {})}
         env["reward"] = RewardConfig(**r)
+    if "joint" in env:
+        from multigait_sim.dynamics import JointDynamics
+
+        env["joint"] = JointDynamics(**env["joint"])
     unknown = set(env) - fields
     if unknown:
         raise ValueError(f"unknown env settings {sorted(unknown)}")

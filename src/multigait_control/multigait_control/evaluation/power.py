@@ -1,0 +1,143 @@
+"""Where the joint power goes: one policy, gait frequency and speed on the ROS-free 1 kHz core.
+
+Runs the policy with multigait_control.policy_core.PolicyRunner on
+multigait_sim.core.Simulator (the sim node's physics at 1 ms, no ROS), commanding
+``speed`` from standstill (a step, or a ramp over ``--ramp`` s), lets it settle for
+``--settle`` s, and prints metrics.power_breakdown over the next ``--duration`` s: mean
+summed |q_dot tau|, positive and negative work, what the passive joint damping and
+friction loss take, per-joint powers, CoT, CoT of positive work only and the action
+jitter; plus the step response (time to 90 % of the command).
+
+    python -m multigait_control.evaluation.power trot --frequency 2.4 --speed 1.0
+    python -m multigait_control.evaluation.power gallop --frequency 3.2 --speed 1.5 --damping 1.0 --frictionloss 0.2
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+
+import mujoco
+import numpy as np
+
+from multigait_control import metrics
+from multigait_control.paths import policy_file
+from multigait_control.policy_core import PolicyRunner, load_policy
+from multigait_msgs_py import robot
+from multigait_msgs_py.codec import GaitCommand
+from multigait_msgs_py.gait_table import GAITS
+from multigait_sim.core import SimConfig, Simulator
+from multigait_sim.dynamics import JointDynamics
+
+
+def run_policy(policy, gait: str, frequency: float, speed: float, seconds: float, joint: JointDynamics,
+               ramp: float = 0.0, seed: int = 0) -> dict:
+    """Run ``policy`` (a LoadedPolicy) on the 1 kHz Simulator for ``seconds`` s of sim time.
+
+    The command is 0 at t = 0 and reaches ``speed`` (m/s) after ``ramp`` s (0: a step).
+    Returns per-millisecond arrays ``t`` (s), ``qd`` (T, 12), ``tau`` (T, 12), ``v`` (T,)
+    body-frame forward speed, ``height`` (T,) trunk z, ``tilt`` (T,) rad; per-tick
+    ``actions`` (K, 12) and ``command`` (K,); ``mass`` (kg); ``fell`` (bool).
+    """
+    sim = Simulator(SimConfig(seed=seed, joint=joint))
+    runner = PolicyRunner({gait: policy})
+    cmd = GaitCommand.for_gait(gait, frequency)
+    n_ticks = int(round(seconds / sim.config.control_period))
+    out = {k: [] for k in ("t", "qd", "tau", "v", "height", "tilt")}
+    actions, commands = [], []
+    fell = False
+    for k in range(n_ticks):
+        t = k * sim.config.control_period
+        v_cmd = speed if ramp <= 0 else speed * min(t / ramp, 1.0)
+        r = sim.readings()
+        res = runner.tick(r.q, r.qd, r.base_quat, r.ang_vel_b, np.array([v_cmd, 0.0, 0.0]), cmd)
+        sim.set_target(res.target)
+        actions.append(res.action)
+        commands.append(v_cmd)
+        for _ in range(sim.steps_per_control):
+            sim.step()
+            r = sim.readings()
+            up = np.empty(9)
+            mujoco.mju_quat2Mat(up, r.base_quat)
+            tilt = float(np.arccos(np.clip(up[8], -1.0, 1.0)))
+            for key, val in (("t", r.time), ("qd", r.qd), ("tau", r.tau), ("v", r.lin_vel_b[0]),
+                             ("height", r.base_pos[2]), ("tilt", tilt)):
+                out[key].append(val)
+            fell |= r.base_pos[2] < 0.12 or tilt > np.pi / 3
+    res = {k: np.asarray(v) for k, v in out.items()}
+    res.update(actions=np.asarray(actions), command=np.asarray(commands), mass=sim.mass, fell=bool(fell))
+    return res
+
+
+def rise_time(t: np.ndarray, v: np.ndarray, target: float, share: float = 0.9, window: float = 0.5) -> float:
+    """First time (s) after which the speed averaged over ``window`` s reaches ``share`` of
+    ``target`` (m/s); inf if it never does. The window spans a stride, so the intra-stride
+    speed swing does not count as reaching it."""
+    dt = float(t[1] - t[0]) if len(t) > 1 else 1.0
+    w = max(int(round(window / dt)), 1)
+    if len(v) < w:
+        return float("inf")
+    avg = np.convolve(v, np.ones(w) / w, mode="valid")  # avg[i] = mean of v[i : i + w]
+    hit = np.flatnonzero(avg >= share * target)
+    return float(t[hit[0] + w - 1]) if len(hit) else float("inf")
+
+
+def breakdown(gait: str, frequency: float, speed: float, policy_path: str = "", joint: JointDynamics = JointDynamics(),
+              settle: float = 3.0, duration: float = 10.0, ramp: float = 0.0, seed: int = 0) -> dict:
+    """metrics.power_breakdown of one run after ``settle`` s, with the step response; JSON-ready."""
+    policy = load_policy(policy_path or policy_file(gait), gait=gait)
+    run = run_policy(policy, gait, frequency, speed, settle + duration, joint, ramp, seed)
+    keep = run["t"] > settle
+    k0 = int(round(settle / 0.02))
+    out = metrics.power_breakdown(run["qd"][keep], run["tau"][keep], run["mass"], run["v"][keep],
+                                  joint.damping, joint.frictionloss, run["actions"][k0:], 0.02, robot.JOINT_NAMES)
+    return {"gait": gait, "frequency": frequency, "speed": speed, "joint": joint.to_metadata(),
+            "mean_speed": round(float(np.mean(run["v"][keep])), 4),
+            "tracking_rmse": round(metrics.tracking_rmse(run["v"][keep], speed), 4),
+            "rise_time_90_s": round(rise_time(run["t"], run["v"], speed), 3) if ramp <= 0 else None,
+            "fell": run["fell"], **out}
+
+
+def format_breakdown(b: dict) -> str:
+    lines = [f"{b['gait']} {b['frequency']} Hz at {b['speed']} m/s: mean speed {b['mean_speed']:.3f} m/s, "
+             f"RMSE {b['tracking_rmse']:.3f}, fell {b['fell']}, 90 % rise {b['rise_time_90_s']} s",
+             f"  sum |q_dot tau| {b['abs_w']:8.2f} W   CoT {b['cot']:.3f}   "
+             f"(positive work only: CoT {b['cot_positive']:.3f})",
+             f"  positive work   {b['positive_w']:8.2f} W   negative {b['negative_w']:.2f} W",
+             f"  passive damping {b['damping_w']:8.2f} W   ({100 * b['damping_share']:.1f} %)",
+             f"  friction loss   {b['friction_w']:8.2f} W   ({100 * b['friction_share']:.1f} %)",
+             f"  action jitter (share above {metrics.JITTER_CUTOFF_HZ:g} Hz) {b['jitter']:.3f}",
+             "  per joint (W): " + ", ".join(f"{n.removesuffix('_joint')} {w:.1f}"
+                                             for n, w in b["per_joint_w"].items())]
+    return "\n".join(lines)
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("gait", choices=sorted(GAITS))
+    ap.add_argument("--frequency", type=float, required=True, help="gait frequency (Hz)")
+    ap.add_argument("--speed", type=float, required=True, help="forward command (m/s)")
+    ap.add_argument("--policy", default="", help="policy file (default policies/<gait>.pt)")
+    ap.add_argument("--settle", type=float, default=3.0, help="seconds before the measurement")
+    ap.add_argument("--duration", type=float, default=10.0, help="seconds measured")
+    ap.add_argument("--ramp", type=float, default=0.0, help="ramp the command in over this many s (0: a step)")
+    ap.add_argument("--damping", type=float, default=JointDynamics.damping, help="joint damping (N m s/rad)")
+    ap.add_argument("--frictionloss", type=float, default=JointDynamics.frictionloss, help="joint friction (N m)")
+    ap.add_argument("--armature", type=float, default=JointDynamics.armature, help="joint armature (kg m^2)")
+    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--json", default="", help="also write the breakdown here")
+    a = ap.parse_args(argv)
+    try:
+        joint = JointDynamics(a.damping, a.frictionloss, a.armature)
+    except ValueError as exc:
+        ap.error(str(exc))
+    b = breakdown(a.gait, a.frequency, a.speed, a.policy, joint, a.settle, a.duration, a.ramp, a.seed)
+    print(format_breakdown(b))
+    if a.json:
+        with open(a.json, "w") as f:
+            json.dump(b, f, indent=1)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
