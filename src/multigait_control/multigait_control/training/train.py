@@ -102,6 +102,7 @@ def _recipe(cfg: dict) -> dict:
     """What makes the policy: the config without the iteration budget and the thread count."""
     out = {k: v for k, v in cfg.items() if k != "iterations"}
     out["env"] = {k: v for k, v in cfg.get("env", {}).items() if k != "nthread"}
+    out["runner"] = {k: v for k, v in cfg.get("runner", {}).items() if k not in ("collect_threads", "update_threads")}
     return out
 
 
@@ -170,10 +171,11 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--iterations", type=int, help="train until this many iterations in total")
     ap.add_argument("--max-minutes", type=float, default=None, help="stop (and checkpoint) after this wall time")
     ap.add_argument("--export", action="store_true", help="export policies/<gait>.pt at the end")
-    ap.add_argument("--torch-threads", type=int, default=1)
+    ap.add_argument("--torch-threads", type=int, default=None,
+                    help="torch threads in every phase (default: runner.collect_threads while collecting, "
+                         "runner.update_threads in the PPO update)")
     args = ap.parse_args(argv)
 
-    torch.set_num_threads(args.torch_threads)
     run_dir = Path(args.run_dir or REPO / "runs" / args.gait)
     run_dir.mkdir(parents=True, exist_ok=True)
     t_start = time.time()
@@ -275,9 +277,14 @@ def train_session(args, cfg: dict, run_dir: Path, max_minutes: float | None) -> 
     signal.signal(signal.SIGINT, request_stop)
     signal.signal(signal.SIGTERM, request_stop)
 
+    # Physics and the update never run at once: torch takes one thread beside MuJoCo's
+    # rollout threads while collecting and both cores in the update (measured, README).
+    collect_threads = args.torch_threads or cfg["runner"]["collect_threads"]
+    update_threads = args.torch_threads or cfg["runner"]["update_threads"]
     for it in bar:
         t0 = time.time()
         logs: dict[str, list[float]] = {}
+        torch.set_num_threads(collect_threads)
         with torch.inference_mode():
             for _ in range(n_steps):
                 actions = alg.act(obs)
@@ -295,6 +302,7 @@ def train_session(args, cfg: dict, run_dir: Path, max_minutes: float | None) -> 
                     logs.setdefault(k, []).append(float(v))
             t_collect = time.time() - t0
             alg.compute_returns(obs)
+        torch.set_num_threads(update_threads)
         losses = alg.update()
         t_learn = time.time() - t0 - t_collect
         record["iterations"] = it + 1
