@@ -19,9 +19,13 @@ from multigait_control.phase import PhaseGenerator
 from multigait_msgs_py import robot
 from multigait_msgs_py.codec import GaitCommand
 from multigait_msgs_py.gait_table import GAIT_NAMES
+from multigait_sim.dynamics import JointDynamics
 from multigait_sim.pd import PDConfig
 
 FORMAT = "multigait-policy/1"
+#: Joint dynamics of the A1 model that policies exported before ``joint_dynamics`` entered
+#: their metadata were trained on (models/a1.xml before the energy issue).
+LEGACY_JOINT_DYNAMICS = JointDynamics(damping=1.0, frictionloss=0.2, armature=0.01)
 
 
 class PolicyIncompatible(ValueError):
@@ -96,6 +100,13 @@ def check_metadata(meta: dict, config: PolicyConfig, path: Path | str = "policy"
             diffs.append(f"{key}: file has {got!r}, runner expects {want!r}")
     if diffs:
         raise PolicyIncompatible(f"{path} is incompatible: " + "; ".join(diffs))
+
+
+def trained_joint_dynamics(meta: dict) -> JointDynamics:
+    """The passive joint dynamics a policy was trained on, from its metadata, so that an
+    evaluation runs it on the robot it learned (LEGACY_JOINT_DYNAMICS for older files)."""
+    jd = meta.get("joint_dynamics")
+    return JointDynamics(**jd) if jd else LEGACY_JOINT_DYNAMICS
 
 
 def load_policy(path: Path | str, config: PolicyConfig = PolicyConfig(), gait: str | None = None) -> LoadedPolicy:

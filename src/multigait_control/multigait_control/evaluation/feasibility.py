@@ -31,9 +31,10 @@ import numpy as np
 import torch
 
 from multigait_control import metrics
-from multigait_control.policy_core import load_policy
+from multigait_control.policy_core import load_policy, trained_joint_dynamics
 from multigait_control.training.env import EnvConfig, GaitEnv
 from multigait_msgs_py.gait_table import GAITS
+from multigait_sim.dynamics import JointDynamics
 
 REPO = Path(__file__).resolve().parents[4]
 THRESHOLDS = {"failure_rate": 0.05, "tracking_rmse": 0.3, "contact_error": 0.3}
@@ -56,15 +57,18 @@ def flat_ground_size(commands: np.ndarray, duration: float, margin: float = 5.0)
 
 def evaluate_commands(module, gait: str, frequency: float, commands: np.ndarray, duration: float = 40.0,
                       command_noise: float = 0.1, seed: int = 0, nthread: int = 2,
-                      physics_dt: float = 0.005, settle: float = 1.0) -> dict:
+                      physics_dt: float = 0.005, settle: float = 1.0, joint: JointDynamics = JointDynamics()) -> dict:
     """Run each command as one environment; returns per-command metric arrays.
+
+    ``joint``: the passive joint dynamics of the model (give the policy's trained ones,
+    policy_core.trained_joint_dynamics).
 
     Errors, contacts and CoT are taken after the first ``settle`` seconds.
     """
     n = len(commands)
     cfg = EnvConfig(gait=gait, num_envs=n, num_models=1, nthread=nthread, randomize=False, curriculum=False,
                     projectile_rate=0.0, episode_length_s=duration + 1.0, zero_command_prob=0.0, seed=seed,
-                    physics_dt=physics_dt, init_noise=0.0,
+                    physics_dt=physics_dt, init_noise=0.0, joint=joint,
                     flat_size=max(60.0, flat_ground_size(commands, duration + 1.0)))
     env = GaitEnv(cfg)
     env.fixed_command = np.stack([commands, np.zeros(n), np.zeros(n)], axis=1)
@@ -189,8 +193,9 @@ def main(argv=None) -> int:
     out.mkdir(parents=True, exist_ok=True)
     results, summary = {}, {}
     t0 = time.time()
+    joint = trained_joint_dynamics(policy.metadata)
     for freq in GAITS[a.gait].eval_frequencies:
-        r = evaluate_commands(policy.module, a.gait, freq, commands, a.duration, nthread=a.nthread)
+        r = evaluate_commands(policy.module, a.gait, freq, commands, a.duration, nthread=a.nthread, joint=joint)
         results[str(freq)] = r
         rng = feasible_range(r)
         at = {f"rmse_at_{v}": r["tracking_rmse"][r["command"].index(v)] for v in TABLE6_SPEEDS}
@@ -204,7 +209,8 @@ def main(argv=None) -> int:
               f"{summary[str(freq)]['feasible_range_speed_ratio']}), CoT_avg {summary[str(freq)]['cot_avg']}, "
               + ", ".join(f"RMSE@{v} {at[f'rmse_at_{v}']:.3f}" for v in TABLE6_SPEEDS))
     record = {"gait": a.gait, "policy": str(policy.path), "thresholds": THRESHOLDS,
-              "speed_criterion": {"ratio": SPEED_RATIO, "min_command": MIN_COMMAND}, "duration_s": a.duration,
+              "speed_criterion": {"ratio": SPEED_RATIO, "min_command": MIN_COMMAND},
+              "joint_dynamics": joint.to_metadata(), "duration_s": a.duration,
               "command_noise": 0.1, "summary": summary, "results": results, "wall_time_s": round(time.time() - t0, 1),
               "training": {k: policy.metadata.get("training", {}).get(k) for k in ("steps", "iterations", "commits")}}
     (out / f"feasibility_{a.gait}.json").write_text(json.dumps(record, indent=1))

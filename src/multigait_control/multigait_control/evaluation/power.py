@@ -10,6 +10,10 @@ jitter; plus the step response (time to 90 % of the command).
 
     python -m multigait_control.evaluation.power trot --frequency 2.4 --speed 1.0
     python -m multigait_control.evaluation.power gallop --frequency 3.2 --speed 1.5 --damping 1.0 --frictionloss 0.2
+
+The joint dynamics default to the ones the policy was trained on (its metadata); any of
+``--damping``, ``--frictionloss``, ``--armature`` switches to the paper's model
+(multigait_sim.dynamics defaults) with those values changed.
 """
 
 from __future__ import annotations
@@ -22,7 +26,7 @@ import numpy as np
 
 from multigait_control import metrics
 from multigait_control.paths import policy_file
-from multigait_control.policy_core import PolicyRunner, load_policy
+from multigait_control.policy_core import PolicyRunner, load_policy, trained_joint_dynamics
 from multigait_msgs_py import robot
 from multigait_msgs_py.codec import GaitCommand
 from multigait_msgs_py.gait_table import GAITS
@@ -82,10 +86,12 @@ def rise_time(t: np.ndarray, v: np.ndarray, target: float, share: float = 0.9, w
     return float(t[hit[0] + w - 1]) if len(hit) else float("inf")
 
 
-def breakdown(gait: str, frequency: float, speed: float, policy_path: str = "", joint: JointDynamics = JointDynamics(),
+def breakdown(gait: str, frequency: float, speed: float, policy_path: str = "", joint: JointDynamics | None = None,
               settle: float = 3.0, duration: float = 10.0, ramp: float = 0.0, seed: int = 0) -> dict:
-    """metrics.power_breakdown of one run after ``settle`` s, with the step response; JSON-ready."""
+    """metrics.power_breakdown of one run after ``settle`` s, with the step response; JSON-ready.
+    ``joint`` None: the dynamics the policy was trained on (policy_core.trained_joint_dynamics)."""
     policy = load_policy(policy_path or policy_file(gait), gait=gait)
+    joint = joint or trained_joint_dynamics(policy.metadata)
     run = run_policy(policy, gait, frequency, speed, settle + duration, joint, ramp, seed)
     keep = run["t"] > settle
     k0 = int(round(settle / 0.02))
@@ -121,16 +127,21 @@ def main(argv=None) -> int:
     ap.add_argument("--settle", type=float, default=3.0, help="seconds before the measurement")
     ap.add_argument("--duration", type=float, default=10.0, help="seconds measured")
     ap.add_argument("--ramp", type=float, default=0.0, help="ramp the command in over this many s (0: a step)")
-    ap.add_argument("--damping", type=float, default=JointDynamics.damping, help="joint damping (N m s/rad)")
-    ap.add_argument("--frictionloss", type=float, default=JointDynamics.frictionloss, help="joint friction (N m)")
-    ap.add_argument("--armature", type=float, default=JointDynamics.armature, help="joint armature (kg m^2)")
+    ap.add_argument("--damping", type=float, help="joint damping (N m s/rad); default: the policy's trained model")
+    ap.add_argument("--frictionloss", type=float, help="joint friction loss (N m); default: as --damping")
+    ap.add_argument("--armature", type=float, help="joint armature (kg m^2); default: as --damping")
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--json", default="", help="also write the breakdown here")
     a = ap.parse_args(argv)
-    try:
-        joint = JointDynamics(a.damping, a.frictionloss, a.armature)
-    except ValueError as exc:
-        ap.error(str(exc))
+    joint = None
+    if (a.damping, a.frictionloss, a.armature) != (None, None, None):
+        d = JointDynamics()
+        try:
+            joint = JointDynamics(d.damping if a.damping is None else a.damping,
+                                  d.frictionloss if a.frictionloss is None else a.frictionloss,
+                                  d.armature if a.armature is None else a.armature)
+        except ValueError as exc:
+            ap.error(str(exc))
     b = breakdown(a.gait, a.frequency, a.speed, a.policy, joint, a.settle, a.duration, a.ramp, a.seed)
     print(format_breakdown(b))
     if a.json:

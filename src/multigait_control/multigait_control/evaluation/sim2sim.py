@@ -24,16 +24,18 @@ import numpy as np
 from multigait_control import metrics
 from multigait_control.bringup import Stack, StackConfig
 from multigait_control.evaluation.feasibility import evaluate_commands
-from multigait_control.policy_core import load_policy
+from multigait_control.paths import policy_file
+from multigait_control.policy_core import load_policy, trained_joint_dynamics
+from multigait_sim.dynamics import JointDynamics
 
-REPO = Path(__file__).resolve().parents[4]
 #: Seconds after the command reaches the stack (or, batched, after the start) before errors count.
 SETTLE = 2.0
 
 
 def run_stack(gait: str, speed: float, frequency: float, duration: float, policy_dir: str, seed: int = 0,
-              timeout: float = 900.0) -> dict:
-    """Drive the ROS stack; returns odom times, forward speeds, heights and uprightness."""
+              timeout: float = 900.0, joint: JointDynamics = JointDynamics()) -> dict:
+    """Drive the ROS stack (sim model with ``joint`` dynamics); returns odom times, forward
+    speeds, heights and uprightness."""
     from geometry_msgs.msg import Twist
     from nav_msgs.msg import Odometry
 
@@ -41,7 +43,9 @@ def run_stack(gait: str, speed: float, frequency: float, duration: float, policy
     from multigait_msgs_py.rosutil import SpinningNode, stamp_to_sec
 
     cfg = StackConfig(mode="lockstep", selector="fixed", gait=gait, frequency=frequency, seed=seed,
-                      policy_dir=policy_dir, gaits=gait)
+                      policy_dir=policy_dir, gaits=gait,
+                      extra_sim_params={"joint_damping": joint.damping, "joint_frictionloss": joint.frictionloss,
+                                        "joint_armature": joint.armature})
     stack = Stack(cfg, quiet=True)
     os.environ["ROS_DOMAIN_ID"] = stack.env["ROS_DOMAIN_ID"]
     os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
@@ -83,22 +87,25 @@ def run_stack(gait: str, speed: float, frequency: float, duration: float, policy
 
 def check(gait: str, speed: float, frequency: float, duration: float = 40.0, policy_dir: str = "",
           tolerance: float = 0.05) -> dict:
-    policy_dir = policy_dir or str(REPO / "policies")
-    d = run_stack(gait, speed, frequency, duration, policy_dir)
+    policy_dir = policy_dir or str(policy_file(gait).parent)
+    policy = load_policy(Path(policy_dir) / f"{gait}.pt", gait=gait)
+    # Both sides run the robot the policy was trained on.
+    joint = trained_joint_dynamics(policy.metadata)
+    d = run_stack(gait, speed, frequency, duration, policy_dir, joint=joint)
     t = np.array(d["t"]) - d["t_command"]
     v = np.array(d["v"])
     sel = (t >= SETTLE) & (t <= duration)
     fell = bool(np.min(d["z"]) < 0.15 or np.min(d["up"]) < 0.5)
     stack_rmse = metrics.tracking_rmse(v[sel], np.full(sel.sum(), speed))
-    policy = load_policy(Path(policy_dir) / f"{gait}.pt", gait=gait)
     batched = evaluate_commands(policy.module, gait, frequency, np.array([speed]), duration, command_noise=0.0,
-                                nthread=1, settle=SETTLE)
+                                nthread=1, settle=SETTLE, joint=joint)
     b_rmse = batched["tracking_rmse"][0]
     ok = (not fell) and batched["failure_rate"][0] == 0 and abs(stack_rmse - b_rmse) <= tolerance
     return {"gait": gait, "speed": speed, "frequency": frequency, "duration_s": duration, "fell": fell,
             "stack_rmse": stack_rmse, "stack_mean_speed": float(v[sel].mean()), "batched_rmse": b_rmse,
             "batched_failure_rate": batched["failure_rate"][0], "difference": abs(stack_rmse - b_rmse),
-            "tolerance": tolerance, "pass": bool(ok), "stack_wall_s": round(d["wall_s"], 1)}
+            "tolerance": tolerance, "pass": bool(ok), "stack_wall_s": round(d["wall_s"], 1),
+            "joint_dynamics": joint.to_metadata()}
 
 
 def main(argv=None) -> int:
