@@ -119,6 +119,11 @@ def test_analysis_of_synthetic_run(tmp_path):
     assert seg[0]["cot"] == pytest.approx(S["cot_0"], rel=1e-9)
     assert seg[0]["rmse_vx"] == pytest.approx(S["rmse_0"], abs=1e-9)
     assert seg[1]["rmse_vx"] == pytest.approx(S["rmse_1"], abs=1e-9)
+    # The segment's power breakdown is the same accounting: its |q_dot tau| is the segment's mean power.
+    pw = seg[0]["power"]
+    assert pw["abs_w"] == pytest.approx(seg[0]["mean_power_w"], abs=1e-3)
+    assert pw["positive_w"] - pw["negative_w"] == pytest.approx(pw["abs_w"], abs=2e-3)
+    assert sum(pw["per_joint_w"].values()) == pytest.approx(pw["abs_w"], abs=0.02)
     assert rep["ratio_summary"]["n"] == 2
 
 

@@ -35,6 +35,7 @@ from multigait_control import metrics
 from multigait_msgs_py import robot, topics
 from multigait_msgs_py.codec import CodecError, decode_gait_command
 from multigait_msgs_py.gait_table import GAIT_NAMES
+from multigait_sim.dynamics import JointDynamics
 
 NS = 1_000_000_000
 #: rosbag2 metadata format written: 8 is what ROS 2 Jazzy writes and reads (9 changed the QoS encoding).
@@ -1100,7 +1101,7 @@ def velocity_ratio(js_t: np.ndarray, qd: np.ndarray, t: float, window: float = 1
     }
 
 
-def segment_metrics(run: RunData, t0: float, t1: float) -> dict:
+def segment_metrics(run: RunData, t0: float, t1: float, joint: JointDynamics = JointDynamics()) -> dict:
     """CoT and tracking error over the sim-time segment [t0, t1).
 
     cot: mean over /joint_states samples of sum_j |q_dot_j tau_j| / (m g max(|v|, 0.1 m/s)), with
@@ -1108,13 +1109,16 @@ def segment_metrics(run: RunData, t0: float, t1: float) -> dict:
         to the sample times (the floor keeps standing still finite, see the paper-reading notes).
     cot_energy: mean power / (m g max(mean |v|, 0.1 m/s)), the energy-per-distance form.
     Both use multigait_control.metrics, the definitions every evaluation shares.
+    power: metrics.power_breakdown of the segment (positive and negative work, per joint, and
+        what passive damping and friction loss take, for ``joint``: a bag does not carry the
+        sim's joint dynamics, so the default is the sim's default, the paper's model).
     rmse_vx: RMS of /odom twist.linear.x minus the /cmd_vel linear.x in force, at /odom samples
         after the first /cmd_vel (None without /cmd_vel).
     """
     sel = (run.js_t >= t0) & (run.js_t < t1)
     out = {"t0": float(t0), "t1": float(t1), "duration": float(t1 - t0), "n_joint_states": int(sel.sum()),
            "cot": None, "cot_energy": None, "mean_power_w": None, "mean_speed": None, "rmse_vx": None,
-           "mean_cmd_vx": None}
+           "mean_cmd_vx": None, "power": None}
     speed_od = np.hypot(run.v_body[:, 0], run.v_body[:, 1])
     if sel.sum() >= 2:
         power = metrics.joint_power(run.qd[sel], run.tau[sel])
@@ -1123,6 +1127,8 @@ def segment_metrics(run: RunData, t0: float, t1: float) -> dict:
         out["mean_power_w"] = float(power.mean())
         out["mean_speed"] = float(speed.mean())
         out["cot_energy"] = metrics.mean_cot(power, robot.NOMINAL_MASS, speed)
+        out["power"] = metrics.power_breakdown(run.qd[sel], run.tau[sel], robot.NOMINAL_MASS, speed, joint.damping,
+                                               joint.frictionloss, joint_names=robot.JOINT_NAMES)
     if run.cmd_t.size:
         osel = (run.odom_t >= t0) & (run.odom_t < t1) & (run.odom_t >= run.cmd_t[0])
         if osel.any():

@@ -138,6 +138,12 @@ def summarise(tr: Trace, profile: VelocityProfile, t0: float) -> dict:
             "tracking_rmse": metrics.tracking_rmse(ov[sel], cmd[sel]),
             "cot": metrics.mean_cot(power_at_odom[sel], robot.NOMINAL_MASS, ov[sel]),
         }
+        js_sel = np.isin(np.searchsorted(ot, jt).clip(0, len(ot) - 1), np.flatnonzero(sel))
+        if js_sel.sum() >= 2:
+            # The sim's default joint dynamics: the demo starts the sim without joint parameters.
+            out["gaits"][g]["power"] = metrics.power_breakdown(
+                np.array(tr.js_qd)[js_sel], np.array(tr.js_tau)[js_sel], robot.NOMINAL_MASS,
+                np.interp(jt[js_sel], ot, ov), joint_names=robot.JOINT_NAMES)
     for i in range(1, len(tr.gait)):
         if tr.gait[i] != tr.gait[i - 1]:
             out["switches"].append({"t": round(float(tr.gait_t[i]), 3), "from": list(tr.gait[i - 1]),
