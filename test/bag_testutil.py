@@ -15,7 +15,8 @@ from pathlib import Path
 
 import numpy as np
 
-from multigait_control.bagcore import NS, STAMP_KEY, BagWriter, cdr_stamp_ns, make_qos, serialize, typestore
+from multigait_control.bags.types import NS, STAMP_KEY, cdr_stamp_ns, make_qos, serialize, typestore
+from multigait_control.bags.writer import BagWriter
 from multigait_msgs_py import robot, topics
 from multigait_msgs_py.codec import GaitCommand, encode_gait_command
 
@@ -272,7 +273,7 @@ class RosSide:
         It drains its queue in one callback (the executor takes one message per wait, too slow for
         1 kHz on a busy machine) and keeps a deep history so that nothing is overwritten.
         """
-        from multigait_control.bagcore import header_first
+        from multigait_control.bags.types import header_first
 
         got: list[tuple[int, int, bytes]] = []
         has_stamp = header_first(topics.TOPIC_TYPES.get(topic, ""))

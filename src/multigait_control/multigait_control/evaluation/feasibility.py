@@ -30,13 +30,13 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from multigait_control import metrics
-from multigait_control.policy_core import load_policy, trained_joint_dynamics
+from multigait_control.core import metrics
+from multigait_control.core.paths import REPO
+from multigait_control.core.policy_file import load_policy, trained_joint_dynamics
 from multigait_control.training.env import EnvConfig, GaitEnv
 from multigait_msgs_py.gait_table import GAITS
 from multigait_sim.dynamics import JointDynamics
 
-REPO = Path(__file__).resolve().parents[4]
 THRESHOLDS = {"failure_rate": 0.05, "tracking_rmse": 0.3, "contact_error": 0.3}
 #: The fourth criterion (ours, not the paper's): at commands of at least MIN_COMMAND m/s the
 #: mean forward speed is at least SPEED_RATIO of the command, so that a policy cannot

@@ -1,6 +1,6 @@
 """Where the joint power goes: one policy, gait frequency and speed on the ROS-free 1 kHz core.
 
-Runs the policy with multigait_control.policy_core.PolicyRunner on
+Runs the policy with multigait_control.core.policy_runner.PolicyRunner on
 multigait_sim.core.Simulator (the sim node's physics at 1 ms, no ROS), commanding
 ``speed`` from standstill (a step, or a ramp over ``--ramp`` s), lets it settle for
 ``--settle`` s, and prints metrics.power_breakdown over the next ``--duration`` s: mean
@@ -24,9 +24,10 @@ import json
 import mujoco
 import numpy as np
 
-from multigait_control import metrics
-from multigait_control.paths import policy_file
-from multigait_control.policy_core import PolicyRunner, load_policy, trained_joint_dynamics
+from multigait_control.core import metrics
+from multigait_control.core.paths import policy_file
+from multigait_control.core.policy_file import load_policy, trained_joint_dynamics
+from multigait_control.core.policy_runner import PolicyRunner
 from multigait_msgs_py import robot
 from multigait_msgs_py.codec import GaitCommand
 from multigait_msgs_py.gait_table import GAITS

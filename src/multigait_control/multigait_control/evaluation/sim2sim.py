@@ -21,11 +21,12 @@ from pathlib import Path
 
 import numpy as np
 
-from multigait_control import metrics
-from multigait_control.bringup import Stack, StackConfig
+from multigait_control.core import metrics
+from multigait_control.core.paths import policy_file
+from multigait_control.core.policy_file import load_policy, trained_joint_dynamics
 from multigait_control.evaluation.feasibility import evaluate_commands
-from multigait_control.paths import policy_file
-from multigait_control.policy_core import load_policy, trained_joint_dynamics
+from multigait_control.stack.bringup import Stack
+from multigait_control.stack.config import StackConfig
 from multigait_sim.dynamics import JointDynamics
 
 #: Seconds after the command reaches the stack (or, batched, after the start) before errors count.

@@ -18,8 +18,8 @@ import time
 import mujoco
 import torch
 
+from multigait_control.training.config import build, load_config, make_env_config
 from multigait_control.training.env import GaitEnv
-from multigait_control.training.train import build, load_config, make_env_config
 
 
 def raw_mj_step(model, steps: int = 5000) -> float:

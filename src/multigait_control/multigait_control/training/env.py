@@ -28,14 +28,9 @@ import numpy as np
 import torch
 from tensordict import TensorDict
 
-from multigait_control import metrics
-from multigait_control import phase as phase_mod
-from multigait_control.observation import (
-    ObservationBuilder,
-    ObservationConfig,
-    gravity_in_body,
-    proprio_state,
-)
+from multigait_control.core import metrics
+from multigait_control.core import phase as phase_mod
+from multigait_control.core.observation import ObservationBuilder, ObservationConfig, gravity_in_body, proprio_state
 from multigait_control.training import rewards as R
 from multigait_msgs_py import robot
 from multigait_msgs_py.gait_table import GAITS

@@ -13,7 +13,7 @@ from pathlib import Path
 
 import torch
 
-from multigait_control.policy_core import FORMAT, PolicyConfig
+from multigait_control.core.policy_file import FORMAT, PolicyConfig
 from multigait_msgs_py import robot
 from multigait_msgs_py.gait_table import GAITS
 
@@ -86,8 +86,9 @@ def plot_curve(curve_csv: Path, out_png: Path, gait: str) -> None:
 
 
 def main(argv: list[str] | None = None) -> int:
+    from multigait_control.core.paths import REPO
+    from multigait_control.training.config import build, make_env_config
     from multigait_control.training.env import GaitEnv
-    from multigait_control.training.train import REPO, build, make_env_config
 
     ap = argparse.ArgumentParser(description=__doc__)
     ap.add_argument("gait", choices=sorted(GAITS))

@@ -14,7 +14,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from multigait_control import metrics
+from multigait_control.core import metrics
 
 
 def kernel(x: np.ndarray, alpha: float, beta: float) -> np.ndarray:

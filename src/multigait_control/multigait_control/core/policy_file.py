@@ -1,0 +1,129 @@
+"""Policy files: TorchScript gait policies with their metadata (format, check, load), shared with export.
+
+A policy artifact is a TorchScript module saved with ``metadata.json`` in its extra
+files (see multigait_control.training.export). ``load_policy`` refuses a file whose
+joint order, observation layout or scales, action scale or control rate differ from
+what the runner builds, and says what differs.
+"""
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from multigait_control.core.observation import ObservationConfig
+from multigait_msgs_py import robot
+from multigait_msgs_py.gait_table import GAIT_NAMES
+from multigait_sim.dynamics import JointDynamics
+from multigait_sim.pd import PDConfig
+
+FORMAT = "multigait-policy/1"
+#: Joint dynamics of the A1 model that policies exported before ``joint_dynamics`` entered
+#: their metadata were trained on (models/a1.xml before the energy issue).
+LEGACY_JOINT_DYNAMICS = JointDynamics(damping=1.0, frictionloss=0.2, armature=0.01)
+
+
+class PolicyIncompatible(ValueError):
+    """A policy file that this runner cannot run (missing, unreadable or mismatched metadata)."""
+
+
+@dataclass(frozen=True)
+class PolicyConfig:
+    """Policy runner settings.
+
+    Attributes:
+        control_dt: policy period (s), 50 Hz.
+        obs: observation layout and scales the policies must have been trained with.
+        pd: PD gains and action scale the policies must have been trained with.
+        gait_delay: a /gait_command stamped t applies from the first tick at or after t + gait_delay (s).
+    """
+
+    control_dt: float = 0.02
+    obs: ObservationConfig = field(default_factory=ObservationConfig)
+    pd: PDConfig = field(default_factory=PDConfig)
+    gait_delay: float = 0.02
+
+    def expected_metadata(self) -> dict:
+        return {
+            "joint_names": list(robot.JOINT_NAMES),
+            "observation": self.obs.to_metadata(),
+            "action_scale": self.pd.action_scale,
+            "control_dt": self.control_dt,
+            "default_joint_pos": [round(float(x), 6) for x in robot.DEFAULT_JOINT_POS],
+        }
+
+
+@dataclass
+class LoadedPolicy:
+    gait: str
+    module: object  # torch.jit.ScriptModule
+    metadata: dict
+    path: Path
+
+
+def read_metadata(path: Path) -> tuple[object, dict]:
+    import torch
+
+    if not path.exists():
+        raise PolicyIncompatible(f"policy file {path} does not exist")
+    extra = {"metadata.json": ""}
+    try:
+        module = torch.jit.load(str(path), map_location="cpu", _extra_files=extra)
+    except Exception as exc:  # noqa: BLE001 - any load failure is a bad file
+        raise PolicyIncompatible(f"{path} is not a TorchScript policy: {exc}") from None
+    if not extra["metadata.json"]:
+        raise PolicyIncompatible(f"{path} carries no metadata.json: export it with multigait_control.training.export")
+    try:
+        meta = json.loads(extra["metadata.json"])
+    except json.JSONDecodeError as exc:
+        raise PolicyIncompatible(f"{path}: metadata.json is not valid JSON ({exc})") from None
+    return module, meta
+
+
+def check_metadata(meta: dict, config: PolicyConfig, path: Path | str = "policy") -> None:
+    """Raise PolicyIncompatible naming every field that differs from what the runner builds."""
+    if meta.get("format") != FORMAT:
+        raise PolicyIncompatible(f"{path}: metadata format {meta.get('format')!r}, expected {FORMAT!r}")
+    diffs = []
+    for key, want in config.expected_metadata().items():
+        got = meta.get(key)
+        if isinstance(want, float) and isinstance(got, (int, float)):
+            same = abs(got - want) < 1e-9
+        else:
+            same = json.loads(json.dumps(got)) == json.loads(json.dumps(want))
+        if not same:
+            diffs.append(f"{key}: file has {got!r}, runner expects {want!r}")
+    if diffs:
+        raise PolicyIncompatible(f"{path} is incompatible: " + "; ".join(diffs))
+
+
+def trained_joint_dynamics(meta: dict) -> JointDynamics:
+    """The passive joint dynamics a policy was trained on, from its metadata, so that an
+    evaluation runs it on the robot it learned (LEGACY_JOINT_DYNAMICS for older files)."""
+    jd = meta.get("joint_dynamics")
+    return JointDynamics(**jd) if jd else LEGACY_JOINT_DYNAMICS
+
+
+def load_policy(path: Path | str, config: PolicyConfig = PolicyConfig(), gait: str | None = None) -> LoadedPolicy:
+    path = Path(path)
+    module, meta = read_metadata(path)
+    check_metadata(meta, config, path)
+    if gait is not None and meta.get("gait") != gait:
+        raise PolicyIncompatible(f"{path} is a {meta.get('gait')!r} policy, expected {gait!r}")
+    module.eval()
+    return LoadedPolicy(meta["gait"], module, meta, path)
+
+
+def load_policy_dir(policy_dir: Path | str, config: PolicyConfig = PolicyConfig(),
+                    gaits: tuple[str, ...] = GAIT_NAMES) -> dict[str, LoadedPolicy]:
+    """Load <policy_dir>/<gait>.pt for each gait; PolicyIncompatible lists the missing ones."""
+    policy_dir = Path(policy_dir)
+    missing = [g for g in gaits if not (policy_dir / f"{g}.pt").exists()]
+    if missing:
+        raise PolicyIncompatible(
+            f"missing trained policies in {policy_dir}: {', '.join(g + '.pt' for g in missing)} "
+            "(train them with: python -m multigait_control.training.train <gait> --export)"
+        )
+    return {g: load_policy(policy_dir / f"{g}.pt", config, gait=g) for g in gaits}
+
+

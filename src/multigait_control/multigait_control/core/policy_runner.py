@@ -1,0 +1,87 @@
+"""ROS-free policy runner: the gait policies named by the gait command, blended (eq. 5), with safety."""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from multigait_control.core.observation import ObservationBuilder, gravity_in_body, proprio_state
+from multigait_control.core.phase import PhaseGenerator
+from multigait_control.core.policy_file import LoadedPolicy, PolicyConfig, PolicyIncompatible
+from multigait_msgs_py import robot
+from multigait_msgs_py.codec import GaitCommand
+from multigait_msgs_py.gait_table import GAIT_NAMES
+
+
+@dataclass
+class TickResult:
+    """What one policy tick produced: joint targets (12,) rad, the raw blended action, the phase."""
+
+    target: np.ndarray
+    action: np.ndarray
+    phase: np.ndarray
+    swing: np.ndarray
+    signal: np.ndarray
+    safe: bool = False
+    reason: str = ""
+
+
+class PolicyRunner:
+    """Runs the gait policies named by the current gait command and blends them (eq. 5)."""
+
+    def __init__(self, policies: dict[str, LoadedPolicy], config: PolicyConfig = PolicyConfig()):
+        import torch
+
+        # One intra-op thread: a 50 Hz single-sample MLP gains nothing from more, and
+        # OpenMP's spinning worker threads would take a core from the 1 kHz sim.
+        torch.set_num_threads(1)
+        self.torch = torch
+        self.policies = policies
+        self.config = config
+        self.obs_builder = ObservationBuilder(1, config.obs)
+        self.phase = None
+        self.last_action = np.zeros((1, robot.NUM_JOINTS))
+        self.started = False
+
+    def reset(self) -> None:
+        self.started = False
+        self.phase = None
+        self.last_action[:] = 0.0
+
+    def tick(self, q: np.ndarray, qd: np.ndarray, quat_wxyz: np.ndarray, ang_vel_b: np.ndarray,
+             command: np.ndarray, gait: GaitCommand) -> TickResult:
+        """One 50 Hz step: observation -> weighted policies -> clamped joint targets.
+
+        Args:
+            q, qd: (12,) joint positions (rad) and velocities (rad/s), JOINT_NAMES order.
+            quat_wxyz: (4,) base orientation; ang_vel_b: (3,) body angular velocity (rad/s).
+            command: (3,) [v_x, v_y, omega_z] (m/s, m/s, rad/s).
+            gait: the gait command in force.
+        """
+        cfg = self.config
+        missing = [GAIT_NAMES[i] for i, w in enumerate(gait.weights) if w > 0 and GAIT_NAMES[i] not in self.policies]
+        if missing:
+            raise PolicyIncompatible(f"gait command asks for {missing} but no such policy is loaded")
+        s = proprio_state(gravity_in_body(quat_wxyz[None]), ang_vel_b[None], q[None], qd[None], cfg.obs)
+        if not self.started:
+            self.obs_builder.reset(np.array([0]), s)
+            self.phase = PhaseGenerator(1, gait.theta)
+            self.started = True
+        signal = self.phase.signal()
+        phi = self.phase.phase()
+        swing = self.phase.swing()
+        obs = self.obs_builder.build(s, np.asarray(command, float)[None], signal, self.last_action)
+        x = self.torch.as_tensor(obs, dtype=self.torch.float32)
+        action = np.zeros(robot.NUM_JOINTS)
+        with self.torch.inference_mode():
+            for i, w in enumerate(gait.weights):
+                if w > 0:
+                    action += w * self.policies[GAIT_NAMES[i]].module(x)[0].numpy().astype(float)
+        self.phase.step(cfg.control_dt, gait.theta)
+        if not np.all(np.isfinite(action)):
+            self.last_action[:] = 0.0
+            return TickResult(robot.DEFAULT_JOINT_POS.copy(), np.zeros(12), phi[0], swing[0], signal[0], True,
+                              "policy output is not finite")
+        self.last_action[0] = action
+        target = np.clip(robot.DEFAULT_JOINT_POS + cfg.pd.action_scale * action, robot.JOINT_LOWER, robot.JOINT_UPPER)
+        return TickResult(target, action, phi[0], swing[0], signal[0])

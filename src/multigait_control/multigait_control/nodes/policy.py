@@ -1,0 +1,291 @@
+"""The ``policy`` node: a thin ROS shell around multigait_control.core.policy_runner.PolicyRunner.
+
+Ticks at 50 Hz of sim time: a tick is due whenever /joint_states crosses a multiple of
+``control_dt``, and runs once /imu of the same instant is there. The gait command in
+force at tick t is the newest valid /gait_command stamped at or before t - gait_delay.
+In lock-step mode (``lockstep:=true``) a tick also waits (up to ``lockstep_wait_s``
+wall seconds) for the selector's command of the latest 200 ms slot, so that two runs
+with one seed are identical.
+
+Velocity command: from /cmd_vel through CommandFilter; once a /cmd_vel_stamped message
+arrives the node follows that stream instead (the newest command stamped at or before the
+tick; in lock-step a tick waits for the command of its own stamp), which is how
+``replay --redrive --exact`` reproduces a recorded run. Every tick publishes the command
+it used on /cmd_vel_applied (TwistStamped, stamp = the tick).
+
+Watchdog: no /joint_states or /imu for ``state_timeout`` wall seconds puts the node in
+a safe damped stance (nominal pose targets, said on the log and /diagnostics); a
+non-finite policy output is never published (stance instead).
+
+Parameters: policy_dir, gaits (comma list of the policies to load, default all three),
+lockstep, state_timeout, cmd_timeout, gait_delay, lockstep_wait_s, selector_period.
+"""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+from multigait_control.core.paths import policy_dir as policy_dir_default
+from multigait_control.core.policy_file import PolicyConfig, PolicyIncompatible, load_policy_dir
+from multigait_control.core.policy_runner import PolicyRunner
+from multigait_control.core.selection import CommandFilter, CommandLimits, StampedCommands
+from multigait_msgs_py import robot, topics
+from multigait_msgs_py.codec import CodecError, gait_command_from_msg, labelled_msg
+from multigait_msgs_py.gait_table import GAIT_NAMES
+from multigait_msgs_py.rosutil import diagnostic, run_node, stamp_to_sec, to_stamp
+
+#: Tolerance (s) when comparing sim times on the control grid.
+EPS = 1e-6
+
+
+def _key(stamp) -> int:
+    return stamp.sec * 1_000_000_000 + stamp.nanosec
+
+
+class PolicyNode:
+    def __init__(self, node, params: dict):
+        from diagnostic_msgs.msg import DiagnosticArray
+        from geometry_msgs.msg import Twist, TwistStamped
+        from sensor_msgs.msg import Imu, JointState
+        from std_msgs.msg import Float32MultiArray
+
+        self.node = node
+        self.log = node.get_logger()
+        self.config = PolicyConfig(gait_delay=params["gait_delay"])
+        policy_dir = params["policy_dir"] or str(policy_dir_default())
+        gaits = tuple(g.strip() for g in params["gaits"].split(",") if g.strip())
+        try:
+            policies = load_policy_dir(policy_dir, self.config, gaits)
+        except PolicyIncompatible as exc:
+            raise ValueError(str(exc)) from None
+        self.runner = PolicyRunner(policies, self.config)
+        self.lockstep = params["lockstep"]
+        self.state_timeout = params["state_timeout"]
+        self.lockstep_wait = params["lockstep_wait_s"]
+        self.selector_period = params["selector_period"]
+        self.filter = CommandFilter(CommandLimits(timeout=params["cmd_timeout"]))
+        self.stamped = StampedCommands(CommandLimits(timeout=params["cmd_timeout"]))
+        self.gait_queue: list[tuple[float, object]] = []
+        self.js = None
+        self.pending_js = None
+        self.imu_by_stamp: dict[int, object] = {}
+        self.js_wall = self.imu_wall = None
+        self.last_tick: float | None = None
+        self.pending_since: float | None = None
+        self.safe = False
+        self.safe_reason = ""
+        self.ticks = 0
+        self.rejected = 0
+        self.tick_times: list[float] = []
+        self._JointState = JointState
+        self._TwistStamped = TwistStamped
+        qos = topics.sensor_qos()
+        self.pub_cmd = node.create_publisher(JointState, topics.JOINT_COMMAND, topics.command_qos())
+        self.pub_applied = node.create_publisher(TwistStamped, topics.CMD_VEL_APPLIED, topics.command_qos(50))
+        self.pub_phase = node.create_publisher(Float32MultiArray, topics.GAIT_PHASE, qos)
+        self.pub_diag = node.create_publisher(DiagnosticArray, topics.DIAGNOSTICS, 10)
+        node.create_subscription(JointState, topics.JOINT_STATES, self._on_js, qos)
+        node.create_subscription(Imu, topics.IMU, self._on_imu, qos)
+        node.create_subscription(Twist, topics.CMD_VEL, self._on_cmd_vel, topics.command_qos())
+        node.create_subscription(TwistStamped, topics.CMD_VEL_STAMPED, self._on_cmd_stamped,
+                                 topics.command_qos(1000))
+        node.create_subscription(Float32MultiArray, topics.GAIT_COMMAND, self._on_gait, topics.gait_qos())
+        node.create_timer(0.05, self._watchdog)
+        self.log.info(f"policy: loaded {', '.join(sorted(policies))} from {policy_dir}; lockstep={self.lockstep}")
+        untrained = sorted(g for g, p in policies.items() if p.metadata.get("untrained"))
+        if untrained:
+            self.log.warn(f"UNTRAINED policies loaded ({', '.join(untrained)}): for tests and benchmarks only")
+
+    # ------------------------------------------------------------ callbacks
+    def _on_js(self, msg) -> None:
+        if list(msg.name) != list(robot.JOINT_NAMES) or len(msg.position) != 12 or len(msg.velocity) != 12:
+            self.log.error("ignoring /joint_states without the A1's 12 joints in order", throttle_duration_sec=5.0)
+            return
+        self.js = msg
+        self.js_wall = time.monotonic()
+        t = stamp_to_sec(msg.header.stamp)
+        k = round(t / self.config.control_dt)
+        if abs(k * self.config.control_dt - t) < EPS and (self.last_tick is None or t > self.last_tick + EPS):
+            self.pending_js = msg
+        self._try_tick()
+
+    def _on_imu(self, msg) -> None:
+        # /imu and /joint_states of one instant arrive on two subscriptions in either order,
+        # so recent IMU messages are kept by stamp and matched to the boundary state.
+        self.imu_by_stamp[_key(msg.header.stamp)] = msg
+        while len(self.imu_by_stamp) > 32:
+            self.imu_by_stamp.pop(next(iter(self.imu_by_stamp)))
+        self.imu_wall = time.monotonic()
+        self._try_tick()
+
+    def _on_cmd_vel(self, msg) -> None:
+        self.filter.update_twist(msg, time.monotonic(), self.log)
+
+    def _on_cmd_stamped(self, msg) -> None:
+        first = not self.stamped.active
+        t, v, w = stamp_to_sec(msg.header.stamp), msg.twist.linear, msg.twist.angular
+        ok, why = self.stamped.add(t, v.x, v.y, w.z)
+        if why:
+            (self.log.warn if ok else self.log.error)(why, throttle_duration_sec=1.0)
+        if ok and first:
+            self.log.info(f"{topics.CMD_VEL_STAMPED} from t={t:.3f} s: following it instead of {topics.CMD_VEL}")
+        self._try_tick()
+
+    def _on_gait(self, msg) -> None:
+        try:
+            cmd = gait_command_from_msg(msg)
+        except CodecError as exc:
+            self.rejected += 1
+            self.log.error(f"rejected /gait_command: {exc}; keeping the last valid one")
+            return
+        missing = [g for g, w in zip(GAIT_NAMES, cmd.weights) if w > 0 and g not in self.runner.policies]
+        if missing:
+            self.rejected += 1
+            self.log.error(f"rejected /gait_command for {missing}: not loaded (parameter gaits)",
+                           throttle_duration_sec=5.0)
+            return
+        stamp = self._gait_stamp()
+        self.gait_queue.append((stamp, cmd))
+        self.gait_queue.sort(key=lambda x: x[0])
+        del self.gait_queue[:-20]
+        self._try_tick()
+
+    def _gait_stamp(self) -> float:
+        """Sim time a /gait_command belongs to.
+
+        Float32MultiArray has no header, so the receipt time (latest /joint_states stamp)
+        is rounded to the selector's slot grid: the selector ticks on that grid, and its
+        command can arrive just before or after this node sees the slot's /joint_states.
+        """
+        if self.js is None:
+            return 0.0
+        t = stamp_to_sec(self.js.header.stamp)
+        return float(np.round(t / self.selector_period) * self.selector_period)
+
+    # ----------------------------------------------------------------- ticks
+    def _gait_for(self, t: float):
+        usable = [c for s, c in self.gait_queue if s <= t - self.config.gait_delay + EPS]
+        return usable[-1] if usable else None
+
+    def _lockstep_missing(self, t: float) -> str:
+        """What the lock-step tick at t still waits for ('' = nothing)."""
+        slot = np.floor(max(t - self.config.gait_delay, 0.0) / self.selector_period + EPS) * self.selector_period
+        if not any(s >= slot - EPS for s, _ in self.gait_queue):
+            return topics.GAIT_COMMAND
+        if self.stamped.active and not self.stamped.covers(t):
+            return topics.CMD_VEL_STAMPED
+        return ""
+
+    def _try_tick(self) -> None:
+        js = self.pending_js
+        if js is None:
+            return
+        imu = self.imu_by_stamp.get(_key(js.header.stamp))
+        if imu is None:
+            return
+        t = stamp_to_sec(js.header.stamp)
+        missing = self._lockstep_missing(t) if self.lockstep else ""
+        if missing:
+            if self.pending_since is None:
+                self.pending_since = time.monotonic()
+            if time.monotonic() - self.pending_since < self.lockstep_wait:
+                return
+            self.log.warn(f"no {missing} for t={t:.2f} s after {self.lockstep_wait} s; using the last one")
+        self.pending_since = None
+        self.pending_js = None
+        self._tick(t, js, imu)
+
+    def _tick(self, t: float, js, imu) -> None:
+        t0 = time.perf_counter()
+        self.last_tick = t
+        if self.safe:
+            self.log.info("state streams are back: leaving the safe stance")
+            self.safe = False
+            self.runner.reset()
+        gait = self._gait_for(t)
+        command = self.stamped.at(t)
+        if command is None:
+            command = self.filter.current(time.monotonic())
+        self._publish_applied(t, command)
+        if gait is None:
+            target = robot.DEFAULT_JOINT_POS.copy()
+            self.log.info("waiting for /gait_command: holding the stance", throttle_duration_sec=5.0)
+            phase = None
+        else:
+            q = np.asarray(js.position, float)
+            qd = np.asarray(js.velocity, float)
+            o, w = imu.orientation, imu.angular_velocity
+            quat = np.array([o.w, o.x, o.y, o.z])
+            res = self.runner.tick(q, qd, quat, np.array([w.x, w.y, w.z]), command, gait)
+            if res.safe:
+                self.log.error(f"{res.reason}: publishing the stance instead")
+                self._diag(2, res.reason)
+            target = res.target
+            phase = res
+        self._publish_target(t, target)
+        if phase is not None:
+            msg = labelled_msg([("signal", phase.signal), ("phase", phase.phase), ("swing", phase.swing)])
+            self.pub_phase.publish(msg)
+        self.ticks += 1
+        self.tick_times.append(time.perf_counter() - t0)
+        del self.tick_times[:-1000]
+        if self.ticks % 250 == 0:
+            self._diag(0, "running")
+
+    def _publish_target(self, t: float, target: np.ndarray) -> None:
+        cmd = self._JointState()
+        cmd.header.stamp = to_stamp(t)
+        cmd.name = list(robot.JOINT_NAMES)
+        cmd.position = [float(x) for x in target]
+        self.pub_cmd.publish(cmd)
+
+    def _publish_applied(self, t: float, command: np.ndarray) -> None:
+        msg = self._TwistStamped()
+        msg.header.stamp = to_stamp(t)
+        msg.twist.linear.x, msg.twist.linear.y, msg.twist.angular.z = (float(c) for c in command)
+        self.pub_applied.publish(msg)
+
+    def _watchdog(self) -> None:
+        if self.pending_js is not None:
+            self._try_tick()  # a lock-step tick waiting for /gait_command may have timed out
+        now = time.monotonic()
+        if self.js_wall is None or self.safe:
+            return
+        stale = [n for n, w in (("/joint_states", self.js_wall), ("/imu", self.imu_wall))
+                 if w is None or now - w > self.state_timeout]
+        if stale and not self.lockstep:
+            self.safe = True
+            self.safe_reason = f"no {' or '.join(stale)} for {self.state_timeout} s"
+            self.log.error(f"{self.safe_reason}: safe damped stance")
+            self._diag(2, self.safe_reason)
+            if self.js is not None:
+                self._publish_target(stamp_to_sec(self.js.header.stamp), robot.DEFAULT_JOINT_POS)
+
+    def _diag(self, level: int, message: str) -> None:
+        t = stamp_to_sec(self.js.header.stamp) if self.js is not None else 0.0
+        p = np.percentile(self.tick_times, [50, 99]) * 1e3 if self.tick_times else [0.0, 0.0]
+        self.pub_diag.publish(diagnostic(t, "multigait_policy", level, message, {
+            "ticks": self.ticks, "gait_commands_rejected": self.rejected, "safe": self.safe,
+            "tick_ms_p50": f"{p[0]:.3f}", "tick_ms_p99": f"{p[1]:.3f}"}))
+
+
+PARAMS = {
+    "policy_dir": "",
+    "gaits": "walk,trot,gallop",
+    "lockstep": False,
+    "state_timeout": 0.5,
+    "cmd_timeout": 1.0,
+    "gait_delay": 0.02,
+    "lockstep_wait_s": 2.0,
+    "selector_period": 0.2,
+}
+
+
+def main() -> int:
+    return run_node("policy", PolicyNode, PARAMS)
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

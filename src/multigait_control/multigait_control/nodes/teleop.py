@@ -1,0 +1,87 @@
+"""Keyboard teleop on /cmd_vel (teleop_twist_keyboard is not on PyPI).
+
+Keys: w / s  forward speed +/- 0.1 m/s     a / d  yaw rate +/- 0.1 rad/s
+      space  stop                           q      quit
+Publishes at 10 Hz (wall clock) so the stack never sees a stale command while it runs.
+"""
+
+from __future__ import annotations
+
+import sys
+from dataclasses import dataclass
+
+from multigait_msgs_py.gait_table import SPEED_MAX
+
+HELP = __doc__.split("\n\n", 1)[1]
+
+
+@dataclass
+class TeleopState:
+    """Command being built from key presses: vx (m/s), wz (rad/s)."""
+
+    vx: float = 0.0
+    wz: float = 0.0
+    step_v: float = 0.1
+    step_w: float = 0.1
+    max_wz: float = 0.5
+
+    def apply(self, key: str) -> bool:
+        """Update from one key; False means quit."""
+        if key == "w":
+            self.vx = min(self.vx + self.step_v, SPEED_MAX)
+        elif key == "s":
+            self.vx = max(self.vx - self.step_v, 0.0)
+        elif key == "a":
+            self.wz = min(self.wz + self.step_w, self.max_wz)
+        elif key == "d":
+            self.wz = max(self.wz - self.step_w, -self.max_wz)
+        elif key == " ":
+            self.vx = self.wz = 0.0
+        elif key in ("q", "\x03"):
+            return False
+        self.vx, self.wz = round(self.vx, 3), round(self.wz, 3)
+        return True
+
+
+def main(argv=None) -> int:
+    import select
+    import termios
+    import tty
+
+    import rclpy
+    from geometry_msgs.msg import Twist
+
+    from multigait_msgs_py import topics
+
+    if not sys.stdin.isatty():
+        print("teleop: needs an interactive terminal (stdin is not a TTY)", file=sys.stderr)
+        return 2
+    rclpy.init(args=argv)
+    node = rclpy.create_node("teleop")
+    pub = node.create_publisher(Twist, topics.CMD_VEL, topics.command_qos())
+    state = TeleopState()
+    old = termios.tcgetattr(sys.stdin)
+    print(HELP)
+    try:
+        tty.setcbreak(sys.stdin.fileno())
+        running = True
+        while running and rclpy.ok():
+            if select.select([sys.stdin], [], [], 0.1)[0]:
+                running = state.apply(sys.stdin.read(1))
+                print(f"\rvx {state.vx:+.2f} m/s  wz {state.wz:+.2f} rad/s   ", end="", flush=True)
+            msg = Twist()
+            msg.linear.x, msg.angular.z = state.vx, state.wz
+            pub.publish(msg)
+    except KeyboardInterrupt:
+        pass
+    finally:
+        termios.tcsetattr(sys.stdin, termios.TCSADRAIN, old)
+        pub.publish(Twist())
+        node.destroy_node()
+        rclpy.try_shutdown()
+        print()
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,170 @@
+"""Bring-up: sim, policy and selector (and optionally a command profile or teleop) as
+separate processes on a private ROS domain, shut down together on Ctrl-C.
+
+    python -m multigait_control.stack.bringup --mode lockstep --selector fsm --profile ramp
+    python -m multigait_control.stack.bringup --selector fixed --gait trot --frequency 2.4 --teleop
+
+On a ROS 2 machine the launch file ``launch/multigait.launch.py`` does the same.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import signal
+import subprocess
+import sys
+import time
+
+from multigait_control.stack.config import StackConfig
+
+
+def private_env(domain: int | None) -> dict:
+    env = dict(os.environ)
+    if domain is None:
+        domain = int(env.get("ROS_DOMAIN_ID", 10 + os.getpid() % 80))
+    env["ROS_DOMAIN_ID"] = str(domain)
+    env["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
+    env.setdefault("PYTHONUNBUFFERED", "1")
+    return env
+
+
+def ros_args(params: dict) -> list[str]:
+    out = ["--ros-args"]
+    for k, v in params.items():
+        if isinstance(v, bool):
+            v = "true" if v else "false"
+        out += ["-p", f"{k}:={v}"]
+    return out
+
+
+def commands(cfg: StackConfig) -> dict[str, list[str]]:
+    py = sys.executable
+    sim_params = {"mode": cfg.mode, "terrain": cfg.terrain, "seed": cfg.seed,
+                  "joint_state_rate": cfg.joint_state_rate, "lockstep_wait_subscribers": cfg.wait_subscribers,
+                  **cfg.extra_sim_params}
+    pol_params = {"lockstep": cfg.mode == "lockstep", "gaits": cfg.gaits}
+    if cfg.policy_dir:
+        pol_params["policy_dir"] = cfg.policy_dir
+    sel_params = {"mode": cfg.selector, "gait": cfg.gait, "frequency": cfg.frequency}
+    if cfg.policy_dir:
+        sel_params["policy_dir"] = cfg.policy_dir
+    out = {
+        "sim": [py, "-m", "multigait_sim.sim", *ros_args(sim_params)],
+        "policy": [py, "-m", "multigait_control.nodes.policy", *ros_args(pol_params)],
+    }
+    if cfg.selector != "none":
+        out["selector"] = [py, "-m", "multigait_control.nodes.selector", *ros_args(sel_params)]
+    if cfg.profile:
+        out["profile"] = [py, "-m", "multigait_control.nodes.profile", cfg.profile]
+    return out
+
+
+class Stack:
+    """The running processes; a context manager that always stops them."""
+
+    def __init__(self, cfg: StackConfig, log_dir: str | None = None, quiet: bool = False):
+        self.cfg = cfg
+        self.env = private_env(cfg.domain)
+        self.log_dir = log_dir
+        self.quiet = quiet
+        self.procs: dict[str, subprocess.Popen] = {}
+        self._logs = []
+
+    def start(self) -> Stack:
+        for name, cmd in commands(self.cfg).items():
+            if self.log_dir:
+                os.makedirs(self.log_dir, exist_ok=True)
+                f = open(os.path.join(self.log_dir, f"{name}.log"), "w")
+                self._logs.append(f)
+                out = f
+            else:
+                out = subprocess.DEVNULL if self.quiet else None
+            self.procs[name] = subprocess.Popen(cmd, env=self.env, stdout=out, stderr=subprocess.STDOUT,
+                                                start_new_session=True)
+        return self
+
+    def dead(self) -> dict[str, int]:
+        """Processes that exited, name -> return code (a profile that finished counts too)."""
+        return {n: p.returncode for n, p in self.procs.items() if p.poll() is not None}
+
+    def stop(self, timeout: float = 5.0) -> dict[str, int]:
+        for p in self.procs.values():
+            if p.poll() is None:
+                os.killpg(p.pid, signal.SIGINT)
+        deadline = time.monotonic() + timeout
+        for p in self.procs.values():
+            try:
+                p.wait(timeout=max(deadline - time.monotonic(), 0.1))
+            except subprocess.TimeoutExpired:
+                os.killpg(p.pid, signal.SIGKILL)
+                p.wait()
+        for f in self._logs:
+            f.close()
+        return {n: p.returncode for n, p in self.procs.items()}
+
+    def __enter__(self) -> Stack:
+        return self.start()
+
+    def __exit__(self, *exc) -> None:
+        self.stop()
+
+
+def parse_args(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--mode", choices=["realtime", "lockstep"], default="realtime")
+    ap.add_argument("--selector", choices=["fsm", "fixed", "learned", "none"], default="fsm",
+                    help="none: no selector (gait commands from a re-drive)")
+    ap.add_argument("--gait", default="trot")
+    ap.add_argument("--frequency", type=float, default=0.0)
+    ap.add_argument("--terrain", default="flat")
+    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--joint-state-rate", type=float, default=200.0)
+    ap.add_argument("--policy-dir", default="")
+    ap.add_argument("--wait-subscribers", type=int, default=0, metavar="N",
+                    help="lock-step: hold t=0 until /joint_states has N subscriptions (policy + recorder: 2)")
+    ap.add_argument("--profile", default="", help="command profile (name in config/profiles or YAML path)")
+    ap.add_argument("--teleop", action="store_true", help="run the keyboard teleop in this terminal")
+    ap.add_argument("--domain", type=int, default=None, help="ROS_DOMAIN_ID (default: private)")
+    ap.add_argument("--log-dir", default=None, help="write each process's output to <dir>/<name>.log")
+    return ap.parse_args(argv)
+
+
+def main(argv=None) -> int:
+    a = parse_args(argv)
+    cfg = StackConfig(mode=a.mode, selector=a.selector, gait=a.gait, frequency=a.frequency, terrain=a.terrain,
+                      seed=a.seed, joint_state_rate=a.joint_state_rate, policy_dir=a.policy_dir,
+                      profile=a.profile, domain=a.domain, wait_subscribers=a.wait_subscribers)
+    stack = Stack(cfg, log_dir=a.log_dir)
+
+    def on_term(signum, frame):
+        raise KeyboardInterrupt
+
+    # SIGTERM (a service manager, a CI timeout) and SIGINT both stop the whole stack; a
+    # shell that starts this in the background ignores SIGINT, so SIGINT is re-armed too.
+    signal.signal(signal.SIGTERM, on_term)
+    signal.signal(signal.SIGINT, signal.default_int_handler)
+    print(f"bringup: ROS_DOMAIN_ID={stack.env['ROS_DOMAIN_ID']} ({', '.join(commands(cfg))}); Ctrl-C stops all")
+    stack.start()
+    code = 0
+    try:
+        if a.teleop:
+            code = subprocess.call([sys.executable, "-m", "multigait_control.nodes.teleop"], env=stack.env)
+        else:
+            while True:
+                dead = {n: c for n, c in stack.dead().items() if n != "profile" or c != 0}
+                if dead:
+                    print(f"bringup: {dead} exited; stopping the stack", file=sys.stderr)
+                    code = 1
+                    break
+                time.sleep(0.2)
+    except KeyboardInterrupt:
+        pass
+    finally:
+        codes = stack.stop()
+        print(f"bringup: stopped ({codes})")
+    return code
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,62 @@
+"""Untrained TorchScript gait policies with real metadata, for tests and compute benchmarks.
+
+They have the trained policies' architecture and metadata, marked ``"untrained": true``
+(the policy node warns when it loads one), so the node loads and runs them exactly like
+trained ones: the right stand-in wherever behaviour does not matter but compute and
+interfaces do. Never ship one in policies/.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import torch
+from tensordict import TensorDict
+
+from multigait_control.core.observation import PROPRIO_DIM
+from multigait_control.training.env import PRIVILEGED_DIM, EnvConfig
+from multigait_control.training.export import policy_metadata
+from multigait_control.training.model import EstimatorActor
+
+POLICY_DIM = 30 + 3 + 8 + 12
+
+
+def make_actor(seed: int = 0, history: int = 25) -> EstimatorActor:
+    torch.manual_seed(seed)
+    obs = TensorDict(
+        {
+            "policy": torch.zeros(2, POLICY_DIM),
+            "history": torch.zeros(2, PROPRIO_DIM * history),
+            "critic": torch.zeros(2, POLICY_DIM + PRIVILEGED_DIM),
+        },
+        batch_size=[2],
+    )
+    return EstimatorActor(
+        obs, {"actor": ["policy", "history"]}, "actor", 12,
+        distribution_cfg={"class_name": "GaussianDistribution", "init_std": 1.0},
+    )
+
+
+def write_policy(path: Path, gait: str, seed: int = 0, scale: float = 0.1, **meta_overrides) -> Path:
+    """An untrained ``gait`` policy at ``path`` whose outputs are shrunk by ``scale``."""
+    actor = make_actor(seed)
+    with torch.no_grad():
+        for p in actor.mlp[-1].parameters():
+            p.mul_(scale)
+    module = torch.jit.script(actor.as_jit().eval())
+    cfg = EnvConfig(gait=gait)
+    meta = policy_metadata(cfg, {"seed": seed, "iterations": 0, "steps": 0})
+    meta["untrained"] = True
+    meta.update(meta_overrides)
+
+    path.parent.mkdir(parents=True, exist_ok=True)
+    torch.jit.save(module, str(path), _extra_files={"metadata.json": json.dumps(meta)})
+    return path
+
+
+def write_policy_dir(folder: Path, seed: int = 0) -> Path:
+    for i, gait in enumerate(("walk", "trot", "gallop")):
+        write_policy(folder / f"{gait}.pt", gait, seed + i)
+    return folder
+

@@ -1,0 +1,146 @@
+"""Training configuration: the YAML recipe with its stages and ``--set`` overrides, PPO and
+network defaults in one place, the env config built from it, and the algorithm.
+
+Stages: the YAML's ``stages`` list changes settings from a given iteration on, e.g.
+``- {from: 850, set: {ppo.entropy_coef: 0.001}}``, so that one command replays the whole
+recipe a committed policy was trained with.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import subprocess
+from pathlib import Path
+
+import yaml
+
+from multigait_control.core.paths import REPO
+
+PPO_DEFAULTS = {
+    "class_name": "multigait_control.training.model:EstimatorPPO",
+    "num_learning_epochs": 3,
+    "num_mini_batches": 4,
+    "clip_param": 0.2,
+    "gamma": 0.995,
+    "lam": 0.95,
+    "value_loss_coef": 1.0,
+    "entropy_coef": 0.005,
+    "learning_rate": 1e-3,
+    "max_grad_norm": 1.0,
+    "schedule": "adaptive",
+    "desired_kl": 0.01,
+    "estimator_lr": 1e-3,
+    "estimator_epochs": 1,
+}
+RUNNER_DEFAULTS = {"num_steps_per_env": 24, "save_interval": 25, "collect_threads": 1, "update_threads": 1}
+
+
+def git_commit(repo: Path = REPO) -> str:
+    """HEAD of ``repo``, with ``+dirty`` when tracked files under ``src/`` (code and configs)
+    differ from it, so a record says when its run did not start from committed code;
+    ``unknown`` outside a git checkout."""
+    try:
+        sha = subprocess.check_output(["git", "-C", str(repo), "rev-parse", "HEAD"], text=True,
+                                      stderr=subprocess.DEVNULL).strip()
+        changed = subprocess.run(["git", "-C", str(repo), "diff", "--quiet", "HEAD", "--", "src"],
+                                 stderr=subprocess.DEVNULL).returncode != 0
+    except Exception:  # noqa: BLE001
+        return "unknown"
+    return sha + "+dirty" if changed else sha
+
+
+def _set(cfg: dict, key: str, value) -> None:
+    node = cfg
+    parts = key.split(".")
+    for p in parts[:-1]:
+        node = node.setdefault(p, {})
+    node[parts[-1]] = value
+
+
+def load_config(gait: str, config_path: str | None, overrides: list[str], iteration: int = 0) -> dict:
+    """The config in force at ``iteration``: YAML, then its stages with ``from`` <= iteration,
+    then the ``--set`` overrides. The stages themselves are returned under ``stages``."""
+    path = Path(config_path) if config_path else Path(__file__).resolve().parents[2] / "config" / f"train_{gait}.yaml"
+    with open(path) as f:
+        cfg = yaml.safe_load(f) or {}
+    stages = cfg.pop("stages", None) or []
+    for st in stages:
+        if not isinstance(st, dict) or set(st) != {"from", "set"} or not isinstance(st["set"], dict):
+            raise ValueError(f"{path}: each stage must be {{from: <iteration>, set: {{key: value}}}}, got {st!r}")
+    cfg.setdefault("gait", gait)
+    cfg.setdefault("env", {})
+    cfg["ppo"] = {**PPO_DEFAULTS, **cfg.get("ppo", {})}
+    cfg["runner"] = {**RUNNER_DEFAULTS, **cfg.get("runner", {})}
+    for st in sorted(stages, key=lambda st: st["from"]):
+        if st["from"] <= iteration:
+            for key, value in st["set"].items():
+                _set(cfg, key, value)
+    for ov in overrides:
+        key, _, value = ov.partition("=")
+        _set(cfg, key, yaml.safe_load(value))
+    cfg["stages"] = stages
+    return cfg
+
+
+def recipe_of(cfg: dict) -> dict:
+    """What makes the policy: the config without the iteration budget and the thread count."""
+    out = {k: v for k, v in cfg.items() if k != "iterations"}
+    out["env"] = {k: v for k, v in cfg.get("env", {}).items() if k != "nthread"}
+    out["runner"] = {k: v for k, v in cfg.get("runner", {}).items() if k not in ("collect_threads", "update_threads")}
+    return out
+
+
+def next_stage(stages: list[dict], iteration: int) -> int | None:
+    """The first stage boundary after ``iteration`` (None: no more stages)."""
+    later = [st["from"] for st in stages if st["from"] > iteration]
+    return min(later) if later else None
+
+
+def make_env_config(cfg: dict):
+    from multigait_control.training.env import EnvConfig
+    from multigait_control.training.rewards import TERMS, RewardConfig
+
+    fields = {f.name for f in dataclasses.fields(EnvConfig)}
+    env = {k: (tuple(v) if isinstance(v, list) else v) for k, v in cfg["env"].items()}
+    if "reward" in env:
+        # Partial overrides: env.reward.alpha.velocity=4.0 keeps every other weight.
+        base = RewardConfig()
+        r = dict(env["reward"])
+        for key in ("alpha", "beta"):
+            unknown = set(r.get(key, {})) - set(TERMS)
+            if unknown:
+                raise ValueError(f"unknown reward terms {sorted(unknown)} in env.reward.{key}")
+            r[key] = {**getattr(base, key), **r.get(key, {})}
+        env["reward"] = RewardConfig(**r)
+    if "joint" in env:
+        from multigait_sim.dynamics import JointDynamics
+
+        env["joint"] = JointDynamics(**env["joint"])
+    unknown = set(env) - fields
+    if unknown:
+        raise ValueError(f"unknown env settings {sorted(unknown)}")
+    return EnvConfig(gait=cfg["gait"], seed=cfg.get("seed", 1), **env)
+
+
+def build(cfg: dict, env):
+    from rsl_rl.algorithms import PPO
+
+    train_cfg = {
+        "algorithm": dict(cfg["ppo"]),
+        "actor": {
+            "class_name": "multigait_control.training.model:EstimatorActor",
+            "hidden_dims": [256, 128],
+            "encoder_dims": [512, 128],
+            "decoder_dims": [128, 64],
+            "activation": "elu",
+            "obs_normalization": True,
+            "distribution_cfg": {"class_name": "GaussianDistribution", "init_std": cfg.get("init_std", 1.0),
+                                 "std_type": "scalar"},
+        },
+        "critic": {"class_name": "MLPModel", "hidden_dims": [256, 128], "activation": "elu",
+                   "obs_normalization": True},
+        "obs_groups": {"actor": ["policy", "history"], "critic": ["critic"]},
+        "num_steps_per_env": cfg["runner"]["num_steps_per_env"],
+        "multi_gpu": None,
+    }
+    return PPO.construct_algorithm(env.get_observations(), env, train_cfg, "cpu")

@@ -1,0 +1,59 @@
+import numpy as np
+import pytest
+
+from multigait_control.core.observation import (
+    ObservationBuilder,
+    ObservationConfig,
+    gravity_in_body,
+    proprio_state,
+    scale_command,
+)
+from multigait_msgs_py import robot
+
+
+def test_gravity_in_body_hand_values():
+    np.testing.assert_allclose(gravity_in_body(np.array([[1.0, 0, 0, 0]])), [[0, 0, -1]], atol=1e-12)
+    # Rolled +90 deg about x: world -z is body -y... gravity appears along +y? R^T(0,0,-1) = (0, -1, 0)... check:
+    c = np.cos(np.pi / 4)
+    g = gravity_in_body(np.array([[c, c, 0, 0]]))
+    np.testing.assert_allclose(g, [[0, -1, 0]], atol=1e-12)
+    # Pitched +90 deg about y: body x points down, so gravity is along +x in the body frame.
+    g = gravity_in_body(np.array([[c, 0, c, 0]]))
+    np.testing.assert_allclose(g, [[1, 0, 0]], atol=1e-12)
+
+
+def test_layout_dimensions():
+    cfg = ObservationConfig()
+    assert dict(cfg.layout()) == {"proprio": 30, "command": 3, "phase": 8, "last_action": 12, "history": 750}
+    assert cfg.obs_dim == 803
+
+
+def test_proprio_scaling_and_history_order():
+    cfg = ObservationConfig()
+    s0 = proprio_state(np.array([[0, 0, -1.0]]), np.array([[4.0, 0, 0]]), robot.DEFAULT_JOINT_POS[None] + 0.1,
+                       np.full((1, 12), 20.0), cfg)
+    assert s0.shape == (1, 30)
+    assert s0[0, 3] == pytest.approx(1.0)  # 4 rad/s * 0.25
+    np.testing.assert_allclose(s0[0, 6:18], 0.1)
+    np.testing.assert_allclose(s0[0, 18:30], 1.0)  # 20 rad/s * 0.05
+    b = ObservationBuilder(1, cfg)
+    b.reset(np.array([0]), s0)
+    s1 = s0 + 1.0
+    obs = b.build(s1, np.array([[1.0, 0.0, 0.4]]), np.zeros((1, 8)), np.zeros((1, 12)))
+    assert obs.shape == (1, 803)
+    np.testing.assert_allclose(obs[0, :30], s1[0])
+    np.testing.assert_allclose(obs[0, 30:33], scale_command(np.array([[1.0, 0.0, 0.4]]), cfg)[0])
+    np.testing.assert_allclose(obs[0, 30:33], [2.0, 0.0, 0.1])
+    np.testing.assert_allclose(obs[0, 53:83], s0[0])  # history newest-first: s_{t-1} = s0
+    s2 = s0 + 2.0
+    obs2 = b.build(s2, np.zeros((1, 3)), np.zeros((1, 8)), np.zeros((1, 12)))
+    np.testing.assert_allclose(obs2[0, 53:83], s1[0])
+    np.testing.assert_allclose(obs2[0, 83:113], s0[0])
+
+
+def test_noise_only_with_rng():
+    cfg = ObservationConfig()
+    args = (np.array([[0, 0, -1.0]]), np.zeros((1, 3)), robot.DEFAULT_JOINT_POS[None], np.zeros((1, 12)), cfg)
+    np.testing.assert_array_equal(proprio_state(*args), proprio_state(*args))
+    noisy = proprio_state(*args, rng=np.random.default_rng(0))
+    assert not np.allclose(noisy, proprio_state(*args))

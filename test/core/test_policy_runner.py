@@ -1,0 +1,111 @@
+"""Policy artifacts: metadata checks, the runner, TorchScript export."""
+
+import json
+
+import numpy as np
+import pytest
+import torch
+
+from multigait_control.core.policy_file import PolicyConfig, PolicyIncompatible, load_policy, load_policy_dir
+from multigait_control.core.policy_runner import PolicyRunner
+from multigait_control.testing.untrained import make_actor, write_policy, write_policy_dir
+from multigait_msgs_py import robot
+from multigait_msgs_py.codec import GaitCommand
+
+
+def test_missing_policies_are_named(tmp_path):
+    write_policy(tmp_path / "trot.pt", "trot")
+    with pytest.raises(PolicyIncompatible, match=r"walk\.pt, gallop\.pt"):
+        load_policy_dir(tmp_path)
+
+
+def test_not_torchscript(tmp_path):
+    (tmp_path / "trot.pt").write_bytes(b"not a policy")
+    with pytest.raises(PolicyIncompatible, match="not a TorchScript policy"):
+        load_policy(tmp_path / "trot.pt")
+
+
+def test_no_metadata(tmp_path):
+    m = torch.jit.script(make_actor().as_jit())
+    torch.jit.save(m, str(tmp_path / "trot.pt"))
+    with pytest.raises(PolicyIncompatible, match="no metadata"):
+        load_policy(tmp_path / "trot.pt")
+
+
+@pytest.mark.parametrize(
+    "override, field",
+    [
+        ({"joint_names": list(reversed(robot.JOINT_NAMES))}, "joint_names"),
+        ({"action_scale": 0.5}, "action_scale"),
+        ({"control_dt": 0.01}, "control_dt"),
+        ({"observation": {"layout": [["proprio", 30]], "history_length": 10}}, "observation"),
+        ({"default_joint_pos": [0.0] * 12}, "default_joint_pos"),
+    ],
+)
+def test_incompatible_metadata_says_what_differs(tmp_path, override, field):
+    write_policy(tmp_path / "trot.pt", "trot", **override)
+    with pytest.raises(PolicyIncompatible, match=field):
+        load_policy(tmp_path / "trot.pt")
+
+
+def test_wrong_gait_in_file(tmp_path):
+    write_policy(tmp_path / "walk.pt", "trot")
+    with pytest.raises(PolicyIncompatible, match="is a 'trot' policy"):
+        load_policy(tmp_path / "walk.pt", gait="walk")
+
+
+def test_scripted_matches_eager(tmp_path):
+    actor = make_actor(seed=3)
+    actor.eval()
+    jit = torch.jit.script(actor.as_jit())
+    x = torch.randn(5, 803)
+    from tensordict import TensorDict
+
+    td = TensorDict({"policy": x[:, :53], "history": x[:, 53:]}, batch_size=[5])
+    with torch.no_grad():
+        eager = actor(td)
+        scripted = jit(x)
+    torch.testing.assert_close(eager, scripted, rtol=1e-5, atol=1e-6)
+    v = jit.estimate_velocity(x)
+    assert v.shape == (5, 3)
+
+
+def test_runner_blends_and_clamps(tmp_path):
+    pols = load_policy_dir(write_policy_dir(tmp_path))
+    runner = PolicyRunner(pols)
+    args = (robot.DEFAULT_JOINT_POS, np.zeros(12), np.array([1.0, 0, 0, 0]), np.zeros(3), np.array([0.5, 0, 0]))
+    res_walk = runner.tick(*args, GaitCommand.for_gait("walk"))
+    runner.reset()
+    res_trot = runner.tick(*args, GaitCommand.for_gait("trot"))
+    runner.reset()
+    from multigait_msgs_py.gait_table import GAITS
+
+    blend = GaitCommand(np.array([0.5, 0.5, 0.0]), GAITS["walk"].theta())
+    res_blend = runner.tick(*args, blend)
+    # Eq. 5 with the same observation: the blend's action is the mean of the two
+    # (the phase signal differs between walk and trot, so compare on walk's theta).
+    runner.reset()
+    trot_on_walk_theta = runner.tick(*args, GaitCommand(np.array([0.0, 1.0, 0.0]), GAITS["walk"].theta()))
+    np.testing.assert_allclose(res_blend.action, 0.5 * (res_walk.action + trot_on_walk_theta.action), atol=1e-5)
+    for r in (res_walk, res_trot, res_blend):
+        assert np.all(r.target >= robot.JOINT_LOWER) and np.all(r.target <= robot.JOINT_UPPER)
+
+
+def test_non_finite_policy_output_gives_stance(tmp_path):
+    pols = load_policy_dir(write_policy_dir(tmp_path))
+    runner = PolicyRunner(pols)
+    q = robot.DEFAULT_JOINT_POS.copy()
+    q[0] = np.nan  # a NaN observation makes the network output NaN
+    res = runner.tick(q, np.zeros(12), np.array([1.0, 0, 0, 0]), np.zeros(3), np.zeros(3),
+                      GaitCommand.for_gait("trot"))
+    assert res.safe and "not finite" in res.reason
+    np.testing.assert_array_equal(res.target, robot.DEFAULT_JOINT_POS)
+
+
+def test_metadata_records_training_provenance(tmp_path):
+    p = load_policy(write_policy(tmp_path / "gallop.pt", "gallop"))
+    assert p.metadata["gait"] == "gallop"
+    assert p.metadata["gait_params"]["duty_cycle"] == 0.75
+    assert p.metadata["pd"] == {"kp": 20.0, "kd": 0.5}
+    assert p.metadata["obs_dim"] == PolicyConfig().obs.obs_dim
+    json.dumps(p.metadata)

@@ -1,0 +1,104 @@
+"""Joint dynamics and power accounting: hand-made arrays, and the accounting against MuJoCo's own forces."""
+
+import mujoco
+import numpy as np
+import pytest
+
+from multigait_control.core import metrics
+from multigait_control.core.policy_file import LEGACY_JOINT_DYNAMICS, trained_joint_dynamics
+from multigait_control.evaluation.feasibility import feasible_range
+from multigait_control.evaluation.power import rise_time
+from multigait_sim.core import SimConfig, Simulator
+from multigait_sim.dynamics import JointDynamics
+
+
+def test_power_terms_on_hand_made_arrays():
+    qd = np.array([[1.0, -2.0, 0.5] + [0.0] * 9])
+    tau = np.array([[3.0, 4.0, -2.0] + [1.0] * 9])
+    p = metrics.joint_power_terms(qd, tau, damping=0.5, frictionloss=0.2)
+    # joint powers 3, -8, -1: |.| sums to 12, positive 3, negative -9
+    assert p["abs"][0] == pytest.approx(12.0)
+    assert p["positive"][0] == pytest.approx(3.0)
+    assert p["negative"][0] == pytest.approx(-9.0)
+    assert p["damping"][0] == pytest.approx(0.5 * (1 + 4 + 0.25))
+    assert p["friction"][0] == pytest.approx(0.2 * 3.5)
+    np.testing.assert_allclose(p["per_joint"][0, :3], [3.0, 8.0, 1.0])
+    assert p["abs"][0] == pytest.approx(metrics.joint_power(qd, tau)[0])
+
+
+def test_power_terms_take_per_environment_damping():
+    qd = np.ones((2, 5, 12))
+    p = metrics.joint_power_terms(qd, np.zeros((2, 5, 12)), damping=np.array([[0.0], [2.0]]))
+    np.testing.assert_allclose(p["damping"], [[0.0] * 5, [24.0] * 5])
+
+
+def test_action_jitter_is_the_share_above_the_cutoff():
+    t = np.arange(500) * 0.02
+    slow = np.sin(2 * np.pi * 2.0 * t)[:, None] * np.ones(12)
+    fast = np.sin(2 * np.pi * 20.0 * t)[:, None] * np.ones(12)
+    assert metrics.action_jitter(slow, 0.02) < 0.01
+    assert metrics.action_jitter(fast, 0.02) > 0.99
+    assert metrics.action_jitter(slow + fast, 0.02) == pytest.approx(0.5, abs=0.02)
+    assert metrics.action_jitter(np.ones((100, 12)), 0.02) == 0.0
+    assert np.isnan(metrics.action_jitter(np.ones((2, 12)), 0.02))
+
+
+def test_power_breakdown_shares_and_cot():
+    qd = np.tile([2.0] + [0.0] * 11, (10, 1))
+    tau = np.tile([5.0] + [0.0] * 11, (10, 1))
+    b = metrics.power_breakdown(qd, tau, mass=10.0, speed=np.full(10, 1.0), damping=1.0, frictionloss=0.5)
+    assert b["abs_w"] == 10.0 and b["positive_w"] == 10.0 and b["negative_w"] == 0.0
+    assert b["damping_w"] == 4.0 and b["damping_share"] == 0.4
+    assert b["friction_w"] == 1.0 and b["friction_share"] == 0.1
+    assert b["cot"] == pytest.approx(10.0 / (10.0 * metrics.GRAVITY), abs=1e-4)
+    assert b["per_joint_w"]["j0"] == 10.0 and np.isnan(b["jitter"])
+
+
+def test_joint_dynamics_defaults_are_the_papers_and_bad_values_are_refused():
+    jd = JointDynamics()
+    assert (jd.damping, jd.frictionloss) == (0.0, 0.0) and jd.armature > 0
+    for bad in ({"damping": -1.0}, {"frictionloss": float("nan")}, {"armature": float("inf")}):
+        with pytest.raises(ValueError, match="joint"):
+            JointDynamics(**bad)
+
+
+def test_simulator_writes_the_joint_dynamics_and_the_accounting_matches_mujoco():
+    sim = Simulator(SimConfig())
+    dof = sim.ids.dof_adr
+    assert np.all(sim.model.dof_damping[dof] == 0) and np.all(sim.model.dof_frictionloss[dof] == 0)
+    jd = JointDynamics(damping=0.7, frictionloss=0.3, armature=0.02)
+    sim = Simulator(SimConfig(joint=jd))
+    m, d = sim.model, sim.data
+    np.testing.assert_allclose(m.dof_damping[dof], 0.7)
+    np.testing.assert_allclose(m.dof_armature[dof], 0.02)
+    d.qvel[dof] = np.random.default_rng(0).uniform(-8, 8, 12)
+    mujoco.mj_forward(m, d)
+    # MuJoCo's damper force is -d q_dot; the power it dissipates is what we account.
+    dissipated = -float(np.sum(d.qfrc_damper[dof] * d.qvel[dof]))
+    p = metrics.joint_power_terms(d.qvel[dof], np.zeros(12), jd.damping, jd.frictionloss)
+    assert p["damping"] == pytest.approx(dissipated, rel=1e-9)
+
+
+def test_trained_joint_dynamics_from_metadata():
+    assert trained_joint_dynamics({}) == LEGACY_JOINT_DYNAMICS
+    jd = trained_joint_dynamics({"joint_dynamics": {"damping": 0.0, "frictionloss": 0.0, "armature": 0.01}})
+    assert jd == JointDynamics()
+
+
+def test_feasible_range_with_the_speed_criterion():
+    r = {"command": [0.0, 0.1, 0.2, 0.3, 0.4], "failure_rate": [0] * 5, "tracking_rmse": [0.1] * 5,
+         "contact_error": [0.1] * 5, "mean_speed": [0.0, 0.05, 0.1, 0.28, 0.35]}
+    assert feasible_range(r) == (0.0, 0.4)
+    # 0.1 and 0.2 m/s commanded, half reached: under 80 %; the standstill command needs no speed.
+    assert feasible_range(r, speed_ratio=0.8) == (0.3, 0.4)
+    r["mean_speed"][1:3] = [0.09, 0.17]
+    assert feasible_range(r, speed_ratio=0.8) == (0.0, 0.4)
+
+
+def test_rise_time_uses_a_window_mean():
+    t = np.arange(0, 5, 0.001)
+    v = np.clip(t - 1.0, 0.0, 1.0)  # ramps from 0 to 1 m/s between t = 1 and 2 s
+    assert rise_time(t, v, 1.0, window=0.001) == pytest.approx(1.9, abs=0.002)
+    # the mean over [T - 0.5, T] is 0.9 where (u^2 - 2u + 0.9) = 0, u = T - 1.5: T = 2.5 - sqrt(0.1)
+    assert rise_time(t, v, 1.0, window=0.5) == pytest.approx(2.5 - np.sqrt(0.1), abs=0.002)
+    assert rise_time(t, v, 2.0) == float("inf")

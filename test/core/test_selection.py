@@ -1,0 +1,82 @@
+import numpy as np
+import pytest
+
+from multigait_control.core.selection import CommandFilter, CommandLimits, fixed_select, fsm_select
+
+
+@pytest.mark.parametrize(
+    "speed, gait, freq",
+    [
+        (0.0, "walk", 0.8), (0.37, "walk", 0.8), (0.38, "trot", 1.2), (0.849, "trot", 1.2),
+        (0.85, "gallop", 2.4), (1.99, "gallop", 2.4), (2.0, "gallop", 3.2), (2.99, "gallop", 3.2),
+        (5.0, "gallop", 3.2), (-0.5, "trot", 1.2),
+    ],
+)
+def test_fsm_is_table5(speed, gait, freq):
+    cmd = fsm_select(speed)
+    assert cmd.active_gait == gait
+    assert cmd.frequency == pytest.approx(freq)
+    np.testing.assert_array_equal(cmd.weights, np.eye(3)[["walk", "trot", "gallop"].index(gait)])
+
+
+def test_fixed_mode_uses_table4_and_given_frequency():
+    cmd = fixed_select("gallop", 2.0)
+    np.testing.assert_allclose(cmd.theta[0:4], [0, 1.6 * np.pi, 0.8 * np.pi, 0.4 * np.pi])
+    np.testing.assert_allclose(cmd.theta[8:12], 0.5)
+    assert fixed_select("walk", 0.0).frequency == pytest.approx(0.8)
+    with pytest.raises(ValueError, match="unknown gait"):
+        fixed_select("canter", 1.0)
+
+
+def test_filter_rejects_nan_and_keeps_last():
+    f = CommandFilter()
+    assert f.update(0.5, 0.0, 0.1, now=0.0) == (True, "")
+    ok, why = f.update(float("nan"), 0.0, 0.0, now=0.1)
+    assert not ok and "non-finite" in why
+    np.testing.assert_allclose(f.current(0.2), [0.5, 0.0, 0.1])
+    ok, _ = f.update(float("inf"), 0.0, 0.0, now=0.3)
+    assert not ok
+
+
+def test_filter_clamps_with_message():
+    f = CommandFilter(CommandLimits(vx=(0.0, 3.0), vy=(0.0, 0.0), wz=(-0.5, 0.5)))
+    ok, why = f.update(4.0, 0.2, -1.0, now=0.0)
+    assert ok and "clamped" in why
+    np.testing.assert_allclose(f.current(0.0), [3.0, 0.0, -0.5])
+
+
+def test_stale_command_decays_to_standing():
+    f = CommandFilter(CommandLimits(timeout=1.0, decay=1.0))
+    f.update(1.5, 0.0, 0.0, now=0.0)
+    assert not f.stale(0.5)
+    np.testing.assert_allclose(f.current(0.5)[0], 1.5)
+    assert f.stale(1.5)
+    v1 = f.current(1.5)[0]
+    v2 = f.current(2.0)[0]
+    assert v1 == pytest.approx(0.5)  # 1 s of decay at 1 m/s^2 since the last look at t=0.5
+    assert v2 == pytest.approx(0.0)
+    assert f.current(10.0)[0] == 0.0
+
+
+def test_no_command_means_standing():
+    assert np.all(CommandFilter().current(0.0) == 0.0)
+
+
+def test_stamped_commands_apply_by_stamp_and_validate():
+    from multigait_control.core.selection import StampedCommands
+
+    s = StampedCommands()
+    assert not s.active and s.at(0.0) is None and not s.covers(0.0)
+    assert s.add(0.02, 0.5, 0.0, 0.1)[0]
+    assert s.add(0.0, 0.3, 0.0, 0.0)[0]  # out of order: sorted in
+    np.testing.assert_array_equal(s.at(0.0), [0.3, 0.0, 0.0])
+    np.testing.assert_array_equal(s.at(0.019), [0.3, 0.0, 0.0])
+    np.testing.assert_array_equal(s.at(0.02), [0.5, 0.0, 0.1])
+    np.testing.assert_array_equal(s.at(5.0), [0.5, 0.0, 0.1])
+    assert s.covers(0.02) and not s.covers(0.04)
+    ok, why = s.add(0.04, float("nan"), 0.0, 0.0)
+    assert not ok and "non-finite" in why and "/cmd_vel_stamped" in why
+    assert not s.add(float("nan"), 0.1, 0.0, 0.0)[0]
+    ok, why = s.add(0.06, 9.0, 0.0, 0.0)  # clamped to Table 5's range
+    assert ok and "clamped" in why and s.at(0.06)[0] < 9.0
+    assert s.at(-0.5) is None

@@ -1,0 +1,54 @@
+"""The batched feasibility evaluation, on an untrained policy for a few seconds."""
+
+import numpy as np
+
+from multigait_control.core.policy_file import load_policy
+from multigait_control.evaluation.feasibility import evaluate_commands, feasible_range, flat_ground_size
+from multigait_control.testing.untrained import write_policy
+
+
+def test_evaluation_runs_and_measures(tmp_path):
+    p = load_policy(write_policy(tmp_path / "trot.pt", "trot"), gait="trot")
+    cmds = np.array([0.0, 0.5, 1.0])
+    r = evaluate_commands(p.module, "trot", 1.2, cmds, duration=2.0, nthread=1)
+    assert r["command"] == [0.0, 0.5, 1.0]
+    for key in ("failure_rate", "tracking_rmse", "contact_error", "cot"):
+        assert len(r[key]) == 3 and np.all(np.isfinite(r[key])), key
+    # An untrained policy stands roughly still: its tracking error grows with the command.
+    assert r["tracking_rmse"][2] > r["tracking_rmse"][0] + 0.5
+    # Standing on four feet against a trot schedule: about half the contacts are wrong.
+    assert 0.3 < np.mean(r["contact_error"]) < 0.7
+
+
+def test_feasible_range_is_longest_passing_run():
+    r = {"command": [0.0, 0.1, 0.2, 0.3, 0.4, 0.5], "failure_rate": [0, 0, 0, 0, 0, 1],
+         "tracking_rmse": [0.5, 0.1, 0.1, 0.1, 0.5, 0.1], "contact_error": [0.1] * 6}
+    assert feasible_range(r) == (0.1, 0.3)
+    r["failure_rate"] = [1] * 6
+    assert feasible_range(r) is None
+
+
+def test_evaluation_ground_outlasts_the_fastest_run():
+    # A 40 s sweep to 3 m/s covers 120 m; on the old 60 m square every run above about
+    # 0.8 m/s walked off the height field once and counted as a fall.
+    edge = flat_ground_size(np.array([0.0, 1.5, 3.0]), 41.0)
+    assert edge / 2 >= 3.0 * 41.0 + 1.0
+
+
+def test_robot_off_the_flat_ground_falls():
+    """Why the ground must be sized: past the height field's edge there is no floor."""
+    import torch
+
+    from multigait_control.training.env import EnvConfig, GaitEnv
+
+    cfg = EnvConfig(gait="trot", num_envs=2, num_models=1, nthread=1, randomize=False, curriculum=False,
+                    projectile_rate=0.0, init_noise=0.0, flat_size=10.0, seed=3)
+    env = GaitEnv(cfg)
+    env.reset_idx(np.arange(2), first=True)
+    env.state[0, 1] = 3.0   # inside the 5 m half edge
+    env.state[1, 1] = 7.0   # beyond it
+    fell = np.zeros(2, bool)
+    for _ in range(25):
+        _, _, _, extras = env.step(torch.zeros(2, 12))
+        fell |= extras["eval"]["fell"]
+    assert not fell[0] and fell[1]

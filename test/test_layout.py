@@ -1,0 +1,26 @@
+"""The layout's size rule: no module over 600 lines (the import rules run as lint-imports in the test command)."""
+
+from pathlib import Path
+
+REPO = Path(__file__).resolve().parents[1]
+MAX_LINES = 600
+
+
+def test_no_module_over_600_lines():
+    long = {str(p.relative_to(REPO)): n for p in sorted((REPO / "src").rglob("*.py"))
+            if (n := len(p.read_text().splitlines())) > MAX_LINES}
+    assert not long, long
+
+
+def test_old_module_paths_are_aliases_of_the_new_ones():
+    """``python -m multigait_control.<name>`` (README, DESIGN.md) keeps working after the move."""
+    import importlib
+
+    aliases = {"policy": "nodes.policy", "selector": "nodes.selector", "teleop": "nodes.teleop",
+               "profile": "nodes.profile", "bringup": "stack.bringup", "demo": "stack.demo",
+               "benchmark": "stack.benchmark", "record": "bags.record", "replay": "bags.replay",
+               "analyze": "bags.analyze"}
+    for old, new in aliases.items():
+        a = importlib.import_module(f"multigait_control.{old}")
+        b = importlib.import_module(f"multigait_control.{new}")
+        assert a.main is b.main, old

@@ -1,0 +1,169 @@
+"""rsl-rl-lib smoke tests: fail loudly if the pinned library's API moves."""
+
+import dataclasses
+
+import numpy as np
+import rsl_rl
+import rsl_rl.algorithms
+import torch
+
+from multigait_control.core.policy_file import load_policy
+from multigait_control.training.config import build, load_config
+from multigait_control.training.env import EnvConfig, GaitEnv
+from multigait_control.training.export import export_policy
+from multigait_control.training.rewards import TERMS
+
+
+def small_env(**kw):
+    cfg = EnvConfig(gait="trot", num_envs=16, num_models=2, nthread=1, terrain_levels=2, tile_size=4.0, **kw)
+    return GaitEnv(cfg)
+
+
+def test_pinned_version():
+    from importlib.metadata import version
+
+    assert version("rsl-rl-lib") == "5.5.1", "the training code is written against rsl-rl-lib 5.5.1"
+    assert hasattr(rsl_rl.algorithms, "PPO")
+
+
+def test_env_step_shapes_and_reward_terms():
+    env = small_env()
+    obs = env.get_observations()
+    assert obs["policy"].shape == (16, 53) and obs["history"].shape == (16, 750)
+    logs = {}
+    for _ in range(30):
+        obs, rew, done, extras = env.step(torch.zeros(16, 12))
+        logs.update(extras["log"])
+        assert torch.isfinite(rew).all()
+        assert (rew > 0).all()  # every kernel term is positive
+    assert "time_outs" in extras
+    assert "/metrics/vel_error" in logs
+
+
+def test_one_ppo_iteration_and_export(tmp_path):
+    env = small_env()
+    cfg = load_config("trot", None, ["runner.num_steps_per_env=4"])
+    alg = build(cfg, env)
+    obs = env.get_observations()
+    with torch.inference_mode():
+        for _ in range(4):
+            a = alg.act(obs)
+            obs, r, d, ex = env.step(a)
+            alg.process_env_step(obs, r, d, ex)
+        alg.compute_returns(obs)
+    losses = alg.update()
+    for key in ("value", "surrogate", "estimator_velocity", "estimator_reconstruction"):
+        assert np.isfinite(losses[key]), key
+    record = {"seed": 1, "iterations": 1, "steps": 64, "wall_time_s": 1.0, "config": cfg}
+    out = export_policy(alg, env.cfg, record, tmp_path / "trot.pt")
+    p = load_policy(out, gait="trot")
+    x = torch.randn(3, 803)
+    with torch.no_grad():
+        a1 = p.module(x)
+    from tensordict import TensorDict
+
+    actor = alg.get_policy()
+    actor.eval()
+    with torch.no_grad():
+        a2 = actor(TensorDict({"policy": x[:, :53], "history": x[:, 53:]}, batch_size=[3]))
+    torch.testing.assert_close(a1, a2, rtol=1e-5, atol=1e-6)
+    assert p.metadata["training"]["steps"] == 64
+
+
+def test_rewards_are_all_logged():
+    env = small_env(episode_length_s=0.1)
+    seen = set()
+    for _ in range(10):
+        _, _, _, ex = env.step(torch.zeros(16, 12))
+        seen |= {k.split("/")[-1] for k in ex["log"] if k.startswith("/reward/")}
+    assert seen == set(TERMS)
+
+
+def test_randomisation_changes_models():
+    env = small_env()
+    params = env.model_params
+    assert params.shape == (2, 4)
+    assert np.all((params[:, 0] >= -2) & (params[:, 0] <= 4))
+    assert np.all((params[:, 1] >= 0.3) & (params[:, 1] <= 1.7))
+    fixed = dataclasses.replace(env.cfg, randomize=False)
+    env2 = GaitEnv(fixed)
+    np.testing.assert_array_equal(env2.model_params, [[0, 1, 1, 1]] * 2)
+
+
+def test_each_env_has_its_own_randomised_model_by_default():
+    env = GaitEnv(EnvConfig(gait="trot", num_envs=6, nthread=1, terrain_levels=2, tile_size=4.0))
+    assert len(env.models) == 6 and list(env.model_of_env) == list(range(6))
+    before = env.model_params.copy()
+    env.reset_idx(np.array([2]))
+    changed = np.any(env.model_params != before, axis=1)
+    assert changed[2] and not changed[[0, 1, 3, 4, 5]].any()  # nobody else's dynamics moved
+    m = env.models[2]
+    assert m.geom_friction[0, 0] == env.model_params[2, 1]
+
+
+def test_train_command_stages_resume_and_record(tmp_path):
+    """The training command end to end on a tiny env: a stage boundary changes the config in
+    the same run, a second call resumes, and the record keeps the config history."""
+    import csv
+    import json
+
+    import pytest
+    import yaml
+
+    from multigait_control.training import train
+
+    cfg = {"gait": "trot", "seed": 3, "iterations": 3,
+           "env": {"num_envs": 8, "num_models": 1, "nthread": 1, "terrain_levels": 2, "tile_size": 4.0},
+           "runner": {"num_steps_per_env": 4, "save_interval": 1},
+           "stages": [{"from": 2, "set": {"ppo.entropy_coef": 0.002, "env.reward.alpha.velocity": 3.0}}]}
+    path = tmp_path / "tiny.yaml"
+    path.write_text(yaml.safe_dump(cfg))
+    assert train.load_config("trot", str(path), [], iteration=1)["ppo"]["entropy_coef"] == 0.005
+    at2 = train.load_config("trot", str(path), ["ppo.entropy_coef=0.003"], iteration=2)
+    assert at2["ppo"]["entropy_coef"] == 0.003 and at2["env"]["reward"]["alpha"]["velocity"] == 3.0
+    assert train.next_stage(at2["stages"], 1) == 2 and train.next_stage(at2["stages"], 2) is None
+
+    run = tmp_path / "run"
+    assert train.main(["trot", "--config", str(path), "--run-dir", str(run)]) == 0
+    rec = json.loads((run / "record.json").read_text())
+    assert rec["iterations"] == 3 and rec["steps"] == 3 * 4 * 8 and rec["seed"] == 3
+    assert [h["iteration"] for h in rec["config_history"]] == [0, 2]
+    assert rec["config_history"][1]["config"]["ppo"]["entropy_coef"] == 0.002
+    assert rec["config"]["env"]["reward"]["alpha"]["velocity"] == 3.0
+    assert len(list(csv.DictReader(open(run / "curve.csv")))) == 3
+
+    state = torch.load(run / "latest.pt", weights_only=False)
+    assert len(state["curriculum"]["level"]) == 8 and "vx_max" in state["curriculum"]
+    state["curriculum"]["level"] = [1] * 8  # as if the robots had climbed a level
+    torch.save(state, run / "latest.pt")
+    assert train.main(["trot", "--config", str(path), "--run-dir", str(run), "--iterations", "4"]) == 0
+    # no episode ended in the one iteration since, so the restored levels are saved unchanged
+    assert torch.load(run / "latest.pt", weights_only=False)["curriculum"]["level"] == [1] * 8
+    rec = json.loads((run / "record.json").read_text())
+    assert rec["iterations"] == 4 and len(rec["config_history"]) == 2  # resumed, same config
+    assert [int(r["iteration"]) for r in csv.DictReader(open(run / "curve.csv"))] == [1, 2, 3, 4]
+
+    bad = tmp_path / "bad.yaml"
+    bad.write_text(yaml.safe_dump({**cfg, "stages": [{"from": 2, "ppo.entropy_coef": 0.1}]}))
+    with pytest.raises(ValueError, match="each stage"):
+        train.load_config("trot", str(bad), [])
+
+
+def test_git_commit_marks_uncommitted_source(tmp_path):
+    import subprocess
+
+    from multigait_control.training.config import git_commit
+
+    assert git_commit(tmp_path) == "unknown"
+    run = lambda *a: subprocess.run(["git", "-C", str(tmp_path), *a], check=True, capture_output=True)  # noqa: E731
+    run("init", "-q")
+    (tmp_path / "src").mkdir()
+    (tmp_path / "src" / "train.yaml").write_text("a: 1\n")
+    run("add", ".")
+    run("-c", "user.name=t", "-c", "user.email=t@t", "commit", "-qm", "x")
+    sha = subprocess.check_output(["git", "-C", str(tmp_path), "rev-parse", "HEAD"], text=True).strip()
+    assert git_commit(tmp_path) == sha
+    (tmp_path / "runs.log").write_text("outside src: not code\n")
+    assert git_commit(tmp_path) == sha
+    (tmp_path / "src" / "train.yaml").write_text("a: 2\n")
+    assert git_commit(tmp_path) == sha + "+dirty"
