@@ -43,6 +43,9 @@ VELOCITY_LIMIT = 21.0
 DEFAULT_JOINT_POS = np.array([0.0, 0.8, -1.5, 0.0, 0.8, -1.5, 0.0, 1.0, -1.5, 0.0, 1.0, -1.5])
 #: Trunk height (m) the robot is spawned at, just above the standing height.
 SPAWN_HEIGHT = 0.32
-#: Nominal trunk mass plus legs (kg); the model test checks the MJCF against it.
-NOMINAL_MASS = 4.713 + 4 * (0.696 + 1.013 + 0.226)
+#: Trunk and leg masses (kg; a leg is hip 0.696, thigh 1.013, calf 0.226); the model test
+#: checks the MJCF against them.
+TRUNK_MASS = 4.713
+LEG_MASS = 4 * (0.696 + 1.013 + 0.226)
+NOMINAL_MASS = TRUNK_MASS + LEG_MASS
 GRAVITY = 9.81

@@ -65,6 +65,11 @@ class ObservationConfig:
         ]
 
     @property
+    def policy_dim(self) -> int:
+        """Size of the observation before the history (the actor's "policy" group)."""
+        return sum(n for name, n in self.layout() if name != "history")
+
+    @property
     def obs_dim(self) -> int:
         return sum(n for _, n in self.layout())
 

@@ -14,12 +14,12 @@ from pathlib import Path
 import torch
 from tensordict import TensorDict
 
-from multigait_control.core.observation import PROPRIO_DIM
+from multigait_control.core.observation import PROPRIO_DIM, ObservationConfig
 from multigait_control.training.env import PRIVILEGED_DIM, EnvConfig
 from multigait_control.training.export import policy_metadata
 from multigait_control.training.model import EstimatorActor
 
-POLICY_DIM = 30 + 3 + 8 + 12
+POLICY_DIM = ObservationConfig().policy_dim
 
 
 def make_actor(seed: int = 0, history: int = 25) -> EstimatorActor:

@@ -30,8 +30,15 @@ from tensordict import TensorDict
 
 from multigait_control.core import metrics
 from multigait_control.core import phase as phase_mod
-from multigait_control.core.observation import ObservationBuilder, ObservationConfig, gravity_in_body, proprio_state
+from multigait_control.core.observation import (
+    PROPRIO_DIM,
+    ObservationBuilder,
+    ObservationConfig,
+    gravity_in_body,
+    proprio_state,
+)
 from multigait_control.training import rewards as R
+from multigait_control.training import terminations as TM
 from multigait_msgs_py import robot
 from multigait_msgs_py.gait_table import GAITS
 from multigait_sim import terrain as T
@@ -121,7 +128,15 @@ class EnvConfig:
     reward: R.RewardConfig = field(default_factory=R.RewardConfig)
 
 
-PRIVILEGED_DIM = 3 + 4 + 1 + 4
+#: The critic's privileged segments after the actor's (clean) policy observation, in order
+#: (name, size): body-frame linear velocity (m/s, x 2), foot contacts (0/1), trunk height
+#: minus its target (m), and the randomised payload (kg / 4), friction (- 1), motor
+#: strength (- 1) and PD factor (- 1).
+PRIVILEGED_LAYOUT: tuple[tuple[str, int], ...] = (
+    ("base_lin_vel", 3), ("foot_contact", 4), ("height_error", 1),
+    ("payload", 1), ("friction", 1), ("motor_strength", 1), ("pd_factor", 1),
+)
+PRIVILEGED_DIM = sum(n for _, n in PRIVILEGED_LAYOUT)
 
 
 class GaitEnv:
@@ -330,13 +345,13 @@ class GaitEnv:
         s_clean = proprio_state(grav, qvel[:, 3:6], q, qd, cfg.obs)
         g = self.phase.signal()
         actor = self.obs_builder.build(s_noisy, self.command, g, self.last_action)
-        split = 30 + 3 + 8 + 12
+        split = cfg.obs.policy_dim
         lin_vel_b = self._body_linvel(qpos, qvel)
         params = self.model_params[self.model_of_env]
         priv = np.concatenate(
             [
-                s_clean, actor[:, 30:split],
-                lin_vel_b * 2.0, (contact > 1.0).astype(float), height[:, None] - 0.28,
+                s_clean, actor[:, PROPRIO_DIM:split],
+                lin_vel_b * 2.0, (contact > 1.0).astype(float), height[:, None] - cfg.reward.height_target,
                 params[:, 0:1] / 4.0, params[:, 1:2] - 1.0, params[:, 2:4] - 1.0,
             ],
             axis=1,
@@ -372,17 +387,43 @@ class GaitEnv:
         if k == 0:
             return
         ang = self.rng.uniform(-np.pi, np.pi, k)
-        mass = self.nominal_trunk_mass + self.model_params[self.model_of_env[hit], 0] + 7.74
+        mass = self.nominal_trunk_mass + self.model_params[self.model_of_env[hit], 0] + robot.LEG_MASS
         dv = cfg.projectile_mass * cfg.projectile_speed / mass
         vadr = 1 + self.nq
         self.state[hit, vadr] += dv * np.cos(ang)
         self.state[hit, vadr + 1] += dv * np.sin(ang)
 
     def step(self, actions: torch.Tensor):
+        """One 20 ms control step of every environment (rsl_rl VecEnv): action -> physics ->
+        measurements -> rewards -> terminations -> logs and resets -> observation."""
         t_step = time.perf_counter()
-        cfg, n, ids = self.cfg, self.num_envs, self.ids
+        a, target = self._actions_to_targets(actions)
+        states, sens = self._physics(target)
+        m = self._measure(states, sens)
+        terms = self._rewards(m)
+        # Scaled by the control period, as in legged_gym, so returns stay O(10) and the
+        # critic fits them quickly; the per-term logs stay in kernel units.
+        reward = sum(terms.values()) * self.cfg.control_dt
+        self.last_torque = m["torque"]
+        self.last_action = a
+        self.episode_length_buf += 1
+        fell, time_out, diverged = self._terminations(m)
+        reward = np.where(diverged, 0.0, reward)
+        extras = self._log_and_reset(m, terms, fell, time_out, diverged, a)
+        self._obs = self._compute_obs(m["torque"], m["foot_force"][:, -1], m["height"])
+        self.timing["step_s"] += time.perf_counter() - t_step
+        self.timing["steps"] += self.num_envs
+        return self._obs, torch.as_tensor(reward, dtype=torch.float32), torch.as_tensor(fell | time_out), extras
+
+    def _actions_to_targets(self, actions: torch.Tensor) -> tuple[np.ndarray, np.ndarray]:
+        """Raw actions (N, 12) and the joint targets (rad) they ask for, clipped to the limits."""
         a = np.clip(actions.detach().cpu().numpy().astype(float), -10.0, 10.0)
-        target = np.clip(robot.DEFAULT_JOINT_POS + cfg.pd.action_scale * a, robot.JOINT_LOWER, robot.JOINT_UPPER)
+        target = np.clip(robot.DEFAULT_JOINT_POS + self.cfg.pd.action_scale * a, robot.JOINT_LOWER, robot.JOINT_UPPER)
+        return a, target
+
+    def _physics(self, target: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Projectile hits, then one control period of physics with the latency schedule;
+        returns the per-substep states (N, S, nstate) and sensor data (N, S, nsensordata)."""
         ctrl = delayed_targets(self.last_target, target, self.latency_steps, self.nsub)
         self._projectiles()
         models = [self.models[k] for k in self.model_of_env]
@@ -394,58 +435,64 @@ class GaitEnv:
         self.timing["physics_s"] += time.perf_counter() - t_phys
         self.state = states[:, -1].copy()
         self.last_target = target
-        swing = self.phase.swing()  # the schedule during the step just taken
-        self.phase.step(cfg.control_dt)
+        return states, sens
 
+    def _measure(self, states: np.ndarray, sens: np.ndarray) -> dict:
+        """What the rewards, terminations and logs read, from the step just taken."""
+        ids = self.ids
+        swing = self.phase.swing()  # the schedule during the step just taken
+        self.phase.step(self.cfg.control_dt)
         qpos = self.state[:, 1 : 1 + self.nq]
         qvel = self.state[:, 1 + self.nq : 1 + self.nq + self.nv]
-        sub_qvel = states[:, :, 1 + self.nq : 1 + self.nq + self.nv][:, :, ids.dof_adr]
         sd = lambda name: ids.sensor(sens, name)  # noqa: E731
-        foot_force = np.stack([sd(s)[..., 0] for s in robot.TOUCH_SENSORS], axis=-1)
-        foot_vel = np.stack([sd(s) for s in robot.FOOTVEL_SENSORS], axis=-2)
         torque_sub = np.concatenate([sd(f"{a}_tau") for a in robot.ACTUATOR_NAMES], axis=-1)
-        torque = torque_sub[:, -1]
-
-        grav = gravity_in_body(qpos[:, 3:7])
         lin_vel_b = self._body_linvel(qpos, qvel)
-        height = qpos[:, 2] - self.terrain.height_at(qpos[:, 0], qpos[:, 1])
-        mass = robot.NOMINAL_MASS + self.model_params[self.model_of_env, 0]
-        errors = {
-            "velocity": R.velocity_error(self.command, lin_vel_b, qvel[:, 5], cfg.reward.yaw_weight),
-            "orientation": R.orientation_error(grav),
-            "height": R.height_error(height, cfg.reward.height_target),
-            "swing": R.swing_force(foot_force, swing),
-            "stance": R.stance_velocity(foot_vel, swing),
-            "energy": R.cost_of_transport(sub_qvel, torque_sub, mass, np.linalg.norm(lin_vel_b[:, :2], axis=1)),
-            "smooth": R.torque_rate(torque, self.last_torque),
-            "jointvel": R.joint_speed(qvel[:, ids.dof_adr]),
+        return {
+            "qpos": qpos, "qvel": qvel, "swing": swing, "grav": gravity_in_body(qpos[:, 3:7]),
+            "lin_vel_b": lin_vel_b,
+            "height": qpos[:, 2] - self.terrain.height_at(qpos[:, 0], qpos[:, 1]),
+            "mass": robot.NOMINAL_MASS + self.model_params[self.model_of_env, 0],
+            "sub_qvel": states[:, :, 1 + self.nq : 1 + self.nq + self.nv][:, :, ids.dof_adr],
+            "torque_sub": torque_sub, "torque": torque_sub[:, -1],
+            "foot_force": np.stack([sd(s)[..., 0] for s in robot.TOUCH_SENSORS], axis=-1),
+            "foot_vel": np.stack([sd(s) for s in robot.FOOTVEL_SENSORS], axis=-2),
         }
-        terms = R.reward_terms(errors, cfg.reward)
-        # Scaled by the control period, as in legged_gym, so returns stay O(10) and the
-        # critic fits them quickly; the per-term logs stay in kernel units.
-        reward = sum(terms.values()) * cfg.control_dt
-        self.last_torque = torque
-        self.last_action = a
 
-        self.episode_length_buf += 1
-        diverged = ~np.all(np.isfinite(self.state), axis=1) | (np.abs(qvel).max(axis=1) > 1e3)
-        fell = (grav[:, 2] > -0.5) | (height < 0.12) | diverged
-        if cfg.curriculum:
-            sx, sy = self.terrain.size_xy
-            ox, oy = self.terrain.origin
-            x, y = qpos[:, 0], qpos[:, 1]
-            off_grid = (x < ox + 1) | (x > ox + sx - 1) | (y < oy + 1) | (y > oy + sy - 1)
-        else:
-            off_grid = np.zeros(n, bool)
-        time_out = (self.episode_length_buf.numpy() >= self.max_episode_length) | (off_grid & ~fell)
-        done = fell | time_out
-        reward = np.where(diverged, 0.0, reward)
+    def _rewards(self, m: dict) -> dict[str, np.ndarray]:
+        """Each reward term (N,) in kernel units, keyed as in RewardConfig."""
+        cfg, ids = self.cfg, self.ids
+        m["errors"] = errors = {
+            "velocity": R.velocity_error(self.command, m["lin_vel_b"], m["qvel"][:, 5], cfg.reward.yaw_weight),
+            "orientation": R.orientation_error(m["grav"]),
+            "height": R.height_error(m["height"], cfg.reward.height_target),
+            "swing": R.swing_force(m["foot_force"], m["swing"]),
+            "stance": R.stance_velocity(m["foot_vel"], m["swing"]),
+            "energy": R.cost_of_transport(m["sub_qvel"], m["torque_sub"], m["mass"],
+                                          np.linalg.norm(m["lin_vel_b"][:, :2], axis=1)),
+            "smooth": R.torque_rate(m["torque"], self.last_torque),
+            "jointvel": R.joint_speed(m["qvel"][:, ids.dof_adr]),
+        }
+        return R.reward_terms(errors, cfg.reward)
 
+    def _terminations(self, m: dict) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(fell, time_out, diverged), each (N,) bool; see training.terminations."""
+        diverged = TM.diverged(self.state, m["qvel"])
+        fell = TM.fell(m["grav"][:, 2], m["height"], diverged)
+        off = TM.off_grid(m["qpos"][:, 0:2], self.terrain.origin, self.terrain.size_xy) if self.cfg.curriculum \
+            else np.zeros(self.num_envs, bool)
+        time_out = TM.time_out(self.episode_length_buf.numpy(), self.max_episode_length, off, fell)
+        return fell, time_out, diverged
+
+    def _log_and_reset(self, m: dict, terms: dict, fell: np.ndarray, time_out: np.ndarray, diverged: np.ndarray,
+                       a: np.ndarray) -> dict:
+        """Episode sums and logs, the command curriculum, resets of the finished environments,
+        and the per-environment readings an evaluation takes (``extras["eval"]``)."""
+        cfg = self.cfg
         for k in R.TERMS:
             self.episode_sums[k] += terms[k]
-        self.vel_err_sum += np.abs(self.command[:, 0] - lin_vel_b[:, 0])
+        self.vel_err_sum += np.abs(self.command[:, 0] - m["lin_vel_b"][:, 0])
         extras = {"time_outs": torch.as_tensor(time_out & ~fell), "log": {}}
-        done_ids = np.flatnonzero(done)
+        done_ids = np.flatnonzero(fell | time_out)
         if len(done_ids):
             steps = np.maximum(self.episode_length_buf.numpy()[done_ids], 1)
             for k in R.TERMS:
@@ -461,24 +508,16 @@ class GaitEnv:
             if np.any(diverged):
                 self.state[diverged] = 0.0
             self.reset_idx(done_ids)
-        power = metrics.joint_power_terms(sub_qvel, torque_sub, self.model_damping[self.model_of_env][:, None],
-                                          cfg.joint.frictionloss)
+        power = metrics.joint_power_terms(m["sub_qvel"], m["torque_sub"],
+                                          self.model_damping[self.model_of_env][:, None], cfg.joint.frictionloss)
         power = {k: np.mean(v, axis=1) for k, v in power.items()}  # over the substeps
         extras["eval"] = {
-            "lin_vel_b": lin_vel_b, "fell": fell, "contact": foot_force[:, -1] > 1.0, "swing": swing,
-            "power": power["abs"], "power_terms": power, "mass": mass, "joint_vel": qvel[:, ids.dof_adr],
+            "lin_vel_b": m["lin_vel_b"], "fell": fell, "contact": m["foot_force"][:, -1] > 1.0, "swing": m["swing"],
+            "power": power["abs"], "power_terms": power, "mass": m["mass"], "joint_vel": m["qvel"][:, self.ids.dof_adr],
             "action": a,
         }
         for k in ("abs", "positive", "negative", "damping", "friction"):
             extras["log"][f"/power/{k}"] = float(np.mean(power[k]))
-        extras["log"]["/metrics/vel_error"] = float(np.mean(errors["velocity"]))
-        extras["log"]["/metrics/cot"] = float(np.mean(errors["energy"]))
-        self._obs = self._compute_obs(torque, foot_force[:, -1], height)
-        self.timing["step_s"] += time.perf_counter() - t_step
-        self.timing["steps"] += n
-        return (
-            self._obs,
-            torch.as_tensor(reward, dtype=torch.float32),
-            torch.as_tensor(done),
-            extras,
-        )
+        extras["log"]["/metrics/vel_error"] = float(np.mean(m["errors"]["velocity"]))
+        extras["log"]["/metrics/cot"] = float(np.mean(m["errors"]["energy"]))
+        return extras

@@ -1,0 +1,68 @@
+"""Each reward term of training.rewards on hand-made arrays (eqs. 10 to 18)."""
+
+import numpy as np
+import pytest
+
+from multigait_control.core import metrics
+from multigait_control.training import rewards as R
+
+
+def test_kernel_is_alpha_exp_minus_beta_x_squared():
+    assert R.kernel(np.array([0.0]), 2.0, 5.0)[0] == 2.0
+    assert R.kernel(np.array([0.5]), 2.0, 4.0)[0] == pytest.approx(2.0 * np.exp(-1.0))
+
+
+def test_velocity_error_tracks_vx_vy_and_weighted_yaw():
+    cmd = np.array([[1.0, 0.0, 0.5]])
+    v = np.array([[0.7, 0.4, 0.0]])
+    e = R.velocity_error(cmd, v, np.array([0.1]), yaw_weight=0.5)
+    assert e[0] == pytest.approx(np.sqrt(0.3**2 + 0.4**2 + (0.5 * 0.4) ** 2))
+
+
+def test_orientation_error_is_zero_upright_and_grows_with_tilt():
+    up = np.array([[0.0, 0.0, -1.0]])
+    tilted = np.array([[np.sin(0.3), 0.0, -np.cos(0.3)]])
+    assert R.orientation_error(up)[0] == 0.0
+    assert R.orientation_error(tilted)[0] == pytest.approx(2 * np.sin(0.15))
+
+
+def test_height_error():
+    np.testing.assert_allclose(R.height_error(np.array([0.25, 0.30]), 0.28), [0.03, 0.02])
+
+
+def test_swing_force_counts_only_swinging_feet():
+    force = np.array([[[10.0, 20.0, 30.0, 40.0], [30.0, 20.0, 10.0, 0.0]]])  # (1, S=2, 4)
+    swing = np.array([[1.0, 0.0, 0.0, 1.0]])
+    assert R.swing_force(force, swing)[0] == pytest.approx(((10 + 40) + (30 + 0)) / 2)
+
+
+def test_stance_velocity_counts_only_stance_feet():
+    vel = np.zeros((1, 1, 4, 3))
+    vel[0, 0, 0] = (3.0, 4.0, 0.0)  # 5 m/s, a swing foot: not counted
+    vel[0, 0, 1] = (0.0, 0.0, 2.0)  # 2 m/s, a stance foot
+    swing = np.array([[1.0, 0.0, 0.0, 0.0]])
+    assert R.stance_velocity(vel, swing)[0] == pytest.approx(2.0)
+
+
+def test_cost_of_transport_term_uses_the_shared_metric_with_its_speed_floor():
+    qd = np.full((2, 3, 12), 1.0)
+    tau = np.full((2, 3, 12), 2.0)
+    cot = R.cost_of_transport(qd, tau, np.array([10.0, 10.0]), np.array([1.0, 0.0]))
+    assert cot[0] == pytest.approx(24.0 / (10.0 * metrics.GRAVITY))
+    assert cot[1] == pytest.approx(24.0 / (10.0 * metrics.GRAVITY * metrics.COT_SPEED_FLOOR))
+
+
+def test_torque_rate_and_joint_speed_are_norms():
+    assert R.torque_rate(np.array([[3.0, 4.0] + [0] * 10]), np.zeros((1, 12)))[0] == 5.0
+    assert R.joint_speed(np.array([[1.0] * 4 + [0] * 8]))[0] == 2.0
+
+
+def test_reward_terms_have_one_weight_each_under_the_same_name():
+    cfg = R.RewardConfig()
+    assert set(cfg.alpha) == set(cfg.beta) == set(R.TERMS)
+    errors = {k: np.zeros(3) for k in R.TERMS}
+    terms = R.reward_terms(errors, cfg)
+    for k in R.TERMS:
+        np.testing.assert_allclose(terms[k], cfg.alpha[k])
+    errors["energy"] = np.array([1.0, 2.0, 3.0])
+    assert np.all(np.diff(R.reward_terms(errors, cfg)["energy"]) < 0)
