@@ -8,18 +8,12 @@ from launch.actions import DeclareLaunchArgument
 from launch.substitutions import LaunchConfiguration, PythonExpression
 from launch_ros.actions import Node
 
+from multigait_control.stack.config import StackConfig
+
 
 def generate_launch_description():
-    args = {
-        "mode": "realtime",
-        "selector": "fsm",
-        "gait": "trot",
-        "frequency": "0.0",
-        "terrain": "flat",
-        "seed": "0",
-        "joint_state_rate": "200.0",
-        "policy_dir": "",
-    }
+    # The arguments and their defaults are StackConfig's, the one source bring-up's flags use too.
+    args = StackConfig.launch_arguments()
     cfg = {k: LaunchConfiguration(k) for k in args}
     lockstep = PythonExpression(["'", cfg["mode"], "' == 'lockstep'"])
     return LaunchDescription(

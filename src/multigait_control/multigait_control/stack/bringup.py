@@ -112,29 +112,15 @@ class Stack:
 
 def parse_args(argv=None):
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--mode", choices=["realtime", "lockstep"], default="realtime")
-    ap.add_argument("--selector", choices=["fsm", "fixed", "learned", "none"], default="fsm",
-                    help="none: no selector (gait commands from a re-drive)")
-    ap.add_argument("--gait", default="trot")
-    ap.add_argument("--frequency", type=float, default=0.0)
-    ap.add_argument("--terrain", default="flat")
-    ap.add_argument("--seed", type=int, default=0)
-    ap.add_argument("--joint-state-rate", type=float, default=200.0)
-    ap.add_argument("--policy-dir", default="")
-    ap.add_argument("--wait-subscribers", type=int, default=0, metavar="N",
-                    help="lock-step: hold t=0 until /joint_states has N subscriptions (policy + recorder: 2)")
-    ap.add_argument("--profile", default="", help="command profile (name in config/profiles or YAML path)")
+    StackConfig.add_arguments(ap)
     ap.add_argument("--teleop", action="store_true", help="run the keyboard teleop in this terminal")
-    ap.add_argument("--domain", type=int, default=None, help="ROS_DOMAIN_ID (default: private)")
     ap.add_argument("--log-dir", default=None, help="write each process's output to <dir>/<name>.log")
     return ap.parse_args(argv)
 
 
 def main(argv=None) -> int:
     a = parse_args(argv)
-    cfg = StackConfig(mode=a.mode, selector=a.selector, gait=a.gait, frequency=a.frequency, terrain=a.terrain,
-                      seed=a.seed, joint_state_rate=a.joint_state_rate, policy_dir=a.policy_dir,
-                      profile=a.profile, domain=a.domain, wait_subscribers=a.wait_subscribers)
+    cfg = StackConfig.from_args(a)
     stack = Stack(cfg, log_dir=a.log_dir)
 
     def on_term(signum, frame):

@@ -1,16 +1,29 @@
-"""What the stack starts: StackConfig, the one source of bring-up's flags and the launch arguments."""
+"""What the stack starts: StackConfig, the one source of bring-up's flags and the launch arguments.
+
+Each field carries its help text, choices and whether it is a launch argument, so
+``bringup``'s argparse (``add_arguments``/``from_args``) and ``launch/multigait.launch.py``
+(``launch_arguments``) are generated from it and their defaults cannot drift.
+"""
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+import argparse
+from dataclasses import MISSING, dataclass, field, fields
+
+
+def _f(default, help: str, choices: tuple | None = None, launch: bool = False, cli: bool = True):
+    meta = {"help": help, "choices": choices, "launch": launch, "cli": cli}
+    if isinstance(default, dict):
+        return field(default_factory=dict, metadata=meta)
+    return field(default=default, metadata=meta)
 
 
 @dataclass
 class StackConfig:
-    """What to start.
+    """What to start (every field is a ``bringup --flag``; those marked launch are also launch arguments).
 
     Attributes:
-        mode: sim mode, realtime or lockstep.
+        mode: sim mode, realtime (paced to the wall clock) or lockstep (deterministic).
         selector: selector mode, fsm, fixed or learned; none starts no selector (the
             gait commands come from elsewhere, e.g. ``replay --redrive --exact``).
         gait, frequency: for the fixed selector (Hz; <= 0: Table 4 nominal).
@@ -22,19 +35,42 @@ class StackConfig:
         domain: ROS_DOMAIN_ID for every process (None: from this process's id).
         wait_subscribers: lock-step only: the sim holds t = 0 until /joint_states has this
             many subscriptions (the policy node counts one; add a recorder, a probe).
-        extra_sim_params: more sim parameters, name -> value.
+        extra_sim_params: more sim parameters, name -> value (programmatic only).
     """
 
-    mode: str = "lockstep"
-    selector: str = "fsm"
-    gait: str = "trot"
-    frequency: float = 0.0
-    terrain: str = "flat"
-    seed: int = 0
-    joint_state_rate: float = 200.0
-    policy_dir: str = ""
-    gaits: str = "walk,trot,gallop"
-    profile: str = ""
-    domain: int | None = None
-    wait_subscribers: int = 0
-    extra_sim_params: dict = field(default_factory=dict)
+    mode: str = _f("realtime", "sim mode", ("realtime", "lockstep"), launch=True)
+    selector: str = _f("fsm", "selector mode (none: no selector, gait commands from a re-drive)",
+                       ("fsm", "fixed", "learned", "none"), launch=True)
+    gait: str = _f("trot", "gait of the fixed selector", ("walk", "trot", "gallop"), launch=True)
+    frequency: float = _f(0.0, "gait frequency of the fixed selector (Hz; <= 0: the Table 4 nominal)", launch=True)
+    terrain: str = _f("flat", "sim terrain (flat, fractal, slope, gaps, discrete, course)", launch=True)
+    seed: int = _f(0, "sim seed", launch=True)
+    joint_state_rate: float = _f(200.0, "/joint_states rate (Hz; divides 1000)", launch=True)
+    policy_dir: str = _f("", "folder of walk.pt, trot.pt, gallop.pt (default: the repo's policies/)", launch=True)
+    gaits: str = _f("walk,trot,gallop", "policies the policy node loads (comma list)")
+    profile: str = _f("", "command profile (name in config/profiles or YAML path)")
+    domain: int | None = _f(None, "ROS_DOMAIN_ID (default: private, from this process's id)")
+    wait_subscribers: int = _f(0, "lock-step: hold t=0 until /joint_states has N subscriptions (policy + recorder: 2)")
+    extra_sim_params: dict = _f({}, "", cli=False)
+
+    @classmethod
+    def add_arguments(cls, parser: argparse.ArgumentParser) -> None:
+        """One ``--flag`` per field (underscores as dashes), with the field's default and help."""
+        for f in fields(cls):
+            m = f.metadata
+            if not m.get("cli", True):
+                continue
+            default = None if f.default is MISSING else f.default
+            kind = {"float": float, "int": int, "str": str}.get(str(f.type).split(" ")[0])
+            parser.add_argument("--" + f.name.replace("_", "-"), dest=f.name, default=default,
+                                type=kind or int, choices=m.get("choices"),
+                                help=f"{m['help']} (default: {default!r})")
+
+    @classmethod
+    def from_args(cls, ns: argparse.Namespace) -> StackConfig:
+        return cls(**{f.name: getattr(ns, f.name) for f in fields(cls) if f.metadata.get("cli", True)})
+
+    @classmethod
+    def launch_arguments(cls) -> dict[str, str]:
+        """Launch argument name -> default (as launch wants it, a string)."""
+        return {f.name: str(f.default) for f in fields(cls) if f.metadata.get("launch")}

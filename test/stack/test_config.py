@@ -1,0 +1,30 @@
+"""StackConfig is the one source of bring-up's flags and the launch arguments."""
+
+import ast
+from dataclasses import fields
+
+from multigait_control.stack.bringup import parse_args
+from multigait_control.stack.config import StackConfig
+
+from conftest import REPO
+
+
+def test_bringup_flags_and_defaults_come_from_stackconfig():
+    cfg = StackConfig.from_args(parse_args([]))
+    assert cfg == StackConfig()
+    assert cfg.mode == "realtime"
+    cfg = StackConfig.from_args(parse_args(["--mode", "lockstep", "--joint-state-rate", "1000", "--domain", "42",
+                                            "--gait", "walk", "--frequency", "0.8"]))
+    assert (cfg.mode, cfg.joint_state_rate, cfg.domain, cfg.gait, cfg.frequency) == ("lockstep", 1000.0, 42, "walk", 0.8)
+
+
+def test_launch_arguments_are_stackconfig_fields_with_its_defaults():
+    args = StackConfig.launch_arguments()
+    by_name = {f.name: f for f in fields(StackConfig)}
+    assert {"mode", "selector", "gait", "frequency", "terrain", "seed", "joint_state_rate", "policy_dir"} <= set(args)
+    for name, default in args.items():
+        assert default == str(by_name[name].default)
+    # the launch file reads them from StackConfig rather than typing its own
+    src = (REPO / "src/multigait_control/launch/multigait.launch.py").read_text()
+    assert "StackConfig.launch_arguments()" in src
+    ast.parse(src)
