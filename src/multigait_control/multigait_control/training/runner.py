@@ -1,0 +1,209 @@
+"""The training loop as a class (after rsl_rl's OnPolicyRunner): build, load, learn, save, export.
+
+``Runner`` owns one environment and one PPO algorithm under one config (a stage of the
+recipe); ``TrainLog`` owns the outputs a run leaves behind: ``curve.csv`` (one row per
+iteration, columns kept across resumes), TensorBoard scalars and the progress bar.
+Checkpoints (``latest.pt``) carry the algorithm state, the iteration and the curricula;
+``record.json`` carries the config and its history, commits, seed, steps and wall time.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import os
+import time
+from pathlib import Path
+
+import numpy as np
+import torch
+
+from multigait_control.training.config import build, git_commit, make_env_config, recipe_of
+
+
+class TrainLog:
+    """curve.csv, TensorBoard and the progress bar of one training session."""
+
+    def __init__(self, run_dir: Path, gait: str, start_it: int, total_it: int):
+        from torch.utils.tensorboard import SummaryWriter
+        from tqdm import tqdm
+
+        self.writer = SummaryWriter(str(run_dir / "tb"))
+        self.curve_path = run_dir / "curve.csv"
+        self.new_curve = not self.curve_path.exists() or self.curve_path.stat().st_size == 0
+        self.curve = open(self.curve_path, "a", newline="")
+        self.curve_writer = None
+        self.bar = tqdm(range(start_it, total_it), initial=start_it, total=total_it, desc=f"train {gait}")
+        self.shown = {"mean_reward": 0.0, "mean_episode_length": 0.0, "metrics_vel_error": 0.0,
+                      "curriculum_level": 0.0}
+
+    def write(self, row: dict) -> None:
+        it = row["iteration"]
+        for k, v in row.items():
+            if k != "iteration":
+                self.writer.add_scalar(k, v, it)
+        if self.curve_writer is None:
+            from multigait_control.training.rewards import TERMS
+
+            fixed = [f"reward_{k}" for k in TERMS] + ["episode_fall_rate", "curriculum_level", "curriculum_vx_max"]
+            names = list(row.keys()) + [k for k in fixed if k not in row]
+            if not self.new_curve:
+                # Appending: keep the file's own column order (a resumed run's first row may
+                # carry its keys in another order, or ones the header does not have).
+                with open(self.curve_path, newline="") as f:
+                    names = next(csv.reader(f), names)
+            self.curve_writer = csv.DictWriter(self.curve, fieldnames=names, extrasaction="ignore", restval="")
+            if self.new_curve:
+                self.curve_writer.writeheader()
+        self.curve_writer.writerow(row)
+        # why: episode statistics are absent from an iteration in which no episode ended; show the last ones
+        self.shown.update({k: row[k] for k in self.shown if k in row})
+        s = self.shown
+        self.bar.set_postfix(rew=f"{s['mean_reward']:.1f}", len=f"{s['mean_episode_length']:.0f}",
+                             verr=f"{s['metrics_vel_error']:.2f}", lvl=f"{s['curriculum_level']:.1f}")
+
+    def flush(self) -> None:
+        self.curve.flush()
+
+    def close(self) -> None:
+        self.writer.close()
+        self.curve.close()
+        self.bar.close()
+
+
+class Runner:
+    """PPO on one GaitEnv under one config; ``learn`` runs iterations, ``save``/``load`` the checkpoint."""
+
+    def __init__(self, cfg: dict, run_dir: Path, gait: str, collect_threads: int, update_threads: int):
+        from multigait_control.training.env import GaitEnv
+
+        self.stages = cfg.pop("stages")
+        torch.manual_seed(cfg.get("seed", 1))
+        self.cfg, self.run_dir, self.gait = cfg, run_dir, gait
+        self.collect_threads, self.update_threads = collect_threads, update_threads
+        self.env_cfg = make_env_config(cfg)
+        self.env = GaitEnv(self.env_cfg)
+        self.alg = build(cfg, self.env)
+        self.latest = run_dir / "latest.pt"
+        self.record_path = run_dir / "record.json"
+        self.record = {"gait": gait, "config": cfg, "seed": cfg.get("seed", 1), "iterations": 0, "steps": 0,
+                       "wall_time_s": 0.0, "commits": []}
+
+    # ------------------------------------------------------------ checkpoints
+    def load(self) -> None:
+        """Resume from latest.pt (algorithm, record, curricula) if there is one, and note the
+        commit and any config change in the record."""
+        env, record = self.env, self.record
+        if self.latest.exists():
+            state = torch.load(self.latest, weights_only=False)
+            self.alg.load(state, None, strict=True)
+            if self.record_path.exists():
+                record = self.record = json.loads(self.record_path.read_text())
+            print(f"resumed from {self.latest} at iteration {record['iterations']}")
+            if "curriculum" in state:
+                try:
+                    env.load_curriculum_state(state["curriculum"])
+                    env.reset_idx(np.arange(env.num_envs), first=True)
+                except ValueError as exc:
+                    print(f"curriculum restarts from level 0: {exc}")
+        commit = git_commit()
+        if commit not in record["commits"]:
+            record["commits"].append(commit)
+        # A resumed run may continue under a changed config (a reward weight, say): keep every
+        # config with the iteration it took effect, so the record says how the policy was made.
+        history = record.setdefault("config_history", [{"iteration": 0, "config": record["config"]}])
+        if recipe_of(history[-1]["config"]) != recipe_of(self.cfg):
+            history.append({"iteration": record["iterations"], "config": self.cfg})
+            print(f"config changed at iteration {record['iterations']}; recorded in {self.record_path}")
+        record["config"] = self.cfg
+        record["stages"] = self.stages
+
+    def save(self, log: TrainLog | None = None) -> None:
+        d = self.alg.save()
+        d["iter"] = self.record["iterations"]
+        d["curriculum"] = self.env.curriculum_state()
+        tmp = self.run_dir / "latest.tmp"
+        torch.save(d, tmp)
+        os.replace(tmp, self.latest)
+        self.record_path.write_text(json.dumps(self.record, indent=1))
+        if log is not None:
+            log.flush()
+
+    def export(self, out: Path) -> Path:
+        from multigait_control.training.export import export_policy
+
+        return export_policy(self.alg, self.env_cfg, self.record, out)
+
+    # ------------------------------------------------------------------ loop
+    def collect(self, obs, stats: dict) -> tuple[object, dict[str, list[float]]]:
+        """One rollout of num_steps_per_env steps into the algorithm's storage; returns the
+        last observation and the env's per-step logs."""
+        env, alg = self.env, self.alg
+        logs: dict[str, list[float]] = {}
+        torch.set_num_threads(self.collect_threads)
+        with torch.inference_mode():
+            for _ in range(self.cfg["runner"]["num_steps_per_env"]):
+                actions = alg.act(obs)
+                obs, rew, dones, extras = env.step(actions)
+                alg.process_env_step(obs, rew, dones, extras)
+                stats["ep_reward"] += rew
+                stats["ep_len"] += 1
+                d = dones.bool()
+                if d.any():
+                    stats["done_rewards"].extend(stats["ep_reward"][d].tolist())
+                    stats["done_lens"].extend(stats["ep_len"][d].tolist())
+                    stats["ep_reward"][d] = 0
+                    stats["ep_len"][d] = 0
+                for k, v in extras["log"].items():
+                    logs.setdefault(k, []).append(float(v))
+            alg.compute_returns(obs)
+        return obs, logs
+
+    def learn(self, end_it: int, max_minutes: float | None, stop_requested: list) -> str:
+        """Iterations up to ``end_it`` (or ``max_minutes``, or a signal in ``stop_requested``),
+        checkpointing every save_interval; returns "done", "stopped" (time or signal)."""
+        record, alg, env, n = self.record, self.alg, self.env, self.env.num_envs
+        n_steps = self.cfg["runner"]["num_steps_per_env"]
+        log = TrainLog(self.run_dir, self.gait, record["iterations"], self.cfg["iterations"])
+        t_session = time.time()
+        obs = env.get_observations()
+        alg.train_mode()
+        stats = {"ep_reward": torch.zeros(n), "ep_len": torch.zeros(n), "done_rewards": [], "done_lens": []}
+        outcome = "done"
+        try:
+            for it in range(record["iterations"], end_it):
+                t0 = time.time()
+                obs, logs = self.collect(obs, stats)
+                t_collect = time.time() - t0
+                torch.set_num_threads(self.update_threads)
+                losses = alg.update()
+                t_learn = time.time() - t0 - t_collect
+                record["iterations"] = it + 1
+                record["steps"] += n_steps * n
+                record["wall_time_s"] += time.time() - t0
+                last_r, last_l = stats["done_rewards"][-200:], stats["done_lens"][-200:]
+                row = {"iteration": it + 1, "steps": record["steps"], "wall_time_s": round(record["wall_time_s"], 1),
+                       "mean_reward": sum(last_r) / max(len(last_r), 1),
+                       "mean_episode_length": sum(last_l) / max(len(last_l), 1),
+                       "collect_s": round(t_collect, 3), "learn_s": round(t_learn, 3),
+                       "action_std": float(alg.get_policy().output_std.detach().mean()),
+                       "learning_rate": float(alg.learning_rate)}
+                row.update({k.strip("/").replace("/", "_"): sum(v) / len(v) for k, v in sorted(logs.items())})
+                row.update({f"loss_{k}": v for k, v in losses.items()})
+                log.write(row)
+                log.bar.update(1)
+                record["final_metrics"] = row
+                if (it + 1) % self.cfg["runner"]["save_interval"] == 0:
+                    self.save(log)
+                if max_minutes is not None and time.time() - t_session > 60 * max_minutes:
+                    print(f"stopping after {max_minutes:.1f} min at iteration {it + 1}")
+                    outcome = "stopped"
+                    break
+                if stop_requested:
+                    print(f"signal {stop_requested[0]}: checkpoint at iteration {it + 1} and stop")
+                    outcome = "stopped"
+                    break
+        finally:
+            self.save(log)
+            log.close()
+        return outcome
