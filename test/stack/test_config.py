@@ -3,10 +3,10 @@
 import ast
 from dataclasses import fields
 
+from conftest import REPO
+
 from multigait_control.stack.bringup import parse_args
 from multigait_control.stack.config import StackConfig
-
-from conftest import REPO
 
 
 def test_bringup_flags_and_defaults_come_from_stackconfig():
@@ -15,7 +15,8 @@ def test_bringup_flags_and_defaults_come_from_stackconfig():
     assert cfg.mode == "realtime"
     cfg = StackConfig.from_args(parse_args(["--mode", "lockstep", "--joint-state-rate", "1000", "--domain", "42",
                                             "--gait", "walk", "--frequency", "0.8"]))
-    assert (cfg.mode, cfg.joint_state_rate, cfg.domain, cfg.gait, cfg.frequency) == ("lockstep", 1000.0, 42, "walk", 0.8)
+    got = (cfg.mode, cfg.joint_state_rate, cfg.domain, cfg.gait, cfg.frequency)
+    assert got == ("lockstep", 1000.0, 42, "walk", 0.8)
 
 
 def test_launch_arguments_are_stackconfig_fields_with_its_defaults():

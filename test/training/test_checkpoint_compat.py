@@ -1,11 +1,10 @@
 """Checkpoints and policies written before the package layout changed still load."""
 
 import pytest
+from conftest import REPO
 
 from multigait_control.core.policy_file import load_policy, trained_joint_dynamics
 from multigait_control.training import export
-
-from conftest import REPO
 
 OLD_RUN = REPO / "runs" / "recipe1_damped" / "trot"
 
