@@ -78,3 +78,57 @@ class VelocityProfile:
                 return float(s.v0 + a * (s.v1 - s.v0)), s.yaw_rate
         last = self.segments[-1]
         return last.v1, last.yaw_rate
+
+
+#: After its last segment a profile's stamped stream holds the last command for this long
+#: (s) and then decays to standing at DECAY m/s^2, as a stale /cmd_vel does (CommandLimits).
+HOLD_AFTER_END = 1.0
+DECAY = 1.0
+#: Stamp of the last message of a stamped stream: standing from then on, for every later tick.
+END_OF_STREAM = 1e9
+
+
+class StampedSchedule:
+    """A profile as the stamped command stream of the control ticks, for /cmd_vel_stamped.
+
+    The command applied at tick t (s of sim time, a multiple of ``dt``) is
+    ``profile.command(t - start)`` (zero before ``start``); after the profile it holds for
+    HOLD_AFTER_END s, decays to zero at DECAY m/s^2, and a last zero command stamped
+    END_OF_STREAM covers every later tick. ``due(now, lead)`` gives the entries not yet
+    sent with stamps up to ``now + lead``, so a lock-step consumer never waits.
+    """
+
+    def __init__(self, profile: VelocityProfile, start: float = 0.0, dt: float = 0.02):
+        self.profile, self.start, self.dt = profile, float(start), float(dt)
+        self.next_k = 0
+        self.done = False
+        end_v, end_w = profile.command(profile.duration)
+        self.end = self.start + profile.duration
+        self.decay_end = self.end + HOLD_AFTER_END + max(abs(end_v), abs(end_w)) / DECAY
+
+    def command(self, t: float) -> tuple[float, float]:
+        """(v_x m/s, yaw rate rad/s) for the tick at sim time t."""
+        if t < self.start - 1e-9:
+            return 0.0, 0.0
+        if t <= self.end + HOLD_AFTER_END + 1e-9:
+            return self.profile.command(t - self.start)
+        v, w = self.profile.command(self.profile.duration)
+        dv = DECAY * (t - self.end - HOLD_AFTER_END)
+        shrink = lambda x: float(np.sign(x) * max(abs(x) - dv, 0.0))  # noqa: E731
+        return shrink(v), shrink(w)
+
+    def due(self, now: float, lead: float) -> list[tuple[float, float, float]]:
+        """(stamp, v_x, yaw rate) of the ticks up to now + lead not returned before; after
+        the decay, the END_OF_STREAM entry once, then nothing."""
+        out = []
+        while not self.done:
+            t = self.next_k * self.dt
+            if t > now + lead + 1e-9:
+                break
+            if t > self.decay_end + 1e-9:
+                out.append((END_OF_STREAM, 0.0, 0.0))
+                self.done = True
+                break
+            out.append((t, *self.command(t)))
+            self.next_k += 1
+        return out

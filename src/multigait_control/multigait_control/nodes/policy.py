@@ -10,15 +10,18 @@ with one seed are identical.
 Velocity command: from /cmd_vel through CommandFilter; once a /cmd_vel_stamped message
 arrives the node follows that stream instead (the newest command stamped at or before the
 tick; in lock-step a tick waits for the command of its own stamp), which is how
-``replay --redrive --exact`` reproduces a recorded run. Every tick publishes the command
-it used on /cmd_vel_applied (TwistStamped, stamp = the tick).
+``replay --redrive --exact`` reproduces a recorded run and how a lock-step command
+profile drives the stack deterministically (``stamped_commands:=true``: expect the
+stamped stream from t = 0 and wait for it from the first tick). Every tick publishes the
+command it used on /cmd_vel_applied (TwistStamped, stamp = the tick).
 
 Watchdog: no /joint_states or /imu for ``state_timeout`` wall seconds puts the node in
 a safe damped stance (nominal pose targets, said on the log and /diagnostics); a
 non-finite policy output is never published (stance instead).
 
 Parameters: policy_dir, gaits (comma list of the policies to load, default all three),
-lockstep, state_timeout, cmd_timeout, gait_delay, lockstep_wait_s, selector_period.
+lockstep, state_timeout, cmd_timeout, gait_delay, lockstep_wait_s, selector_period,
+stamped_commands, lockstep_wait_subscribers.
 """
 
 from __future__ import annotations
@@ -67,6 +70,11 @@ class PolicyNode:
         self.selector_period = params["selector_period"]
         self.filter = CommandFilter(CommandLimits(timeout=params["cmd_timeout"]))
         self.stamped = StampedCommands(CommandLimits(timeout=params["cmd_timeout"]))
+        # Expect /cmd_vel_stamped from t = 0 (a lock-step profile): wait for it from the first tick.
+        self.expect_stamped = bool(params["stamped_commands"])
+        # Lock-step: hold the first tick until /cmd_vel_applied has this many subscriptions (a
+        # recorder), so a recording of it starts at t = 0 like the sim's /joint_states.
+        self.wait_applied = int(params["lockstep_wait_subscribers"])
         self.gait_queue: list[tuple[float, object]] = []
         self.js = None
         self.pending_js = None
@@ -174,7 +182,7 @@ class PolicyNode:
         slot = np.floor(max(t - self.config.gait_delay, 0.0) / self.selector_period + EPS) * self.selector_period
         if not any(s >= slot - EPS for s, _ in self.gait_queue):
             return topics.GAIT_COMMAND
-        if self.stamped.active and not self.stamped.covers(t):
+        if (self.stamped.active or self.expect_stamped) and not self.stamped.covers(t):
             return topics.CMD_VEL_STAMPED
         return ""
 
@@ -182,6 +190,10 @@ class PolicyNode:
         js = self.pending_js
         if js is None:
             return
+        if self.lockstep and self.ticks == 0 and self.pub_applied.get_subscription_count() < self.wait_applied:
+            self.log.info(f"lock-step: waiting for {self.wait_applied} {topics.CMD_VEL_APPLIED} subscriptions",
+                          throttle_duration_sec=5.0)
+            return  # the watchdog timer retries
         imu = self.imu_by_stamp.get(_key(js.header.stamp))
         if imu is None:
             return
@@ -279,6 +291,8 @@ PARAMS = {
     "cmd_timeout": 1.0,
     "gait_delay": 0.02,
     "lockstep_wait_s": 2.0,
+    "stamped_commands": False,
+    "lockstep_wait_subscribers": 0,
     "selector_period": 0.2,
 }
 

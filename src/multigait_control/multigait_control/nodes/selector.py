@@ -8,9 +8,15 @@ Modes (parameter ``mode``):
 A tick is due whenever /clock crosses a multiple of ``period`` (0.2 s); the sim publishes
 /clock at every control boundary, so in lock-step the tick falls exactly on the slot. /cmd_vel is
 validated by multigait_control.core.selection.CommandFilter (NaN/inf rejected, range
-clamped with a warning, a stale command decays to standing).
+clamped with a warning, a stale command decays to standing). Once /cmd_vel_stamped
+arrives (a command profile, a re-drive), the tick at t takes the command stamped at or
+before t instead; with ``stamped_commands`` (a lock-step profile) it expects that stream
+from t = 0, and with ``lockstep`` a tick waits (up to ``lockstep_wait_s`` wall seconds)
+until the command of its stamp has arrived, so the gait chosen never depends on when
+messages arrive.
 
-Parameters: mode, gait, frequency, period, policy_dir, cmd_timeout.
+Parameters: mode, gait, frequency, period, policy_dir, cmd_timeout, lockstep,
+lockstep_wait_s, stamped_commands, lockstep_wait_subscribers.
 """
 
 from __future__ import annotations
@@ -21,7 +27,14 @@ from pathlib import Path
 import numpy as np
 
 from multigait_control.core.paths import policy_dir as default_policy_dir
-from multigait_control.core.selection import CommandFilter, CommandLimits, LearnedSelector, fixed_select, fsm_select
+from multigait_control.core.selection import (
+    CommandFilter,
+    CommandLimits,
+    LearnedSelector,
+    StampedCommands,
+    fixed_select,
+    fsm_select,
+)
 from multigait_msgs_py import robot, topics
 from multigait_msgs_py.codec import gait_command_msg
 from multigait_msgs_py.rosutil import diagnostic, run_node, stamp_to_sec
@@ -32,7 +45,7 @@ EPS = 1e-6
 class SelectorNode:
     def __init__(self, node, params: dict):
         from diagnostic_msgs.msg import DiagnosticArray
-        from geometry_msgs.msg import Twist
+        from geometry_msgs.msg import Twist, TwistStamped
         from rosgraph_msgs.msg import Clock
         from sensor_msgs.msg import Imu, JointState
         from std_msgs.msg import Float32MultiArray
@@ -49,6 +62,15 @@ class SelectorNode:
         elif self.mode != "fsm":
             raise ValueError(f"mode must be learned, fsm or fixed, got {self.mode!r}")
         self.filter = CommandFilter(CommandLimits(timeout=params["cmd_timeout"]))
+        self.stamped = StampedCommands(CommandLimits(timeout=params["cmd_timeout"]))
+        self.expect_stamped = bool(params["stamped_commands"])
+        self.lockstep = bool(params["lockstep"])
+        self.lockstep_wait = float(params["lockstep_wait_s"])
+        self.pending: tuple[float, float] | None = None  # (tick time, wall time it became due)
+        # Lock-step: hold the first tick until /gait_command has this many subscriptions (the
+        # policy node and a recorder), so a recording of it starts at t = 0.
+        self.wait_subscribers = int(params["lockstep_wait_subscribers"])
+        self.ticks = 0
         self.last_slot: int | None = None
         self.last_js = None
         self.current = None
@@ -56,6 +78,7 @@ class SelectorNode:
         self.pub = node.create_publisher(Float32MultiArray, topics.GAIT_COMMAND, topics.gait_qos())
         self.pub_diag = node.create_publisher(DiagnosticArray, topics.DIAGNOSTICS, 10)
         node.create_subscription(Twist, topics.CMD_VEL, self._on_cmd_vel, topics.command_qos())
+        node.create_subscription(TwistStamped, topics.CMD_VEL_STAMPED, self._on_cmd_stamped, topics.command_qos(1000))
         node.create_subscription(Clock, topics.CLOCK, self._on_clock, topics.clock_qos())
         if self.mode == "learned":
             # Only the learned selector looks at the robot; fsm and fixed need the clock alone,
@@ -68,6 +91,31 @@ class SelectorNode:
     def _on_cmd_vel(self, msg) -> None:
         self.filter.update_twist(msg, time.monotonic(), self.log)
 
+    def _on_cmd_stamped(self, msg) -> None:
+        v, w = msg.twist.linear, msg.twist.angular
+        ok, why = self.stamped.add(stamp_to_sec(msg.header.stamp), v.x, v.y, w.z)
+        if why:
+            (self.log.warn if ok else self.log.error)(why, throttle_duration_sec=1.0)
+        self._try_tick()
+
+    def _try_tick(self) -> None:
+        """Run the pending tick unless, in lock-step, its stamped command is still to come."""
+        if self.pending is None:
+            return
+        t, since = self.pending
+        if self.lockstep and self.ticks == 0 and self.pub.get_subscription_count() < self.wait_subscribers:
+            self.log.info(f"lock-step: waiting for {self.wait_subscribers} {topics.GAIT_COMMAND} subscriptions",
+                          throttle_duration_sec=5.0)
+            return  # the lock-step sim resends /clock, which retries
+        waiting = self.lockstep and (self.stamped.active or self.expect_stamped) and not self.stamped.covers(t)
+        if waiting and time.monotonic() - since < self.lockstep_wait:
+            return
+        if waiting:
+            self.log.warn(f"no /cmd_vel_stamped for t={t:.2f} s after {self.lockstep_wait} s; using the last one")
+        self.pending = None
+        self.ticks += 1
+        self._tick(t)
+
     def _on_js(self, msg) -> None:
         if list(msg.name) == list(robot.JOINT_NAMES):
             self.last_js = msg
@@ -76,15 +124,22 @@ class SelectorNode:
         t = stamp_to_sec(msg.clock)
         slot = int(np.floor(t / self.period + EPS))
         if self.last_slot is not None and slot <= self.last_slot:
+            self._try_tick()  # a waiting tick may have timed out (the lock-step sim resends /clock)
             if slot < self.last_slot:
                 self.log.warn("sim time went backwards: restarting the selector's clock")
                 self.last_slot = None
             return
         self.last_slot = slot
-        self._tick(slot * self.period)
+        if self.pending is not None:  # a newer slot while one waits: run the old one as it is
+            self.pending = (self.pending[0], -float("inf"))
+            self._try_tick()
+        self.pending = (slot * self.period, time.monotonic())
+        self._try_tick()
 
     def _tick(self, t: float) -> None:
-        command = self.filter.current(time.monotonic())
+        command = self.stamped.at(t)
+        if command is None:
+            command = self.filter.current(time.monotonic())
         if self.mode == "fixed":
             cmd = self.fixed
         elif self.mode == "fsm":
@@ -116,6 +171,10 @@ PARAMS = {
     "period": 0.2,
     "policy_dir": "",
     "cmd_timeout": 1.0,
+    "lockstep": False,
+    "lockstep_wait_s": 2.0,
+    "stamped_commands": False,
+    "lockstep_wait_subscribers": 0,
 }
 
 

@@ -43,10 +43,18 @@ def commands(cfg: StackConfig) -> dict[str, list[str]]:
     sim_params = {"mode": cfg.mode, "terrain": cfg.terrain, "seed": cfg.seed,
                   "joint_state_rate": cfg.joint_state_rate, "lockstep_wait_subscribers": cfg.wait_subscribers,
                   **cfg.extra_sim_params}
-    pol_params = {"lockstep": cfg.mode == "lockstep", "gaits": cfg.gaits}
+    lockstep = cfg.mode == "lockstep"
+    # A lock-step run with a profile is deterministic whatever the message timing: the
+    # profile stamps every tick's command from t = 0 and the policy and the selector take
+    # the command of their tick's stamp, waiting for it (nodes/profile.py).
+    stamped = lockstep and bool(cfg.profile)
+    rec = lockstep and cfg.wait_recorder
+    pol_params = {"lockstep": lockstep, "gaits": cfg.gaits, "stamped_commands": stamped,
+                  "lockstep_wait_subscribers": 1 if rec else 0}
     if cfg.policy_dir:
         pol_params["policy_dir"] = cfg.policy_dir
-    sel_params = {"mode": cfg.selector, "gait": cfg.gait, "frequency": cfg.frequency}
+    sel_params = {"mode": cfg.selector, "gait": cfg.gait, "frequency": cfg.frequency, "lockstep": lockstep,
+                  "stamped_commands": stamped, "lockstep_wait_subscribers": 2 if rec else 0}
     if cfg.policy_dir:
         sel_params["policy_dir"] = cfg.policy_dir
     out = {
@@ -56,7 +64,8 @@ def commands(cfg: StackConfig) -> dict[str, list[str]]:
     if cfg.selector != "none":
         out["selector"] = [py, "-m", "multigait_control.nodes.selector", *ros_args(sel_params)]
     if cfg.profile:
-        out["profile"] = [py, "-m", "multigait_control.nodes.profile", cfg.profile]
+        extra = ["--start", "0", "--wait-subscribers", str(1 + (cfg.selector != "none"))] if stamped else []
+        out["profile"] = [py, "-m", "multigait_control.nodes.profile", cfg.profile, *extra]
     return out
 
 

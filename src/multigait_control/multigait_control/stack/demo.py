@@ -54,6 +54,19 @@ class Trace:
     cmd_wall: list = field(default_factory=list)
     cmd_v: list = field(default_factory=list)
 
+    def until(self, t_end: float) -> Trace:
+        """The trace up to sim time t_end (s): the stack runs on while the demo stops it."""
+        def cut(times, *series):
+            k = int(np.searchsorted(np.asarray(times, float), t_end, side="right"))
+            return [list(x[:k]) for x in (times, *series)]
+
+        out = Trace()
+        out.odom_t, out.odom_v, out.odom_z = cut(self.odom_t, self.odom_v, self.odom_z)
+        out.js_t, out.js_qd, out.js_tau = cut(self.js_t, self.js_qd, self.js_tau)
+        out.gait_t, out.gait = cut(self.gait_t, self.gait)
+        out.cmd_wall, out.cmd_v = cut(self.cmd_wall, self.cmd_v)
+        return out
+
 
 class Collector:
     """A ROS node in this process that records the topics the summary needs."""
@@ -241,7 +254,8 @@ def main(argv=None) -> int:
         print(f"demo: cannot start: {a.record} exists already (a bag is never overwritten)", file=sys.stderr)
         return 2
     cfg = StackConfig(mode="lockstep", selector="fsm", policy_dir=policy_dir, profile=a.profile, seed=a.seed,
-                      wait_subscribers=3 if a.record else 2)  # the policy node, the collector, the recorder
+                      wait_subscribers=3 if a.record else 2,  # the policy node, the collector, the recorder
+                      wait_recorder=bool(a.record))
     stack = Stack(cfg, log_dir=str(out_dir / "logs"))
     recorder = start_recorder(a.record, stack.env, out_dir / "logs") if a.record else None
     atexit.register(stop_recorder, recorder, a.record)  # Ctrl-C too: the bag is closed readable
@@ -261,7 +275,7 @@ def main(argv=None) -> int:
         while time.monotonic() - t_wall < a.timeout:
             time.sleep(0.5)
             if t0 is None and trace.cmd_wall:
-                t0 = trace.cmd_wall[0]
+                t0 = 0.0  # a lock-step profile starts at sim time 0 (bring-up passes --start 0)
             dead = stack.dead()
             if any(n != "profile" for n in dead):
                 print(f"demo: {dead} exited early; see {out_dir / 'logs'}", file=sys.stderr)
@@ -280,6 +294,7 @@ def main(argv=None) -> int:
     if t0 is None:
         print("demo: the command profile never started", file=sys.stderr)
         return 1
+    trace = trace.until(t0 + profile.duration + 0.5)
     summary = summarise(trace, profile, t0)
     summary["wall_time_s"] = round(wall, 1)
     summary["real_time_factor"] = round(summary["duration_s"] / wall, 2)

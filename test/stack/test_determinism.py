@@ -1,0 +1,57 @@
+"""Lock-step determinism whatever drives it: two recorded demo runs of one profile and seed are identical."""
+
+import os
+import subprocess
+import sys
+
+import pytest
+
+from multigait_control.bags.reader import Bag
+from multigait_control.bags.types import cdr_stamp_ns
+from multigait_control.testing.untrained import write_policy_dir
+from multigait_msgs_py import topics
+
+#: Multi-process ROS tests: `pytest -m "not ros"` skips them for a fast loop.
+pytestmark = [pytest.mark.ros, pytest.mark.filterwarnings("ignore::DeprecationWarning")]
+
+#: Walk, trot 1.2 Hz and gallop 2.4 Hz of Table 5: two gait switches within 4.5 s.
+PROFILE = ("rate: 20\nsegments:\n  - hold: {speed: 0.2, duration: 1.5}\n  - hold: {speed: 0.7, duration: 1.5}\n"
+           "  - hold: {speed: 1.3, duration: 1.5}\n")
+
+
+def _streams(bag, t_end_ns):
+    """Per topic, what a run put on it up to t_end: stamped messages as (stamp, bytes), sorted;
+    /gait_command (no header) as its sequence of payloads."""
+    out = {}
+    with Bag(bag) as b:
+        for topic in (topics.JOINT_STATES, topics.CMD_VEL_APPLIED):
+            msgs = sorted({(cdr_stamp_ns(d), bytes(d)) for *_, d in b.messages([topic])})
+            out[topic] = [m for m in msgs if m[0] <= t_end_ns]
+        gaits = [bytes(d) for *_, d in b.messages([topics.GAIT_COMMAND])]
+    # the selector ticks every 200 ms from t = 0; the runs last longer than t_end by a varying amount
+    out[topics.GAIT_COMMAND] = gaits[: int(t_end_ns / 200e6) + 1]
+    return out
+
+
+def test_two_lockstep_demo_runs_record_identical_streams(tmp_path):
+    policies = write_policy_dir(tmp_path / "pol")
+    profile = tmp_path / "three.yaml"
+    profile.write_text(PROFILE)
+    runs = []
+    for k in range(2):
+        out, bag = tmp_path / f"out{k}", tmp_path / f"bag{k}"
+        p = subprocess.run([sys.executable, "-m", "multigait_control.stack.demo", "--policy-dir", str(policies),
+                            "--profile", str(profile), "--out", str(out), "--record", str(bag), "--seed", "2"],
+                           env=dict(os.environ, PYTHONUNBUFFERED="1"), capture_output=True, text=True, timeout=300)
+        assert p.returncode == 0, p.stderr[-3000:]
+        runs.append((out, bag))
+    import json
+
+    switches = [json.loads((out / "summary.json").read_text())["switches"] for out, _ in runs]
+    assert [(s["from"][0], s["to"][0]) for s in switches[0]] == [("walk", "trot"), ("trot", "gallop")]
+    a, b = (_streams(bag, 4_400_000_000) for _, bag in runs)
+    for topic in a:
+        assert len(a[topic]) > 10, topic
+        assert a[topic] == b[topic], f"{topic}: the runs differ ({len(a[topic])} vs {len(b[topic])} messages)"
+    assert a[topics.JOINT_STATES][0][0] == 0 and a[topics.CMD_VEL_APPLIED][0][0] == 0  # from t = 0
+    assert len(a[topics.CMD_VEL_APPLIED]) == 221  # every 20 ms tick of [0, 4.4] s
