@@ -91,6 +91,26 @@ def test_runner_blends_and_clamps(tmp_path):
         assert np.all(r.target >= robot.JOINT_LOWER) and np.all(r.target <= robot.JOINT_UPPER)
 
 
+def test_targets_ramp_in_from_the_nominal_pose_after_a_start(tmp_path):
+    pols = load_policy_dir(write_policy_dir(tmp_path))
+    args = (robot.DEFAULT_JOINT_POS, np.zeros(12), np.array([1.0, 0, 0, 0]), np.zeros(3), np.array([0.5, 0, 0]),
+            GaitCommand.for_gait("trot"))
+    ramped = PolicyRunner(pols)
+    unramped = PolicyRunner(pols, PolicyConfig(start_ramp_s=0.0))
+    n = int(round(PolicyConfig().start_ramp_s / PolicyConfig().control_dt))
+    for k in range(1, n + 3):
+        a, b = ramped.tick(*args), unramped.tick(*args)
+        np.testing.assert_allclose(a.action, b.action)  # the policy itself is not touched
+        share = min(k / n, 1.0)
+        np.testing.assert_allclose(a.target - robot.DEFAULT_JOINT_POS, share * (b.target - robot.DEFAULT_JOINT_POS),
+                                   atol=1e-12)
+    ramped.reset()  # a restart ramps again
+    unramped.reset()
+    first, b0 = ramped.tick(*args), unramped.tick(*args)
+    np.testing.assert_allclose(first.target - robot.DEFAULT_JOINT_POS, (b0.target - robot.DEFAULT_JOINT_POS) / n,
+                               atol=1e-12)
+
+
 def test_non_finite_policy_output_gives_stance(tmp_path):
     pols = load_policy_dir(write_policy_dir(tmp_path))
     runner = PolicyRunner(pols)

@@ -51,6 +51,11 @@ class SimConfig:
         projectile_interval: seconds between projectile hits (0: none); section 4.2.3 uses 0.5 s.
         pd: PD gains.
         joint: passive joint dynamics (damping, friction loss, armature).
+        stance_kd: PD damping (N m s/rad) of the safe stance (``enter_stance``), a real
+            driver's damping mode: four times the nominal kd, so the legs' motion dies out
+            within a stride while kp holds the nominal pose.
+        stance_ramp_s: time (s) the safe stance takes to move the targets from where they
+            were to the nominal pose (no jump in the targets).
     """
 
     timestep: float = 0.001
@@ -66,6 +71,8 @@ class SimConfig:
     projectile_interval: float = 0.0
     pd: PDConfig = field(default_factory=PDConfig)
     joint: JointDynamics = field(default_factory=JointDynamics)
+    stance_kd: float = 2.0
+    stance_ramp_s: float = 0.3
 
 
 @dataclass
@@ -161,6 +168,8 @@ class Simulator:
         d.ctrl[self._ctrl_sl] = self.target
         self.step_count = 0
         self.has_command = False
+        self.in_stance = False
+        self._apply_gains(self.config.pd.kd)
         self._next_projectile = self.config.projectile_interval
         mujoco.mj_forward(m, d)
 
@@ -170,15 +179,39 @@ class Simulator:
         if q_target.shape != (12,) or not np.all(np.isfinite(q_target)):
             raise ValueError(f"joint target must be 12 finite numbers, got {q_target!r}")
         new = np.clip(q_target, robot.JOINT_LOWER, robot.JOINT_UPPER)
+        if self.in_stance:
+            self.in_stance = False
+            self._apply_gains(self.config.pd.kd)
         self._schedule = delayed_targets(self.target, new, self.delay_steps, self.delay_steps + 1)[0]
         self._sched_i = 0
         self.target = new
         self.has_command = True
 
+    def enter_stance(self) -> None:
+        """The safe stance of a driver whose controller went silent: targets ramp from the
+        ones in force to the nominal pose over ``stance_ramp_s`` with the PD damping raised to
+        ``stance_kd``; ``set_target`` leaves it (nominal gains, the new target)."""
+        if self.in_stance:
+            return
+        self.in_stance = True
+        self._stance_from = self.data.ctrl[self._ctrl_sl].copy()
+        self._stance_t0 = float(self.data.time)
+        self._schedule = np.zeros((0, 12))
+        self._apply_gains(self.config.stance_kd)
+
+    def _apply_gains(self, kd: float) -> None:
+        cfg = self.config
+        apply_pd_gains(self.model, self.ids.actuator, PDConfig(cfg.pd.kp, kd, cfg.pd.action_scale),
+                       cfg.motor_strength, cfg.pd_factor)
+
     def step(self) -> None:
         """One physics + PD step. Raises SimulationDiverged on a bad state."""
         m, d = self.model, self.data
-        if self._sched_i < len(self._schedule):
+        if self.in_stance:
+            a = min((d.time - self._stance_t0) / max(self.config.stance_ramp_s, 1e-9), 1.0)
+            self.target = self._stance_from + a * (robot.DEFAULT_JOINT_POS - self._stance_from)
+            d.ctrl[self._ctrl_sl] = self.target
+        elif self._sched_i < len(self._schedule):
             # The schedule holds the previous target for the latency, then the new one.
             d.ctrl[self._ctrl_sl] = self._schedule[self._sched_i]
             self._sched_i += 1

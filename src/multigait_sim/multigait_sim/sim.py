@@ -22,6 +22,15 @@ Parameters (``--ros-args -p name:=value``):
                     a test probe), so that none of them misses the start (default 0: no wait)
     max_lag_s       in real time, how far (s) the sim may fall behind the wall clock
                     before it drops the debt instead of catching up
+    command_timeout real time only: once commands have come, no /joint_command for this many
+                    wall seconds (default 0.06) puts the robot in the safe stance
+                    (Simulator.enter_stance: targets ramp to the nominal pose with raised
+                    PD damping), said on the log and /diagnostics; the next command leaves it.
+                    0.06 s is 3 control periods: holding a mid-stride target longer is what
+                    topples a trotting robot (first recipe's trot at 0.6 m/s, 1.2 Hz, on the
+                    core: 0 falls in 20 tries with 60 ms of hold, 2 in 20 with 100 ms, 4 in 10
+                    with 250 ms). A scheduling stall that long costs only the first steps of the
+                    stance's ramp before the next command. 0 disables it.
     viewer          open the MuJoCo viewer (needs a display)
     height_map_rate /height_map rate in Hz (default 5)
 
@@ -79,6 +88,11 @@ class SimNode:
         self.resend_s = params["lockstep_resend_s"]
         self.wait_subscribers = int(params["lockstep_wait_subscribers"])
         self.max_lag = params["max_lag_s"]
+        self.command_timeout = float(params["command_timeout"])
+        if not np.isfinite(self.command_timeout) or self.command_timeout < 0:
+            raise ValueError(f"command_timeout must be >= 0 s, got {self.command_timeout}")
+        self._last_cmd_wall: float | None = None
+        self.stance_entries = 0
         qos = topics.sensor_qos()
         self.pub_js = node.create_publisher(JointState, topics.JOINT_STATES, qos)
         self.pub_imu = node.create_publisher(Imu, topics.IMU, qos)
@@ -147,6 +161,7 @@ class SimNode:
             return
         with self._lock:
             self._pending = (stamp_to_sec(msg.header.stamp), pos)
+            self._last_cmd_wall = time.monotonic()
         self._cmd_event.set()
 
     def _reject(self, why: str) -> None:
@@ -179,7 +194,16 @@ class SimNode:
         while not self._stop.is_set():
             p = self._take_pending()
             if p is not None:
+                if self.sim.in_stance:
+                    self.log.info("/joint_command is back: leaving the safe stance", throttle_duration_sec=5.0)
+                    self._diagnose(0, "commands resumed: left the safe stance")
                 self.sim.set_target(p[1])
+            elif self._command_stale() and not self.sim.in_stance:
+                self.sim.enter_stance()
+                self.stance_entries += 1
+                why = f"no /joint_command for {self.command_timeout} s: safe stance (damped, nominal pose)"
+                self.log.warn(f"{why} (#{self.stance_entries})", throttle_duration_sec=5.0)
+                self._diagnose(1, why)
             if not self._advance(1):
                 t0 = time.perf_counter() - self.sim.time
                 continue
@@ -195,6 +219,10 @@ class SimNode:
                     self.log.warn(f"real-time overrun #{self.overruns}: {-lag * 1e3:.0f} ms behind the wall clock")
             if self._viewer is not None and self.sim.step_count % 16 == 0:
                 self._viewer.sync()
+
+    def _command_stale(self) -> bool:
+        last = self._last_cmd_wall
+        return self.command_timeout > 0 and last is not None and time.monotonic() - last > self.command_timeout
 
     def _run_lockstep(self) -> None:
         if self.wait_subscribers > 0:
@@ -301,7 +329,8 @@ class SimNode:
 
     def _diagnose(self, level: int, message: str) -> None:
         self.pub_diag.publish(diagnostic(self.sim.time, "multigait_sim", level, message, {
-            "sim_time": f"{self.sim.time:.3f}", "divergences": self.divergences,
+            "sim_time": f"{self.sim.time:.3f}", "divergences": self.divergences, "safe_stance": self.sim.in_stance,
+            "stance_entries": self.stance_entries,
             "commands_rejected": self.commands_rejected}))
 
 
@@ -324,6 +353,7 @@ PARAMS = {
     "lockstep_resend_s": 0.5,
     "lockstep_wait_subscribers": 0,
     "max_lag_s": 0.02,
+    "command_timeout": 0.06,
     "viewer": False,
 }
 

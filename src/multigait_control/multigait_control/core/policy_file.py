@@ -36,12 +36,16 @@ class PolicyConfig:
         obs: observation layout and scales the policies must have been trained with.
         pd: PD gains and action scale the policies must have been trained with.
         gait_delay: a /gait_command stamped t applies from the first tick at or after t + gait_delay (s).
+        start_ramp_s: after a (re)start the joint targets blend from the nominal pose to the
+            policy's over this time (s), so a policy taking over from the stance (a fresh
+            history, a fresh phase) cannot jump the joints (its first action may be large).
     """
 
     control_dt: float = 0.02
     obs: ObservationConfig = field(default_factory=ObservationConfig)
     pd: PDConfig = field(default_factory=PDConfig)
     gait_delay: float = 0.02
+    start_ramp_s: float = 0.5
 
     def expected_metadata(self) -> dict:
         return {

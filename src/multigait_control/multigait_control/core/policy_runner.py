@@ -42,9 +42,11 @@ class PolicyRunner:
         self.phase = None
         self.last_action = np.zeros((1, robot.NUM_JOINTS))
         self.started = False
+        self.ticks = 0  # since the (re)start, for the start ramp
 
     def reset(self) -> None:
         self.started = False
+        self.ticks = 0
         self.phase = None
         self.last_action[:] = 0.0
 
@@ -84,4 +86,8 @@ class PolicyRunner:
                               "policy output is not finite")
         self.last_action[0] = action
         target = np.clip(robot.DEFAULT_JOINT_POS + cfg.pd.action_scale * action, robot.JOINT_LOWER, robot.JOINT_UPPER)
+        self.ticks += 1
+        n_ramp = int(round(cfg.start_ramp_s / cfg.control_dt))
+        if self.ticks <= n_ramp:
+            target = robot.DEFAULT_JOINT_POS + self.ticks / n_ramp * (target - robot.DEFAULT_JOINT_POS)
         return TickResult(target, action, phi[0], swing[0], signal[0])
