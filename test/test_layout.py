@@ -24,3 +24,10 @@ def test_old_module_paths_are_aliases_of_the_new_ones():
         a = importlib.import_module(f"multigait_control.{old}")
         b = importlib.import_module(f"multigait_control.{new}")
         assert a.main is b.main, old
+
+
+def test_paths_find_the_checkout():
+    from multigait_control.core import paths
+
+    assert paths.REPO == REPO
+    assert paths.policy_file("trot") == REPO / "policies" / "trot.pt"

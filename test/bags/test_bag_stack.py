@@ -35,10 +35,11 @@ def test_recorder_captures_every_joint_state_of_the_stack(tmp_path):
         procs["record"] = bt.start(["-m", "multigait_control.bags.record", "-o", str(tmp_path / "bag"), "--topics",
                                     topics.JOINT_STATES, topics.ODOM, topics.GAIT_COMMAND, topics.CLOCK])
         bt.wait_for_line(procs["record"], "recording")
-        procs["policy"] = bt.start(["-m", "multigait_control.nodes.policy", "--ros-args",
+        procs["policy"] = bt.start(["-m", "multigait_control.nodes.policy", "--ros-args", "-p", "use_sim_time:=true",
                                     "-p", f"policy_dir:={policies}",
                                     "-p", "lockstep:=true"])
-        procs["selector"] = bt.start(["-m", "multigait_control.nodes.selector", "--ros-args", "-p", "mode:=fixed",
+        procs["selector"] = bt.start(["-m", "multigait_control.nodes.selector", "--ros-args",
+                                      "-p", "use_sim_time:=true", "-p", "mode:=fixed",
                                       "-p", "gait:=trot"])
         procs["sim"] = bt.start(["-m", "multigait_sim.sim", "--ros-args", "-p", "mode:=lockstep",
                                  "-p", "joint_state_rate:=500.0"])
@@ -91,7 +92,8 @@ def test_exact_redrive_reproduces_a_recorded_gait_transition(tmp_path):
                        "  - hold: {speed: 0.7, duration: 10.0}\n")
     sim_args = ["-m", "multigait_sim.sim", "--ros-args", "-p", "mode:=lockstep", "-p", "seed:=5",
                 "-p", "lockstep_wait_subscribers:=2"]  # the policy node and the recorder
-    policy_args = ["-m", "multigait_control.nodes.policy", "--ros-args", "-p", f"policy_dir:={policies}",
+    policy_args = ["-m", "multigait_control.nodes.policy", "--ros-args", "-p", "use_sim_time:=true",
+                   "-p", f"policy_dir:={policies}",
                    "-p", "lockstep:=true"]
     seconds = 2.5
     bags = {}
@@ -107,6 +109,7 @@ def test_exact_redrive_reproduces_a_recorded_gait_transition(tmp_path):
             procs["policy"] = bt.start(policy_args)
             if run == "recorded":
                 procs["selector"] = bt.start(["-m", "multigait_control.nodes.selector", "--ros-args",
+                                              "-p", "use_sim_time:=true",
                                               "-p", "mode:=fsm"])
                 procs["profile"] = bt.start(["-m", "multigait_control.nodes.profile", str(profile)])
             else:

@@ -65,7 +65,6 @@ def test_killed_policy_node_puts_the_robot_in_the_stance_and_a_restart_takes_ove
             restarted = subprocess.Popen(commands(cfg)["policy"], env=stack.env, stdout=subprocess.DEVNULL,
                                          stderr=subprocess.STDOUT, start_new_session=True)
             probe.wait_for(lambda: len(probe.get(topics.JOINT_COMMAND)) > 0, 60, "/joint_command after the restart")
-            first = probe.get(topics.JOINT_COMMAND)[0][2]
             t_back = time.monotonic()
             while time.monotonic() < t_back + 5.0:
                 probe.send_cmd_vel(0.6)
@@ -74,9 +73,11 @@ def test_killed_policy_node_puts_the_robot_in_the_stance_and_a_restart_takes_ove
             t0 = odom[0][0]
             v = np.array([m.twist.twist.linear.x for w, _, m in odom if w > t_back + 3.0])
             assert abs(float(np.mean(v)) - 0.6) < 0.2, float(np.mean(v))
-            # no jump: the stance's target is the nominal pose, and the first new target is within
-            # 1/25 of the way to the policy's (the runner's start ramp)
-            assert np.abs(np.asarray(first.position) - robot.DEFAULT_JOINT_POS).max() < 0.1
+            # No jump: the stance's target is the nominal pose and the restarted runner ramps its
+            # targets in from it over 0.5 s (the probe may match the new publisher a few ticks
+            # late); without the ramp the first target was 1.03 rad from the nominal pose.
+            first = np.asarray(probe.get(topics.JOINT_COMMAND)[0][2].position)
+            assert np.abs(first - robot.DEFAULT_JOINT_POS).max() < 0.5
             assert min(m.pose.pose.position.z for _, _, m in odom) > 0.15 and t0 <= t_back + 1.0
     finally:
         if restarted is not None and restarted.poll() is None:

@@ -23,9 +23,10 @@ def generate_launch_description():
                  parameters=[{"mode": cfg["mode"], "terrain": cfg["terrain"], "seed": cfg["seed"],
                               "joint_state_rate": cfg["joint_state_rate"]}]),
             Node(package="multigait_control", executable="policy", name="policy", output="screen",
-                 parameters=[{"policy_dir": cfg["policy_dir"], "lockstep": lockstep}]),
+                 parameters=[{"use_sim_time": True, "policy_dir": cfg["policy_dir"], "lockstep": lockstep}]),
             Node(package="multigait_control", executable="selector", name="selector", output="screen",
-                 parameters=[{"mode": cfg["selector"], "gait": cfg["gait"], "frequency": cfg["frequency"],
+                 parameters=[{"use_sim_time": True, "mode": cfg["selector"], "gait": cfg["gait"],
+                              "frequency": cfg["frequency"], "lockstep": lockstep,
                               "policy_dir": cfg["policy_dir"]}]),
         ]
     )

@@ -4,8 +4,8 @@ from __future__ import annotations
 
 from pathlib import Path
 
-#: Repository root of a source checkout (src/multigait_control/multigait_control/paths.py).
-REPO = Path(__file__).resolve().parents[3]
+#: Repository root of a source checkout (src/multigait_control/multigait_control/core/paths.py).
+REPO = Path(__file__).resolve().parents[4]
 
 
 def policy_dir() -> Path:

@@ -1,7 +1,10 @@
 """The ``policy`` node: a thin ROS shell around multigait_control.core.policy_runner.PolicyRunner.
 
 Ticks at 50 Hz of sim time: a tick is due whenever /joint_states crosses a multiple of
-``control_dt``, and runs once /imu of the same instant is there. The gait command in
+``control_dt``, and runs once /imu of the same instant is there. Without ``use_sim_time``
+(a real robot's driver, wall-stamped states at any rate) a tick is due at the first state
+of each ``control_dt`` slot of its stamps and takes the newest /imu, which must be within
+``control_dt`` of it. The gait command in
 force at tick t is the newest valid /gait_command stamped at or before t - gait_delay.
 In lock-step mode (``lockstep:=true``) a tick also waits (up to ``lockstep_wait_s``
 wall seconds) for the selector's command of the latest 200 ms slot, so that two runs
@@ -65,6 +68,7 @@ class PolicyNode:
             raise ValueError(str(exc)) from None
         self.runner = PolicyRunner(policies, self.config)
         self.lockstep = params["lockstep"]
+        self.sim_time = bool(node.get_parameter("use_sim_time").value)
         self.state_timeout = params["state_timeout"]
         self.lockstep_wait = params["lockstep_wait_s"]
         self.selector_period = params["selector_period"]
@@ -100,7 +104,11 @@ class PolicyNode:
         node.create_subscription(TwistStamped, topics.CMD_VEL_STAMPED, self._on_cmd_stamped,
                                  topics.command_qos(1000))
         node.create_subscription(Float32MultiArray, topics.GAIT_COMMAND, self._on_gait, topics.gait_qos())
-        node.create_timer(0.05, self._watchdog)
+        # On the steady clock: with use_sim_time the node's clock stops with the sim, and the
+        # watchdog is what notices that the sim has stopped.
+        from rclpy.clock import Clock, ClockType
+
+        node.create_timer(0.05, self._watchdog, clock=Clock(clock_type=ClockType.STEADY_TIME))
         self.log.info(f"policy: loaded {', '.join(sorted(policies))} from {policy_dir}; lockstep={self.lockstep}")
         untrained = sorted(g for g, p in policies.items() if p.metadata.get("untrained"))
         if untrained:
@@ -114,10 +122,23 @@ class PolicyNode:
         self.js = msg
         self.js_wall = time.monotonic()
         t = stamp_to_sec(msg.header.stamp)
-        k = round(t / self.config.control_dt)
-        if abs(k * self.config.control_dt - t) < EPS and (self.last_tick is None or t > self.last_tick + EPS):
+        dt = self.config.control_dt
+        if self.sim_time:
+            due = abs(round(t / dt) * dt - t) < EPS and (self.last_tick is None or t > self.last_tick + EPS)
+        else:  # wall stamps: the first state of each control slot
+            due = self.last_tick is None or np.floor(t / dt + EPS) > np.floor(self.last_tick / dt + EPS)
+        if due:
             self.pending_js = msg
         self._try_tick()
+
+    def _imu_for(self, js):
+        """/imu of the state's instant (sim time), or the newest within control_dt (wall stamps)."""
+        imu = self.imu_by_stamp.get(_key(js.header.stamp))
+        if imu is None and not self.sim_time and self.imu_by_stamp:
+            newest = self.imu_by_stamp[next(reversed(self.imu_by_stamp))]
+            if abs(stamp_to_sec(newest.header.stamp) - stamp_to_sec(js.header.stamp)) <= self.config.control_dt:
+                imu = newest
+        return imu
 
     def _on_imu(self, msg) -> None:
         # /imu and /joint_states of one instant arrive on two subscriptions in either order,
@@ -194,7 +215,7 @@ class PolicyNode:
             self.log.info(f"lock-step: waiting for {self.wait_applied} {topics.CMD_VEL_APPLIED} subscriptions",
                           throttle_duration_sec=5.0)
             return  # the watchdog timer retries
-        imu = self.imu_by_stamp.get(_key(js.header.stamp))
+        imu = self._imu_for(js)
         if imu is None:
             return
         t = stamp_to_sec(js.header.stamp)

@@ -5,8 +5,10 @@ Modes (parameter ``mode``):
     fixed   ``gait`` at ``frequency`` Hz (offsets and duty from Table 4; frequency <= 0: nominal);
     learned a TorchScript selector at ``<policy_dir>/selector.pt`` (a clear startup error without it).
 
-A tick is due whenever /clock crosses a multiple of ``period`` (0.2 s); the sim publishes
-/clock at every control boundary, so in lock-step the tick falls exactly on the slot. /cmd_vel is
+With ``use_sim_time`` (what bring-up and the launch file set) a tick is due whenever /clock
+crosses a multiple of ``period`` (0.2 s); the sim publishes /clock at every control
+boundary, so in lock-step the tick falls exactly on the slot. Without it (a real robot, or
+beside another simulator; no /clock) a wall-clock timer ticks at 1 / ``period``. /cmd_vel is
 validated by multigait_control.core.selection.CommandFilter (NaN/inf rejected, range
 clamped with a warning, a stale command decays to standing). Once /cmd_vel_stamped
 arrives (a command profile, a re-drive), the tick at t takes the command stamped at or
@@ -79,14 +81,18 @@ class SelectorNode:
         self.pub_diag = node.create_publisher(DiagnosticArray, topics.DIAGNOSTICS, 10)
         node.create_subscription(Twist, topics.CMD_VEL, self._on_cmd_vel, topics.command_qos())
         node.create_subscription(TwistStamped, topics.CMD_VEL_STAMPED, self._on_cmd_stamped, topics.command_qos(1000))
-        node.create_subscription(Clock, topics.CLOCK, self._on_clock, topics.clock_qos())
+        self.sim_time = bool(node.get_parameter("use_sim_time").value)
+        if self.sim_time:
+            node.create_subscription(Clock, topics.CLOCK, self._on_clock, topics.clock_qos())
+        else:
+            node.create_timer(self.period, self._on_wall_timer)
         if self.mode == "learned":
             # Only the learned selector looks at the robot; fsm and fixed need the clock alone,
             # which spares them 500 to 1000 /joint_states callbacks per second.
             node.create_subscription(JointState, topics.JOINT_STATES, self._on_js, topics.sensor_qos())
             node.create_subscription(Imu, topics.IMU, lambda m: None, topics.sensor_qos())
             node.create_subscription(Float32MultiArray, topics.HEIGHT_MAP, lambda m: None, topics.sensor_qos())
-        self.log.info(f"selector: mode={self.mode}")
+        self.log.info(f"selector: mode={self.mode}, ticks on {'/clock' if self.sim_time else 'the wall clock'}")
 
     def _on_cmd_vel(self, msg) -> None:
         self.filter.update_twist(msg, time.monotonic(), self.log)
@@ -120,8 +126,17 @@ class SelectorNode:
         if list(msg.name) == list(robot.JOINT_NAMES):
             self.last_js = msg
 
+    def _on_wall_timer(self) -> None:
+        # Every timer callback is a tick, at its own time: rounding wall times to slots would
+        # drop a tick whenever the timer's jitter straddles a slot boundary.
+        self.last_slot = (self.last_slot or 0) + 1
+        self.pending = (self.node.get_clock().now().nanoseconds * 1e-9, time.monotonic())
+        self._try_tick()
+
     def _on_clock(self, msg) -> None:
-        t = stamp_to_sec(msg.clock)
+        self._on_time(stamp_to_sec(msg.clock))
+
+    def _on_time(self, t: float) -> None:
         slot = int(np.floor(t / self.period + EPS))
         if self.last_slot is not None and slot <= self.last_slot:
             self._try_tick()  # a waiting tick may have timed out (the lock-step sim resends /clock)

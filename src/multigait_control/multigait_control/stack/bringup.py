@@ -48,13 +48,16 @@ def commands(cfg: StackConfig) -> dict[str, list[str]]:
     # profile stamps every tick's command from t = 0 and the policy and the selector take
     # the command of their tick's stamp, waiting for it (nodes/profile.py).
     stamped = lockstep and bool(cfg.profile)
-    rec = lockstep and cfg.wait_recorder
-    pol_params = {"lockstep": lockstep, "gaits": cfg.gaits, "stamped_commands": stamped,
-                  "lockstep_wait_subscribers": 1 if rec else 0}
+    listeners = max(cfg.wait_subscribers - 1, 0) if lockstep else 0  # beside the policy node
+    # The policy and the selector run on the sim's clock (/clock); without use_sim_time they
+    # take wall-stamped states and tick on the wall clock, as on a real robot.
+    pol_params = {"use_sim_time": True, "lockstep": lockstep, "gaits": cfg.gaits, "stamped_commands": stamped,
+                  "lockstep_wait_subscribers": listeners}
     if cfg.policy_dir:
         pol_params["policy_dir"] = cfg.policy_dir
-    sel_params = {"mode": cfg.selector, "gait": cfg.gait, "frequency": cfg.frequency, "lockstep": lockstep,
-                  "stamped_commands": stamped, "lockstep_wait_subscribers": 2 if rec else 0}
+    sel_params = {"use_sim_time": True, "mode": cfg.selector, "gait": cfg.gait, "frequency": cfg.frequency,
+                  "lockstep": lockstep,
+                  "stamped_commands": stamped, "lockstep_wait_subscribers": listeners + 1 if listeners else 0}
     if cfg.policy_dir:
         sel_params["policy_dir"] = cfg.policy_dir
     out = {

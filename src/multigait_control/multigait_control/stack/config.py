@@ -34,9 +34,10 @@ class StackConfig:
         profile: command profile name or YAML path ('' = none).
         domain: ROS_DOMAIN_ID for every process (None: from this process's id).
         wait_subscribers: lock-step only: the sim holds t = 0 until /joint_states has this
-            many subscriptions (the policy node counts one; add a recorder, a probe).
-        wait_recorder: lock-step only: the policy and the selector hold their first tick until a
-            recorder listens to /cmd_vel_applied and /gait_command too.
+            many subscriptions (the policy node counts one; add a recorder, a probe), the policy
+            its first tick until /cmd_vel_applied has one fewer, and the selector its first
+            tick until /gait_command has as many: so every listener counted (which must take
+            all three) records each stream from t = 0.
         extra_sim_params: more sim parameters, name -> value (programmatic only).
     """
 
@@ -53,8 +54,6 @@ class StackConfig:
     profile: str = _f("", "command profile (name in config/profiles or YAML path)")
     domain: int | None = _f(None, "ROS_DOMAIN_ID (default: private, from this process's id)")
     wait_subscribers: int = _f(0, "lock-step: hold t=0 until /joint_states has N subscriptions (policy + recorder: 2)")
-    wait_recorder: bool = _f(False, "lock-step: hold t=0 until a recorder also listens to /cmd_vel_applied and "
-                                    "/gait_command (their recordings then start at t=0 too)", cli=False)
     extra_sim_params: dict = _f({}, "", cli=False)
 
     @classmethod

@@ -53,6 +53,8 @@ class Trace:
     gait: list = field(default_factory=list)  # (name, frequency)
     cmd_wall: list = field(default_factory=list)
     cmd_v: list = field(default_factory=list)
+    applied_t: list = field(default_factory=list)  # /cmd_vel_applied: the command of each tick
+    applied_v: list = field(default_factory=list)
 
     def until(self, t_end: float) -> Trace:
         """The trace up to sim time t_end (s): the stack runs on while the demo stops it."""
@@ -65,6 +67,7 @@ class Trace:
         out.js_t, out.js_qd, out.js_tau = cut(self.js_t, self.js_qd, self.js_tau)
         out.gait_t, out.gait = cut(self.gait_t, self.gait)
         out.cmd_wall, out.cmd_v = cut(self.cmd_wall, self.cmd_v)
+        out.applied_t, out.applied_v = cut(self.applied_t, self.applied_v)
         return out
 
 
@@ -72,7 +75,7 @@ class Collector:
     """A ROS node in this process that records the topics the summary needs."""
 
     def __init__(self, trace: Trace):
-        from geometry_msgs.msg import Twist
+        from geometry_msgs.msg import Twist, TwistStamped
         from nav_msgs.msg import Odometry
         from sensor_msgs.msg import JointState
         from std_msgs.msg import Float32MultiArray
@@ -107,6 +110,10 @@ class Collector:
             tr.gait_t.append(self.last_t)
             tr.gait.append((c.active_gait, round(c.frequency, 3)))
 
+        def on_applied(m):
+            tr.applied_t.append(stamp_to_sec(m.header.stamp))
+            tr.applied_v.append(m.twist.linear.x)
+
         def on_cmd(m):
             tr.cmd_wall.append(self.last_t)
             tr.cmd_v.append(m.linear.x)
@@ -116,6 +123,8 @@ class Collector:
         self.node.create_subscription(JointState, topics.JOINT_STATES, on_js, qos)
         self.node.create_subscription(Float32MultiArray, topics.GAIT_COMMAND, on_gait, topics.gait_qos(50))
         self.node.create_subscription(Twist, topics.CMD_VEL, on_cmd, topics.command_qos())
+        # what each tick applied: counted among the listeners the lock-step stack waits for
+        self.node.create_subscription(TwistStamped, topics.CMD_VEL_APPLIED, on_applied, topics.command_qos(1000))
         self._spinner.start()
 
     def close(self):
@@ -254,8 +263,7 @@ def main(argv=None) -> int:
         print(f"demo: cannot start: {a.record} exists already (a bag is never overwritten)", file=sys.stderr)
         return 2
     cfg = StackConfig(mode="lockstep", selector="fsm", policy_dir=policy_dir, profile=a.profile, seed=a.seed,
-                      wait_subscribers=3 if a.record else 2,  # the policy node, the collector, the recorder
-                      wait_recorder=bool(a.record))
+                      wait_subscribers=3 if a.record else 2)  # the policy node, the collector, the recorder
     stack = Stack(cfg, log_dir=str(out_dir / "logs"))
     recorder = start_recorder(a.record, stack.env, out_dir / "logs") if a.record else None
     atexit.register(stop_recorder, recorder, a.record)  # Ctrl-C too: the bag is closed readable
