@@ -15,13 +15,14 @@ from multigait_sim.dynamics import JointDynamics
 def test_power_terms_on_hand_made_arrays():
     qd = np.array([[1.0, -2.0, 0.5] + [0.0] * 9])
     tau = np.array([[3.0, 4.0, -2.0] + [1.0] * 9])
-    p = metrics.joint_power_terms(qd, tau, damping=0.5, frictionloss=0.2)
+    p = metrics.joint_power_terms(qd, tau, damping=0.5, frictionloss=0.2, pd_kd=0.5)
     # joint powers 3, -8, -1: |.| sums to 12, positive 3, negative -9
     assert p["abs"][0] == pytest.approx(12.0)
     assert p["positive"][0] == pytest.approx(3.0)
     assert p["negative"][0] == pytest.approx(-9.0)
     assert p["damping"][0] == pytest.approx(0.5 * (1 + 4 + 0.25))
     assert p["friction"][0] == pytest.approx(0.2 * 3.5)
+    assert p["pd_damping"][0] == pytest.approx(0.5 * (1 + 4 + 0.25))
     np.testing.assert_allclose(p["per_joint"][0, :3], [3.0, 8.0, 1.0])
     assert p["abs"][0] == pytest.approx(metrics.joint_power(qd, tau)[0])
 
@@ -46,10 +47,11 @@ def test_action_jitter_is_the_share_above_the_cutoff():
 def test_power_breakdown_shares_and_cot():
     qd = np.tile([2.0] + [0.0] * 11, (10, 1))
     tau = np.tile([5.0] + [0.0] * 11, (10, 1))
-    b = metrics.power_breakdown(qd, tau, mass=10.0, speed=np.full(10, 1.0), damping=1.0, frictionloss=0.5)
+    b = metrics.power_breakdown(qd, tau, mass=10.0, speed=np.full(10, 1.0), damping=1.0, frictionloss=0.5, pd_kd=0.5)
     assert b["abs_w"] == 10.0 and b["positive_w"] == 10.0 and b["negative_w"] == 0.0
     assert b["damping_w"] == 4.0 and b["damping_share"] == 0.4
     assert b["friction_w"] == 1.0 and b["friction_share"] == 0.1
+    assert b["pd_damping_w"] == 2.0 and b["pd_damping_share"] == 0.2
     assert b["cot"] == pytest.approx(10.0 / (10.0 * metrics.GRAVITY), abs=1e-4)
     assert b["per_joint_w"]["j0"] == 10.0 and np.isnan(b["jitter"])
 

@@ -16,6 +16,7 @@ from multigait_msgs_py import robot, topics
 from multigait_msgs_py.codec import CodecError, decode_gait_command
 from multigait_msgs_py.gait_table import GAIT_NAMES
 from multigait_sim.dynamics import JointDynamics
+from multigait_sim.pd import PDConfig
 
 
 # ------------------------------------------------------------------ analysis
@@ -223,7 +224,7 @@ def segment_metrics(run: RunData, t0: float, t1: float, joint: JointDynamics = J
         out["mean_speed"] = float(speed.mean())
         out["cot_energy"] = metrics.mean_cot(power, robot.NOMINAL_MASS, speed)
         out["power"] = metrics.power_breakdown(run.qd[sel], run.tau[sel], robot.NOMINAL_MASS, speed, joint.damping,
-                                               joint.frictionloss, joint_names=robot.JOINT_NAMES)
+                                               joint.frictionloss, PDConfig().kd, joint_names=robot.JOINT_NAMES)
     if run.cmd_t.size:
         osel = (run.odom_t >= t0) & (run.odom_t < t1) & (run.odom_t >= run.cmd_t[0])
         if osel.any():

@@ -43,15 +43,18 @@ def tracking_rmse(v: np.ndarray, v_cmd: np.ndarray) -> float:
 JITTER_CUTOFF_HZ = 10.0
 
 
-def joint_power_terms(joint_vel: np.ndarray, torque: np.ndarray, damping=0.0, frictionloss=0.0) -> dict:
+def joint_power_terms(joint_vel: np.ndarray, torque: np.ndarray, damping=0.0, frictionloss=0.0, pd_kd=0.0) -> dict:
     """Instantaneous joint power terms (W) from joint velocities and motor torques (..., 12).
 
     Returns, each (...,) summed over the joints: ``abs`` sum_j |q_dot_j tau_j| (the CoT's
     numerator, eq. 15), ``positive`` (motor work done on the legs), ``negative`` (work the
     legs do on the motors, <= 0), ``damping`` (dissipated in passive joint damping,
-    d q_dot^2) and ``friction`` (dissipated in joint friction loss, f |q_dot|); and
-    ``per_joint`` (..., 12) |q_dot_j tau_j|. ``damping`` and ``frictionloss`` (N m s/rad, N m)
-    broadcast against (...,), so a batch may carry per-environment values.
+    d q_dot^2), ``friction`` (dissipated in joint friction loss, f |q_dot|) and
+    ``pd_damping`` (what the PD law's own derivative term -kd q_dot takes out, kd q_dot^2:
+    part of the motor torque, so part of ``abs``; exact while the torque is not clipped); and
+    ``per_joint`` (..., 12) |q_dot_j tau_j|. ``damping``, ``frictionloss`` and ``pd_kd``
+    (N m s/rad, N m, N m s/rad) broadcast against (...,), so a batch may carry
+    per-environment values.
     """
     qd = np.asarray(joint_vel, float)
     p = qd * np.asarray(torque, float)
@@ -61,6 +64,7 @@ def joint_power_terms(joint_vel: np.ndarray, torque: np.ndarray, damping=0.0, fr
         "negative": np.sum(np.minimum(p, 0.0), axis=-1),
         "damping": np.asarray(damping) * np.sum(qd * qd, axis=-1),
         "friction": np.asarray(frictionloss) * np.sum(np.abs(qd), axis=-1),
+        "pd_damping": np.asarray(pd_kd) * np.sum(qd * qd, axis=-1),
         "per_joint": np.abs(p),
     }
 
@@ -78,19 +82,22 @@ def action_jitter(actions: np.ndarray, control_dt: float, cutoff_hz: float = JIT
 
 
 def power_breakdown(joint_vel: np.ndarray, torque: np.ndarray, mass: float, speed: np.ndarray,
-                    damping: float = 0.0, frictionloss: float = 0.0, actions: np.ndarray | None = None,
+                    damping: float = 0.0, frictionloss: float = 0.0, pd_kd: float = 0.0,
+                    actions: np.ndarray | None = None,
                     control_dt: float = 0.02, joint_names: tuple[str, ...] | None = None) -> dict:
     """Where the joint power of a segment goes, JSON-ready.
 
     joint_vel, torque (T, 12) samples (rad/s, N m) at any fixed rate; speed (T,) forward
     speed (m/s); mass (kg); actions (K, 12) at ``control_dt`` (s) for the jitter share.
     Mean powers in W: ``abs`` (sum |q_dot tau|), ``positive``, ``negative``, ``damping``,
-    ``friction``; their shares of ``abs``; ``cot`` (eq. 15 over the segment, mean_cot) and
+    ``friction``, ``pd_damping`` (with the PD's kd, ``pd_kd``); their shares of ``abs``;
+    ``cot`` (eq. 15 over the segment, mean_cot) and
     ``cot_positive`` (positive work only); ``per_joint`` {name: mean |q_dot tau|};
     ``jitter`` (action_jitter, nan without actions).
     """
-    terms = joint_power_terms(joint_vel, torque, damping, frictionloss)
-    mean = {k: float(np.mean(terms[k])) for k in ("abs", "positive", "negative", "damping", "friction")}
+    terms = joint_power_terms(joint_vel, torque, damping, frictionloss, pd_kd)
+    keys = ("abs", "positive", "negative", "damping", "friction", "pd_damping")
+    mean = {k: float(np.mean(terms[k])) for k in keys}
     names = joint_names or tuple(f"j{i}" for i in range(terms["per_joint"].shape[-1]))
     per_joint = np.mean(terms["per_joint"].reshape(-1, len(names)), axis=0)
     share = lambda x: x / mean["abs"] if mean["abs"] > 0 else 0.0  # noqa: E731
@@ -98,6 +105,7 @@ def power_breakdown(joint_vel: np.ndarray, torque: np.ndarray, mass: float, spee
         **{f"{k}_w": round(v, 3) for k, v in mean.items()},
         "damping_share": round(share(mean["damping"]), 4),
         "friction_share": round(share(mean["friction"]), 4),
+        "pd_damping_share": round(share(mean["pd_damping"]), 4),
         "cot": round(mean_cot(terms["abs"], mass, speed), 4),
         "cot_positive": round(mean_cot(terms["positive"], mass, speed), 4),
         "per_joint_w": {n: round(float(v), 3) for n, v in zip(names, per_joint, strict=True)},

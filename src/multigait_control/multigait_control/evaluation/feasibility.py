@@ -82,7 +82,7 @@ def evaluate_commands(module, gait: str, frequency: float, commands: np.ndarray,
     sq_err = np.zeros(n)
     count = np.zeros(n)
     contact_err = np.zeros(n)
-    power = {k: np.zeros(n) for k in ("abs", "positive", "negative", "damping", "friction")}
+    power = {k: np.zeros(n) for k in ("abs", "positive", "negative", "damping", "friction", "pd_damping")}
     speed = np.zeros(n)
     taken = []  # per step, the (n, 12) actions, for the jitter share
     base = env.fixed_command.copy()
@@ -125,6 +125,7 @@ def evaluate_commands(module, gait: str, frequency: float, commands: np.ndarray,
         "power": [{**{f"{k}_w": round(float(v[i] / count[i]), 3) for k, v in power.items()},
                    "damping_share": round(float(power["damping"][i] / max(power["abs"][i], 1e-9)), 4),
                    "friction_share": round(float(power["friction"][i] / max(power["abs"][i], 1e-9)), 4),
+                   "pd_damping_share": round(float(power["pd_damping"][i] / max(power["abs"][i], 1e-9)), 4),
                    "cot_positive": round(float(power["positive"][i] / count[i] / mgv[i]), 4),
                    "jitter": round(metrics.action_jitter(taken[:, i], cfg.control_dt), 4)}
                   for i in range(n)],

@@ -33,6 +33,7 @@ from multigait_msgs_py.codec import GaitCommand
 from multigait_msgs_py.gait_table import GAITS
 from multigait_sim.core import SimConfig, Simulator
 from multigait_sim.dynamics import JointDynamics
+from multigait_sim.pd import PDConfig
 
 
 def run_policy(policy, gait: str, frequency: float, speed: float, seconds: float, joint: JointDynamics,
@@ -97,7 +98,8 @@ def breakdown(gait: str, frequency: float, speed: float, policy_path: str = "", 
     keep = run["t"] > settle
     k0 = int(round(settle / 0.02))
     out = metrics.power_breakdown(run["qd"][keep], run["tau"][keep], run["mass"], run["v"][keep],
-                                  joint.damping, joint.frictionloss, run["actions"][k0:], 0.02, robot.JOINT_NAMES)
+                                  joint.damping, joint.frictionloss, PDConfig().kd, run["actions"][k0:], 0.02,
+                                  robot.JOINT_NAMES)
     return {"gait": gait, "frequency": frequency, "speed": speed, "joint": joint.to_metadata(),
             "mean_speed": round(float(np.mean(run["v"][keep])), 4),
             "tracking_rmse": round(metrics.tracking_rmse(run["v"][keep], speed), 4),
@@ -113,6 +115,8 @@ def format_breakdown(b: dict) -> str:
              f"  positive work   {b['positive_w']:8.2f} W   negative {b['negative_w']:.2f} W",
              f"  passive damping {b['damping_w']:8.2f} W   ({100 * b['damping_share']:.1f} %)",
              f"  friction loss   {b['friction_w']:8.2f} W   ({100 * b['friction_share']:.1f} %)",
+             f"  PD's kd q_dot^2 {b['pd_damping_w']:8.2f} W   ({100 * b['pd_damping_share']:.1f} % of the motor power: "
+             "the PD law's own damping)",
              f"  action jitter (share above {metrics.JITTER_CUTOFF_HZ:g} Hz) {b['jitter']:.3f}",
              "  per joint (W): " + ", ".join(f"{n.removesuffix('_joint')} {w:.1f}"
                                              for n, w in b["per_joint_w"].items())]

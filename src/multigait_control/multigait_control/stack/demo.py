@@ -37,6 +37,7 @@ from multigait_control.stack.bringup import Stack
 from multigait_control.stack.config import StackConfig
 from multigait_msgs_py import robot
 from multigait_msgs_py.gait_table import GAIT_NAMES
+from multigait_sim.pd import PDConfig
 
 
 @dataclass
@@ -165,7 +166,7 @@ def summarise(tr: Trace, profile: VelocityProfile, t0: float) -> dict:
             # The sim's default joint dynamics: the demo starts the sim without joint parameters.
             out["gaits"][g]["power"] = metrics.power_breakdown(
                 np.array(tr.js_qd)[js_sel], np.array(tr.js_tau)[js_sel], robot.NOMINAL_MASS,
-                np.interp(jt[js_sel], ot, ov), joint_names=robot.JOINT_NAMES)
+                np.interp(jt[js_sel], ot, ov), pd_kd=PDConfig().kd, joint_names=robot.JOINT_NAMES)
     for i in range(1, len(tr.gait)):
         if tr.gait[i] != tr.gait[i - 1]:
             out["switches"].append({"t": round(float(tr.gait_t[i]), 3), "from": list(tr.gait[i - 1]),

@@ -201,6 +201,7 @@ class GaitEnv:
         self.model_of_env = np.arange(n) if cfg.num_models <= 0 else self.rng.integers(0, cfg.num_models, n)
         self.model_params = np.zeros((self.num_models, 4))  # payload, friction, strength, pd
         self.model_damping = np.full(self.num_models, cfg.joint.damping)  # N m s/rad, for the power logs
+        self.model_pd_kd = np.full(self.num_models, cfg.pd.kd)  # the PD's kd in force (N m s/rad), likewise
         for k in range(self.num_models):
             self._randomise_model(k)
         self.latency_steps = np.zeros(n, dtype=int)
@@ -239,6 +240,7 @@ class GaitEnv:
         m.body_inertia[ids.trunk_body] = self.nominal_trunk_inertia * mass / self.nominal_trunk_mass
         m.geom_friction[:, 0] = friction
         apply_pd_gains(m, ids.actuator, cfg.pd, motor_strength=strength, pd_factor=pdf)
+        self.model_pd_kd[k] = cfg.pd.kd * strength * pdf
         if cfg.randomize and cfg.joint_damping_range is not None:
             self.model_damping[k] = self.rng.uniform(*cfg.joint_damping_range)
             apply_joint_dynamics(m, ids.dof_adr, cfg.joint, damping=self.model_damping[k])
@@ -509,14 +511,15 @@ class GaitEnv:
                 self.state[diverged] = 0.0
             self.reset_idx(done_ids)
         power = metrics.joint_power_terms(m["sub_qvel"], m["torque_sub"],
-                                          self.model_damping[self.model_of_env][:, None], cfg.joint.frictionloss)
+                                          self.model_damping[self.model_of_env][:, None], cfg.joint.frictionloss,
+                                          self.model_pd_kd[self.model_of_env][:, None])
         power = {k: np.mean(v, axis=1) for k, v in power.items()}  # over the substeps
         extras["eval"] = {
             "lin_vel_b": m["lin_vel_b"], "fell": fell, "contact": m["foot_force"][:, -1] > 1.0, "swing": m["swing"],
             "power": power["abs"], "power_terms": power, "mass": m["mass"], "joint_vel": m["qvel"][:, self.ids.dof_adr],
             "action": a,
         }
-        for k in ("abs", "positive", "negative", "damping", "friction"):
+        for k in ("abs", "positive", "negative", "damping", "friction", "pd_damping"):
             extras["log"][f"/power/{k}"] = float(np.mean(power[k]))
         extras["log"]["/metrics/vel_error"] = float(np.mean(m["errors"]["velocity"]))
         extras["log"]["/metrics/cot"] = float(np.mean(m["errors"]["energy"]))
