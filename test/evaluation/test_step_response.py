@@ -1,0 +1,22 @@
+"""From standstill, a step command inside a policy's feasible range reaches 90 % of it within 3 s
+(ROS-free 1 kHz core, the policy's trained joint dynamics)."""
+
+import pytest
+from conftest import REPO
+
+from multigait_control.core.policy_file import load_policy, trained_joint_dynamics
+from multigait_control.evaluation.power import rise_time, run_policy
+
+
+@pytest.mark.parametrize("gait, frequency, speed", [("walk", 1.6, 0.3), ("trot", 2.4, 1.0), ("gallop", 3.2, 2.0)])
+def test_step_command_from_standstill_reaches_90_percent_within_3_s(gait, frequency, speed):
+    path = REPO / "policies" / f"{gait}.pt"
+    if not path.exists():
+        pytest.skip(f"{path} not trained yet")
+    policy = load_policy(path, gait=gait)
+    if "joint_dynamics" not in policy.metadata:
+        pytest.skip("a first-recipe policy (damped joints): the step-response target is the retrained ones'")
+    run = run_policy(policy, gait, frequency, speed, 5.0, trained_joint_dynamics(policy.metadata))
+    assert not run["fell"]
+    t90 = rise_time(run["t"], run["v"], speed)
+    assert t90 <= 3.0, t90
