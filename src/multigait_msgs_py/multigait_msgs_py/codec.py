@@ -94,6 +94,8 @@ def decode_segments(labels: list[str], sizes: list[int], data, expected: tuple[t
     want = [name for name, _ in expected]
     if list(labels) != want:
         raise CodecError(f"layout labels {list(labels)} do not match the expected {want}")
+    if len(sizes) != len(labels):
+        raise CodecError(f"layout has {len(labels)} labels but {len(sizes)} sizes")
     for (name, size), got in zip(expected, sizes):
         if size is not None and int(got) != size:
             raise CodecError(f"segment {name!r} has size {got}, expected {size}")
