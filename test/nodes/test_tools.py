@@ -128,3 +128,19 @@ def test_policy_watchdog_goes_to_stance_when_states_stop(tmp_path):
         out, _ = node.communicate(timeout=20)
         probe.close()
     assert "safe damped stance" in out
+
+
+@pytest.mark.ros
+@pytest.mark.parametrize("node, param", [
+    ("multigait_sim.sim", "terrain:=moon"), ("multigait_sim.sim", "joint_state_rate:=300.0"),
+    ("multigait_sim.sim", "command_timeout:=-1.0"), ("multigait_sim.sim", "joint_damping:=-0.5"),
+    ("multigait_control.nodes.policy", "state_timeout:=-1.0"), ("multigait_control.nodes.policy", "cmd_timeout:=0.0"),
+    ("multigait_control.nodes.selector", "period:=-0.2"), ("multigait_control.nodes.selector", "mode:=magic"),
+    ("multigait_control.nodes.selector", "cmd_timeout:=nan"),
+])
+def test_bad_startup_parameters_give_one_fatal_line_and_exit_2(node, param):
+    r = run_node([node, "--ros-args", "-p", param])
+    assert r.returncode == 2, r.stdout + r.stderr
+    out = r.stdout + r.stderr
+    assert "Traceback" not in out and "[FATAL]" in out
+    assert param.split(":=")[0].split("_")[0] in out.split("[FATAL]")[1]

@@ -25,6 +25,18 @@ def declare_params(node, defaults: dict) -> dict:
     return out
 
 
+def require(params: dict, positive: tuple[str, ...] = (), non_negative: tuple[str, ...] = ()) -> None:
+    """ValueError naming the first parameter that is not a finite number > 0 (``positive``)
+    or >= 0 (``non_negative``); run_node turns it into one fatal line and exit status 2."""
+    import math
+
+    for names, ok, what in ((positive, lambda v: v > 0, "> 0"), (non_negative, lambda v: v >= 0, ">= 0")):
+        for name in names:
+            v = params[name]
+            if not (math.isfinite(v) and ok(v)):
+                raise ValueError(f"parameter {name!r} must be a finite number {what}, got {v!r}")
+
+
 def to_stamp(t: float):
     """Seconds of sim time -> builtin_interfaces/Time, exact to the nanosecond."""
     from builtin_interfaces.msg import Time

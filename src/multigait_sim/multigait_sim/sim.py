@@ -48,7 +48,7 @@ import numpy as np
 
 from multigait_msgs_py import robot, topics
 from multigait_msgs_py.codec import labelled_msg
-from multigait_msgs_py.rosutil import diagnostic, run_node, stamp_to_sec
+from multigait_msgs_py.rosutil import diagnostic, require, run_node, stamp_to_sec
 from multigait_msgs_py.rosutil import to_stamp as _stamp
 from multigait_sim.core import SimConfig, SimulationDiverged, Simulator
 from multigait_sim.dynamics import JointDynamics
@@ -88,9 +88,9 @@ class SimNode:
         self.resend_s = params["lockstep_resend_s"]
         self.wait_subscribers = int(params["lockstep_wait_subscribers"])
         self.max_lag = params["max_lag_s"]
+        require(params, positive=("lockstep_resend_s", "max_lag_s"),
+                non_negative=("command_timeout", "lockstep_wait_subscribers", "latency_ms", "payload", "friction"))
         self.command_timeout = float(params["command_timeout"])
-        if not np.isfinite(self.command_timeout) or self.command_timeout < 0:
-            raise ValueError(f"command_timeout must be >= 0 s, got {self.command_timeout}")
         self._last_cmd_wall: float | None = None
         self.stance_entries = 0
         qos = topics.sensor_qos()

@@ -40,7 +40,7 @@ from multigait_control.core.selection import CommandFilter, CommandLimits, Stamp
 from multigait_msgs_py import robot, topics
 from multigait_msgs_py.codec import CodecError, gait_command_from_msg, labelled_msg
 from multigait_msgs_py.gait_table import GAIT_NAMES
-from multigait_msgs_py.rosutil import diagnostic, run_node, stamp_to_sec, to_stamp
+from multigait_msgs_py.rosutil import diagnostic, require, run_node, stamp_to_sec, to_stamp
 
 #: Tolerance (s) when comparing sim times on the control grid.
 EPS = 1e-6
@@ -59,6 +59,8 @@ class PolicyNode:
 
         self.node = node
         self.log = node.get_logger()
+        require(params, positive=("state_timeout", "cmd_timeout", "selector_period"),
+                non_negative=("gait_delay", "lockstep_wait_s", "lockstep_wait_subscribers"))
         self.config = PolicyConfig(gait_delay=params["gait_delay"])
         policy_dir = params["policy_dir"] or str(policy_dir_default())
         gaits = tuple(g.strip() for g in params["gaits"].split(",") if g.strip())

@@ -39,7 +39,7 @@ from multigait_control.core.selection import (
 )
 from multigait_msgs_py import robot, topics
 from multigait_msgs_py.codec import gait_command_msg
-from multigait_msgs_py.rosutil import diagnostic, run_node, stamp_to_sec
+from multigait_msgs_py.rosutil import diagnostic, require, run_node, stamp_to_sec
 
 EPS = 1e-6
 
@@ -54,6 +54,8 @@ class SelectorNode:
 
         self.node = node
         self.log = node.get_logger()
+        require(params, positive=("period", "cmd_timeout"),
+                non_negative=("lockstep_wait_s", "lockstep_wait_subscribers"))
         self.mode = params["mode"]
         self.period = params["period"]
         if self.mode == "fixed":
