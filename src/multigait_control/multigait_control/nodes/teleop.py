@@ -3,6 +3,10 @@
 Keys: w / s  forward speed +/- 0.1 m/s     a / d  yaw rate +/- 0.1 rad/s
       space  stop                           q      quit
 Publishes at 10 Hz (wall clock) so the stack never sees a stale command while it runs.
+The status line shows the command beside what the robot does: the gait in force and its
+frequency, the measured forward speed and the CoT over the last second of sim time, and a
+warning when /odom is stale or the sim or the policy node is in its stance
+(multigait_control.core.status).
 """
 
 from __future__ import annotations
@@ -46,12 +50,20 @@ class TeleopState:
 def main(argv=None) -> int:
     import select
     import termios
+    import time
     import tty
 
     import rclpy
+    from diagnostic_msgs.msg import DiagnosticArray
     from geometry_msgs.msg import Twist
+    from nav_msgs.msg import Odometry
+    from sensor_msgs.msg import JointState
+    from std_msgs.msg import Float32MultiArray
 
+    from multigait_control.core.status import RobotStatus
     from multigait_msgs_py import topics
+    from multigait_msgs_py.codec import CodecError, gait_command_from_msg
+    from multigait_msgs_py.rosutil import stamp_to_sec
 
     if not sys.stdin.isatty():
         print("teleop: needs an interactive terminal (stdin is not a TTY)", file=sys.stderr)
@@ -60,6 +72,26 @@ def main(argv=None) -> int:
     node = rclpy.create_node("teleop")
     pub = node.create_publisher(Twist, topics.CMD_VEL, topics.command_qos())
     state = TeleopState()
+    status = RobotStatus()
+
+    def on_gait(m):
+        try:
+            c = gait_command_from_msg(m)
+        except CodecError:
+            return
+        status.on_gait(c.active_gait, c.frequency)
+
+    def on_diag(m):
+        for st in m.status:
+            status.on_diagnostic(st.name, st.message, {kv.key: kv.value for kv in st.values})
+
+    node.create_subscription(Odometry, topics.ODOM, lambda m: status.on_odom(
+        stamp_to_sec(m.header.stamp), m.twist.twist.linear.x, time.monotonic()), topics.sensor_qos())
+    node.create_subscription(JointState, topics.JOINT_STATES, lambda m: status.on_joint_states(
+        stamp_to_sec(m.header.stamp), m.velocity, m.effort), topics.sensor_qos())
+    node.create_subscription(Float32MultiArray, topics.GAIT_COMMAND, on_gait, topics.gait_qos())
+    node.create_subscription(DiagnosticArray, topics.DIAGNOSTICS, on_diag, 10)
+    shown = 0.0
     old = termios.tcgetattr(sys.stdin)
     print(HELP)
     try:
@@ -68,7 +100,12 @@ def main(argv=None) -> int:
         while running and rclpy.ok():
             if select.select([sys.stdin], [], [], 0.1)[0]:
                 running = state.apply(sys.stdin.read(1))
-                print(f"\rvx {state.vx:+.2f} m/s  wz {state.wz:+.2f} rad/s   ", end="", flush=True)
+            rclpy.spin_once(node, timeout_sec=0.0)
+            now = time.monotonic()
+            if now - shown > 0.5:
+                shown = now
+                print(f"\r\033[Kcmd vx {state.vx:+.2f} m/s wz {state.wz:+.2f} rad/s || {status.line(now)}",
+                      end="", flush=True)
             msg = Twist()
             msg.linear.x, msg.angular.z = state.vx, state.wz
             pub.publish(msg)
