@@ -1,8 +1,13 @@
+import os
 from glob import glob
 
 from setuptools import find_packages, setup
 
 package_name = "multigait_control"
+here = os.path.dirname(os.path.abspath(__file__))
+# The trained policies (and their records) live at the repo root; a colcon install carries them.
+policies = sorted(os.path.relpath(p, here) for pat in ("*.pt", "*_record.json")
+                  for p in glob(os.path.join(here, "..", "..", "policies", pat)))
 
 setup(
     name=package_name,
@@ -13,6 +18,8 @@ setup(
         ("share/" + package_name, ["package.xml"]),
         ("share/" + package_name + "/config", glob("config/*.yaml")),
         ("share/" + package_name + "/launch", glob("launch/*.py")),
+        ("share/" + package_name + "/config/profiles", glob("config/profiles/*.yaml")),
+        ("share/" + package_name + "/policies", policies),
     ],
     install_requires=["setuptools", "numpy", "torch", "pyyaml"],
     zip_safe=True,

@@ -126,7 +126,8 @@ def load_policy_dir(policy_dir: Path | str, config: PolicyConfig = PolicyConfig(
     if missing:
         raise PolicyIncompatible(
             f"missing trained policies in {policy_dir}: {', '.join(g + '.pt' for g in missing)} "
-            "(train them with: python -m multigait_control.training.train <gait> --export)"
+            "(point the node at a folder that has them with --ros-args -p policy_dir:=<repo>/policies, "
+            "or train them: python -m multigait_control.training.train <gait> --export)"
         )
     return {g: load_policy(policy_dir / f"{g}.pt", config, gait=g) for g in gaits}
 

@@ -14,7 +14,7 @@ from pathlib import Path
 import numpy as np
 import yaml
 
-PROFILE_DIR = Path(__file__).resolve().parents[2] / "config" / "profiles"
+from multigait_control.core.paths import profile_dir
 
 
 @dataclass(frozen=True)
@@ -63,9 +63,9 @@ class VelocityProfile:
     def load(cls, name_or_path: str) -> VelocityProfile:
         p = Path(name_or_path)
         if not p.exists():
-            p = PROFILE_DIR / f"{name_or_path}.yaml"
+            p = profile_dir() / f"{name_or_path}.yaml"
         if not p.exists():
-            known = ", ".join(sorted(q.stem for q in PROFILE_DIR.glob("*.yaml")))
+            known = ", ".join(sorted(q.stem for q in profile_dir().glob("*.yaml")))
             raise FileNotFoundError(f"no profile {name_or_path!r} (a YAML path, or one of: {known})")
         with open(p) as f:
             return cls.from_dict(yaml.safe_load(f) or {})
