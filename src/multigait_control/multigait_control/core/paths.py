@@ -27,9 +27,14 @@ def policy_dir() -> Path:
     return _checkout_or_share(REPO / "policies", "policies")
 
 
+def config_dir() -> Path:
+    """The package's config folder (training YAMLs, profiles), in the checkout or the share."""
+    return _checkout_or_share(REPO / "src" / "multigait_control" / "config", "config")
+
+
 def profile_dir() -> Path:
     """Folder of the named command profiles (config/profiles), in the checkout or the share."""
-    return _checkout_or_share(REPO / "src" / "multigait_control" / "config" / "profiles", "config/profiles")
+    return config_dir() / "profiles"
 
 
 def policy_file(gait: str) -> Path:

@@ -27,6 +27,7 @@ from multigait_control.core.policy_file import load_policy, trained_joint_dynami
 from multigait_control.evaluation.feasibility import evaluate_commands
 from multigait_control.stack.bringup import Stack
 from multigait_control.stack.config import StackConfig
+from multigait_msgs_py.gait_table import GAIT_NAMES
 from multigait_sim.dynamics import JointDynamics
 
 #: Seconds after the command reaches the stack (or, batched, after the start) before errors count.
@@ -111,7 +112,7 @@ def check(gait: str, speed: float, frequency: float, duration: float = 40.0, pol
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("gait", choices=["walk", "trot", "gallop"])
+    ap.add_argument("gait", choices=GAIT_NAMES)
     ap.add_argument("--speed", type=float, required=True)
     ap.add_argument("--frequency", type=float, required=True)
     ap.add_argument("--duration", type=float, default=40.0)

@@ -10,6 +10,8 @@ from __future__ import annotations
 import argparse
 from dataclasses import MISSING, dataclass, field, fields
 
+from multigait_msgs_py.gait_table import GAIT_NAMES
+
 
 def _f(default, help: str, choices: tuple | None = None, launch: bool = False, cli: bool = True):
     meta = {"help": help, "choices": choices, "launch": launch, "cli": cli}
@@ -44,7 +46,7 @@ class StackConfig:
     mode: str = _f("realtime", "sim mode", ("realtime", "lockstep"), launch=True)
     selector: str = _f("fsm", "selector mode (none: no selector, gait commands from a re-drive)",
                        ("fsm", "fixed", "learned", "none"), launch=True)
-    gait: str = _f("trot", "gait of the fixed selector", ("walk", "trot", "gallop"), launch=True)
+    gait: str = _f("trot", "gait of the fixed selector", GAIT_NAMES, launch=True)
     frequency: float = _f(0.0, "gait frequency of the fixed selector (Hz; <= 0: the Table 4 nominal)", launch=True)
     terrain: str = _f("flat", "sim terrain (flat, fractal, slope, gaps, discrete, course)", launch=True)
     seed: int = _f(0, "sim seed", launch=True)

@@ -18,6 +18,7 @@ from multigait_control.core.observation import PROPRIO_DIM, ObservationConfig
 from multigait_control.training.env import PRIVILEGED_DIM, EnvConfig
 from multigait_control.training.export import policy_metadata
 from multigait_control.training.model import EstimatorActor
+from multigait_msgs_py.gait_table import GAIT_NAMES
 
 POLICY_DIM = ObservationConfig().policy_dim
 
@@ -56,7 +57,7 @@ def write_policy(path: Path, gait: str, seed: int = 0, scale: float = 0.1, **met
 
 
 def write_policy_dir(folder: Path, seed: int = 0) -> Path:
-    for i, gait in enumerate(("walk", "trot", "gallop")):
+    for i, gait in enumerate(GAIT_NAMES):
         write_policy(folder / f"{gait}.pt", gait, seed + i)
     return folder
 

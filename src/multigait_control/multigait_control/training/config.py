@@ -14,7 +14,7 @@ from pathlib import Path
 
 import yaml
 
-from multigait_control.core.paths import REPO
+from multigait_control.core.paths import REPO, config_dir
 
 PPO_DEFAULTS = {
     "class_name": "multigait_control.training.model:EstimatorPPO",
@@ -60,7 +60,7 @@ def _set(cfg: dict, key: str, value) -> None:
 def load_config(gait: str, config_path: str | None, overrides: list[str], iteration: int = 0) -> dict:
     """The config in force at ``iteration``: YAML, then its stages with ``from`` <= iteration,
     then the ``--set`` overrides. The stages themselves are returned under ``stages``."""
-    path = Path(config_path) if config_path else Path(__file__).resolve().parents[2] / "config" / f"train_{gait}.yaml"
+    path = Path(config_path) if config_path else config_dir() / f"train_{gait}.yaml"
     with open(path) as f:
         cfg = yaml.safe_load(f) or {}
     stages = cfg.pop("stages", None) or []

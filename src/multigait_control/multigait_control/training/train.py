@@ -25,11 +25,12 @@ from pathlib import Path
 from multigait_control.core.paths import REPO
 from multigait_control.training.config import load_config, next_stage
 from multigait_control.training.runner import Runner
+from multigait_msgs_py.gait_table import GAIT_NAMES
 
 
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("gait", choices=["walk", "trot", "gallop"])
+    ap.add_argument("gait", choices=GAIT_NAMES)
     ap.add_argument("--config", help="YAML config (default: config/train_<gait>.yaml)")
     ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="override a config entry")
     ap.add_argument("--run-dir", help="checkpoint/log folder (default: runs/<gait>)")
