@@ -26,4 +26,10 @@ ppo:
   entropy_coef: 0.001
 runner:
   update_threads: 2
-stages: []
+stages:
+  # The command curriculum never rose past 1.3 m/s in 1,100 iterations (vx_max 1.2 -> 1.3): its
+  # raise threshold is an episode speed error under 0.35 m/s, and on the curriculum terrain
+  # (mean level 3.3 of 6) the gallop's sat at 0.34-0.42 (curve.csv), so it trained on 0.6-1.3 m/s
+  # commands only, against a 0.9-2.5 m/s target. Threshold 0.5 from 1103.
+  - from: 1103
+    set: {env.command_curriculum_error: 0.5}
