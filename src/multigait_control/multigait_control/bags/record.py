@@ -173,6 +173,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--duration", type=float, default=0.0, metavar="S", help="stop after S wall seconds (0: never)")
     p.add_argument("--stats", metavar="FILE", help="write counts and lag statistics as JSON at exit")
     p.add_argument("--benchmark", action="store_true", help="run the recorder benchmark (bag_benchmark) instead")
+    p.add_argument("--reindex", metavar="BAG", help="rebuild a bag whose recorder was killed (the original is "
+                                                    "kept as BAG.crashed) and exit")
     return p
 
 
@@ -185,6 +187,17 @@ def main(argv: list[str] | None = None) -> int:
 
         return bag_benchmark.main([a for a in argv if a != "--benchmark"])
     args = build_parser().parse_args(argv)
+    if args.reindex:
+        from multigait_control.bags.reindex import reindex
+
+        try:
+            summary = reindex(args.reindex)
+        except BagError as exc:
+            print(f"record: error: {exc}", file=sys.stderr)
+            return 2
+        print(f"record: reindexed {args.reindex}: {summary.message_count} messages "
+              f"(the original is {args.reindex}.crashed)")
+        return 0
     if not args.output:
         print("record: error: -o/--output is required", file=sys.stderr)
         return 2

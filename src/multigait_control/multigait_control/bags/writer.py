@@ -62,9 +62,19 @@ def _mcap_file_class():
             self._header_end = self.bio.tell()
             #: committed chunks: (file offset where the chunk starts, end offset, {cid: n}, t_min, t_max)
             self._commits: list[tuple[int, int, dict[int, int], int, int]] = []
+            self._last_commit = time.monotonic()
+
+        #: a chunk is committed at least this often (s of wall time), so a recorder that is
+        #: killed loses at most this much (``reindex`` recovers the rest)
+        COMMIT_S = 0.5
 
         def size(self) -> int:
             return self.bio.tell() + self.chunk.bio.tell()
+
+        def write(self, connection, timestamp: int, data) -> None:
+            super().write(connection, timestamp, data)
+            if time.monotonic() - self._last_commit > self.COMMIT_S:
+                self.close_chunk()
 
         def close_chunk(self) -> None:
             start, n = self.bio.tell(), len(self.chunks)
@@ -77,6 +87,7 @@ def _mcap_file_class():
                 del self.chunks[n:]
                 raise
             self._commits.append((start, self.bio.tell(), counts, t0, t1))
+            self._last_commit = time.monotonic()
 
         def salvage(self, version: int, metadata: Callable[[], str]) -> int:
             """Close the file readable after a failed write; return how many written messages were lost."""

@@ -93,6 +93,7 @@ class PolicyNode:
         self.ticks = 0
         self.rejected = 0
         self.tick_times: list[float] = []
+        self._last_cmd = None  # the last /joint_command sent, re-sent when the lock-step sim asks again
         self._JointState = JointState
         self._TwistStamped = TwistStamped
         qos = topics.sensor_qos()
@@ -131,6 +132,11 @@ class PolicyNode:
             due = self.last_tick is None or np.floor(t / dt + EPS) > np.floor(self.last_tick / dt + EPS)
         if due:
             self.pending_js = msg
+        elif self.lockstep and self._last_cmd is not None and self.last_tick is not None \
+                and abs(t - self.last_tick) < EPS:
+            # The lock-step sim re-sends the state it waits on: answer again in case the
+            # first answer was lost, or the run would stop here.
+            self.pub_cmd.publish(self._last_cmd)
         self._try_tick()
 
     def _imu_for(self, js):
@@ -275,6 +281,7 @@ class PolicyNode:
         cmd.name = list(robot.JOINT_NAMES)
         cmd.position = [float(x) for x in target]
         self.pub_cmd.publish(cmd)
+        self._last_cmd = cmd
 
     def _publish_applied(self, t: float, command: np.ndarray) -> None:
         msg = self._TwistStamped()
