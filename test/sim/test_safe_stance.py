@@ -25,7 +25,7 @@ def test_stance_ramps_targets_without_a_jump_and_set_target_leaves_it():
     sim.step_control()
     sim.enter_stance()
     sim.step()
-    assert np.abs(sim.target - bent).max() < 0.3 * 0.01 and sim.in_stance  # 1 ms of a 1 s ramp
+    assert np.abs(sim.target - bent).max() < 0.3 * 0.01 and sim.in_stance  # 1 ms of the 0.3 s ramp
     assert sim.model.actuator_biasprm[sim.ids.actuator[0], 2] == pytest.approx(-sim.config.stance_kd)
     for _ in range(1100):
         sim.step()

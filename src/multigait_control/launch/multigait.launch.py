@@ -5,6 +5,7 @@
 
 from launch import LaunchDescription
 from launch.actions import DeclareLaunchArgument
+from launch.conditions import UnlessCondition
 from launch.substitutions import LaunchConfiguration, PythonExpression
 from launch_ros.actions import Node
 
@@ -25,6 +26,7 @@ def generate_launch_description():
             Node(package="multigait_control", executable="policy", name="policy", output="screen",
                  parameters=[{"use_sim_time": True, "policy_dir": cfg["policy_dir"], "lockstep": lockstep}]),
             Node(package="multigait_control", executable="selector", name="selector", output="screen",
+                 condition=UnlessCondition(PythonExpression(["'", cfg["selector"], "' == 'none'"])),
                  parameters=[{"use_sim_time": True, "mode": cfg["selector"], "gait": cfg["gait"],
                               "frequency": cfg["frequency"], "lockstep": lockstep,
                               "policy_dir": cfg["policy_dir"]}]),

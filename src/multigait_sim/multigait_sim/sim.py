@@ -72,6 +72,8 @@ class SimNode:
         self.mode = params["mode"]
         if self.mode not in ("realtime", "lockstep"):
             raise ValueError(f"mode must be realtime or lockstep, got {self.mode!r}")
+        require(params, positive=("lockstep_resend_s", "max_lag_s"),
+                non_negative=("command_timeout", "lockstep_wait_subscribers", "latency_ms", "payload", "friction"))
         self.cfg = SimConfig(
             terrain=params["terrain"], seed=params["seed"], latency_ms=params["latency_ms"],
             motor_strength=params["motor_strength"], pd_factor=params["pd_factor"],
@@ -88,8 +90,6 @@ class SimNode:
         self.resend_s = params["lockstep_resend_s"]
         self.wait_subscribers = int(params["lockstep_wait_subscribers"])
         self.max_lag = params["max_lag_s"]
-        require(params, positive=("lockstep_resend_s", "max_lag_s"),
-                non_negative=("command_timeout", "lockstep_wait_subscribers", "latency_ms", "payload", "friction"))
         self.command_timeout = float(params["command_timeout"])
         self._last_cmd_wall: float | None = None
         self.stance_entries = 0

@@ -204,7 +204,7 @@ def segment_metrics(run: RunData, t0: float, t1: float, joint: JointDynamics = J
         m = robot.NOMINAL_MASS, |v| the planar body speed hypot(v_x, v_y) from /odom interpolated
         to the sample times (the floor keeps standing still finite, see the paper-reading notes).
     cot_energy: mean power / (m g max(mean |v|, 0.1 m/s)), the energy-per-distance form.
-    Both use multigait_control.metrics, the definitions every evaluation shares.
+    Both use multigait_control.core.metrics, the definitions every evaluation shares.
     power: metrics.power_breakdown of the segment (positive and negative work, per joint, and
         what passive damping and friction loss take, for ``joint``: a bag does not carry the
         sim's joint dynamics, so the default is the sim's default, the paper's model).

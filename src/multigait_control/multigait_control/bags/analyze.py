@@ -11,7 +11,7 @@ Time base: the header stamps of /joint_states and /odom (sim time); /gait_comman
 For each change of the gait command (argmax of the weights changed, or the frequency
 changed): the section 4.2.4 ratio (max |q_dot| in the first second after the switch over
 the max in the next second) and a Fig. 9b/c-style plot; per segment between changes: CoT
-and RMSE of /odom twist.linear.x against /cmd_vel linear.x. See bagcore.analyze_run.
+and RMSE of /odom twist.linear.x against /cmd_vel linear.x. See bags.analysis.analyze_run.
 
 Exit status 0; 2 with a one-line message for a bad bag (missing, truncated, corrupt, lacking
 the topics, wrong types). Runs without ROS.

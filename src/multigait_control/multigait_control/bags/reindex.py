@@ -39,6 +39,12 @@ def read_complete_messages(path: Path):
             return  # the end of what was written completely
 
 
+def _file_index(f: Path) -> tuple[int, str]:
+    """<name>_<i>.mcap sorts by i (bag_10 after bag_2)."""
+    stem = f.stem.rpartition("_")[2]
+    return (int(stem), f.name) if stem.isdigit() else (-1, f.name)
+
+
 def _custom_data(bag: Path) -> dict:
     """custom_data of the bag's metadata.yaml (the recorder writes it at open), {} if unreadable."""
     import yaml
@@ -65,7 +71,7 @@ def reindex(path: str | Path) -> BagSummary:
         raise BagError(f"{crashed} exists already: a bag is never overwritten")
     os.rename(path, crashed)
     writer = BagWriter(path, custom_data=_custom_data(crashed)).open()
-    for f in sorted(crashed.glob("*.mcap")):
+    for f in sorted(crashed.glob("*.mcap"), key=_file_index):
         for topic, msgtype, t_ns, data in read_complete_messages(f):
             if not writer.has_topic(topic):
                 writer.add_topic(topic, msgtype)

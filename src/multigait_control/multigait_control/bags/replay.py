@@ -18,7 +18,7 @@ Exact re-drive (``--redrive --exact``) reproduces a lock-step run recorded from 
 every topic: start the sim in lock-step with the recorded seed and the policy node with
 ``lockstep:=true``, but no selector (``bringup --selector none``); the bag's
 /cmd_vel_applied goes out on /cmd_vel_stamped ahead of the live clock and /gait_command
-at the selector slot it arrived in (see bagcore.ExactRedriveSchedule). The live joint
+at the selector slot it arrived in (see bags.player.ExactRedriveSchedule). The live joint
 states then equal the recorded ones, sample for sample.
 
 Exit status: 0 when done or stopped by SIGINT/SIGTERM; 2 for a bad bag (truncated, corrupt,

@@ -9,7 +9,7 @@ Proprioceptive state (section 3.1), per environment, 30 numbers:
 Actor observation (OBS_LAYOUT order), per environment:
     [s_t (30), command (3), phase (8), last_action (12), history (25 x 30)]
 where command = [v_x * lin_vel_scale, v_y * lin_vel_scale, omega_z * yaw_rate_scale]
-(m/s, m/s, rad/s in the body frame), phase is the signal of multigait_control.phase,
+(m/s, m/s, rad/s in the body frame), phase is the signal of multigait_control.core.phase,
 last_action the previous raw policy output a_{t-1}, and history the states
 s_{t-1}, ..., s_{t-h} (newest first) that the estimator encodes (eq. 2).
 """

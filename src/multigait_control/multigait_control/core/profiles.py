@@ -126,7 +126,8 @@ class StampedSchedule:
             if t > now + lead + 1e-9:
                 break
             if t > self.decay_end + 1e-9:
-                out.append((END_OF_STREAM, 0.0, 0.0))
+                # standing from this tick on (the sentinel only says the stream goes no further)
+                out += [(t, 0.0, 0.0), (END_OF_STREAM, 0.0, 0.0)]
                 self.done = True
                 break
             out.append((t, *self.command(t)))

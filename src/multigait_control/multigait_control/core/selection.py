@@ -134,8 +134,9 @@ class StampedCommands:
         return self.entries[i - 1][1].copy() if i else None
 
     def covers(self, t: float, eps: float = 1e-6) -> bool:
-        """True when a command stamped at or after t has arrived (the tick at t may run)."""
-        return bool(self.entries) and self.entries[-1][0] >= t - eps
+        """True when the tick at t may run: a command stamped at or after t has arrived, and
+        one stamped at or before t (so ``at(t)`` is the stream's, not a fallback)."""
+        return bool(self.entries) and self.entries[-1][0] >= t - eps and self.entries[0][0] <= t + eps
 
 
 def fsm_select(speed: float) -> GaitCommand:

@@ -61,10 +61,12 @@ def evaluate_commands(module, gait: str, frequency: float, commands: np.ndarray,
     """Run each command as one environment; returns per-command metric arrays.
 
     ``joint``: the passive joint dynamics of the model (give the policy's trained ones,
-    policy_core.trained_joint_dynamics).
+    core.policy_file.trained_joint_dynamics).
 
     Errors, contacts and CoT are taken after the first ``settle`` seconds.
     """
+    if duration <= settle:
+        raise ValueError(f"duration ({duration} s) must exceed the settling time ({settle} s)")
     n = len(commands)
     cfg = EnvConfig(gait=gait, num_envs=n, num_models=1, nthread=nthread, randomize=False, curriculum=False,
                     projectile_rate=0.0, episode_length_s=duration + 1.0, zero_command_prob=0.0, seed=seed,

@@ -28,6 +28,7 @@ from multigait_control.core import metrics
 from multigait_control.core.paths import policy_file
 from multigait_control.core.policy_file import load_policy, trained_joint_dynamics
 from multigait_control.core.policy_runner import PolicyRunner
+from multigait_control.training import terminations as TM
 from multigait_msgs_py import robot
 from multigait_msgs_py.codec import GaitCommand
 from multigait_msgs_py.gait_table import GAITS
@@ -69,7 +70,7 @@ def run_policy(policy, gait: str, frequency: float, speed: float, seconds: float
             for key, val in (("t", r.time), ("qd", r.qd), ("tau", r.tau), ("v", r.lin_vel_b[0]),
                              ("height", r.base_pos[2]), ("tilt", tilt)):
                 out[key].append(val)
-            fell |= r.base_pos[2] < 0.12 or tilt > np.pi / 3
+            fell |= r.base_pos[2] < TM.FALL_HEIGHT or -np.cos(tilt) > TM.FALL_GRAVITY_Z
     res = {k: np.asarray(v) for k, v in out.items()}
     res.update(actions=np.asarray(actions), command=np.asarray(commands), mass=sim.mass, fell=bool(fell))
     return res
@@ -91,7 +92,7 @@ def rise_time(t: np.ndarray, v: np.ndarray, target: float, share: float = 0.9, w
 def breakdown(gait: str, frequency: float, speed: float, policy_path: str = "", joint: JointDynamics | None = None,
               settle: float = 3.0, duration: float = 10.0, ramp: float = 0.0, seed: int = 0) -> dict:
     """metrics.power_breakdown of one run after ``settle`` s, with the step response; JSON-ready.
-    ``joint`` None: the dynamics the policy was trained on (policy_core.trained_joint_dynamics)."""
+    ``joint`` None: the dynamics the policy was trained on (core.policy_file.trained_joint_dynamics)."""
     policy = load_policy(policy_path or policy_file(gait), gait=gait)
     joint = joint or trained_joint_dynamics(policy.metadata)
     run = run_policy(policy, gait, frequency, speed, settle + duration, joint, ramp, seed)

@@ -199,6 +199,8 @@ class PolicyNode:
         if self.js is None:
             return 0.0
         t = stamp_to_sec(self.js.header.stamp)
+        if not self.sim_time:
+            return t  # wall stamps: no selector slot grid to snap to
         return float(np.round(t / self.selector_period) * self.selector_period)
 
     # ----------------------------------------------------------------- ticks

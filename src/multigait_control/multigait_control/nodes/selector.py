@@ -145,6 +145,7 @@ class SelectorNode:
             if slot < self.last_slot:
                 self.log.warn("sim time went backwards: restarting the selector's clock")
                 self.last_slot = None
+                self.pending = None
             return
         self.last_slot = slot
         if self.pending is not None:  # a newer slot while one waits: run the old one as it is
@@ -175,7 +176,7 @@ class SelectorNode:
                           f"{cmd.active_gait} {cmd.frequency:.1f} Hz (v*={command[0]:.2f} m/s)")
         self.current = cmd
         self.pub.publish(gait_command_msg(cmd))
-        if self.last_slot % 25 == 0:
+        if self.ticks % 25 == 0:
             self.pub_diag.publish(diagnostic(t, "multigait_selector", 0, "running", {
                 "mode": self.mode, "gait": cmd.active_gait, "frequency": f"{cmd.frequency:.2f}",
                 "switches": self.switches, "command_stale": self.filter.stale(time.monotonic())}))

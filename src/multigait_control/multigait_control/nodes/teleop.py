@@ -92,6 +92,11 @@ def main(argv=None) -> int:
     node.create_subscription(Float32MultiArray, topics.GAIT_COMMAND, on_gait, topics.gait_qos())
     node.create_subscription(DiagnosticArray, topics.DIAGNOSTICS, on_diag, 10)
     shown = 0.0
+    # callbacks on their own thread: 200 Hz /joint_states and 50 Hz /odom would starve a
+    # spin_once per key poll; publishing from this thread is safe in rclpy
+    import threading
+
+    threading.Thread(target=rclpy.spin, args=(node,), daemon=True).start()
     old = termios.tcgetattr(sys.stdin)
     print(HELP)
     try:
@@ -100,7 +105,6 @@ def main(argv=None) -> int:
         while running and rclpy.ok():
             if select.select([sys.stdin], [], [], 0.1)[0]:
                 running = state.apply(sys.stdin.read(1))
-            rclpy.spin_once(node, timeout_sec=0.0)
             now = time.monotonic()
             if now - shown > 0.5:
                 shown = now

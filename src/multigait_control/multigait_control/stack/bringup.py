@@ -67,7 +67,9 @@ def commands(cfg: StackConfig) -> dict[str, list[str]]:
     if cfg.selector != "none":
         out["selector"] = [py, "-m", "multigait_control.nodes.selector", *ros_args(sel_params)]
     if cfg.profile:
-        extra = ["--start", "0", "--wait-subscribers", str(1 + (cfg.selector != "none"))] if stamped else []
+        # the policy, the selector and every counted listener (they all take /cmd_vel_stamped)
+        n_stamped = 1 + (cfg.selector != "none") + listeners
+        extra = ["--start", "0", "--wait-subscribers", str(n_stamped)] if stamped else []
         out["profile"] = [py, "-m", "multigait_control.nodes.profile", cfg.profile, *extra]
     return out
 

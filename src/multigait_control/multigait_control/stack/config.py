@@ -36,10 +36,12 @@ class StackConfig:
         profile: command profile name or YAML path ('' = none).
         domain: ROS_DOMAIN_ID for every process (None: from this process's id).
         wait_subscribers: lock-step only: the sim holds t = 0 until /joint_states has this
-            many subscriptions (the policy node counts one; add a recorder, a probe), the policy
-            its first tick until /cmd_vel_applied has one fewer, and the selector its first
-            tick until /gait_command has as many: so every listener counted (which must take
-            all three) records each stream from t = 0.
+            many subscriptions (the policy node counts one; add a recorder, a probe). With
+            listeners beside the policy, the policy also holds its first tick until
+            /cmd_vel_applied has them, the selector until /gait_command has them and the
+            policy, and a profile until /cmd_vel_stamped has them, the policy and the
+            selector: every listener counted must take those streams, and records each
+            from t = 0.
         extra_sim_params: more sim parameters, name -> value (programmatic only).
     """
 

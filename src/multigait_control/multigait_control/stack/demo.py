@@ -126,6 +126,7 @@ class Collector:
         self.node.create_subscription(Twist, topics.CMD_VEL, on_cmd, topics.command_qos())
         # what each tick applied: counted among the listeners the lock-step stack waits for
         self.node.create_subscription(TwistStamped, topics.CMD_VEL_APPLIED, on_applied, topics.command_qos(1000))
+        self.node.create_subscription(TwistStamped, topics.CMD_VEL_STAMPED, lambda m: None, topics.command_qos(1000))
         self._spinner.start()
 
     def close(self):

@@ -3,8 +3,8 @@
 N robots, each in its own MjData, are stepped together by one
 ``mujoco.rollout.Rollout`` call per control step, on a thread pool (MuJoCo's own
 threads, no Python loop per environment). The PD law, latency, phase generator and
-observation builder are the runtime's own (multigait_sim.pd, multigait_control.phase,
-multigait_control.observation), so the trained policy sees what the policy node sees.
+observation builder are the runtime's own (multigait_sim.pd, multigait_control.core.phase,
+multigait_control.core.observation), so the trained policy sees what the policy node sees.
 
 Physics step: ``physics_dt`` (default 5 ms, 4 substeps per 20 ms control period)
 for speed; the sim node runs the same model at 1 ms and the sim-to-sim check
@@ -406,8 +406,9 @@ class GaitEnv:
         # Scaled by the control period, as in legged_gym, so returns stay O(10) and the
         # critic fits them quickly; the per-term logs stay in kernel units.
         reward = sum(terms.values()) * self.cfg.control_dt
-        self.last_torque = m["torque"]
-        self.last_action = a
+        # copies: reset_idx zeroes these per env, and the step's own readings must not change
+        self.last_torque = m["torque"].copy()
+        self.last_action = a.copy()
         self.episode_length_buf += 1
         fell, time_out, diverged = self._terminations(m)
         reward = np.where(diverged, 0.0, reward)

@@ -203,7 +203,9 @@ class Runner:
                     print(f"signal {stop_requested[0]}: checkpoint at iteration {it + 1} and stop")
                     outcome = "stopped"
                     break
-        finally:
-            self.save(log)
+        except BaseException:
             log.close()
+            raise  # the last checkpoint stays the last good one
+        self.save(log)
+        log.close()
         return outcome
