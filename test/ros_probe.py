@@ -72,3 +72,22 @@ class Probe:
 
     def close(self):
         self._spinner.close()
+
+
+def standing_state(stamp):
+    """(Imu, JointState) of a robot standing upright in the nominal pose, both stamped ``stamp``
+    (builtin_interfaces/Time), for feeding a policy node without a simulator."""
+    from sensor_msgs.msg import Imu, JointState
+
+    from multigait_msgs_py import robot
+
+    imu = Imu()
+    imu.header.stamp = stamp
+    imu.orientation.w = 1.0
+    js = JointState()
+    js.header.stamp = stamp
+    js.name = list(robot.JOINT_NAMES)
+    js.position = robot.DEFAULT_JOINT_POS.tolist()
+    js.velocity = [0.0] * 12
+    js.effort = [0.0] * 12
+    return imu, js

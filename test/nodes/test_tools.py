@@ -90,7 +90,7 @@ def test_policy_watchdog_goes_to_stance_when_states_stop(tmp_path):
     from multigait_control.testing.untrained import write_policy_dir
     from multigait_msgs_py import topics
     from multigait_msgs_py.rosutil import to_stamp
-    from ros_probe import Probe
+    from ros_probe import Probe, standing_state
 
     write_policy_dir(tmp_path)
     probe = Probe("watchdog_probe")
@@ -103,16 +103,7 @@ def test_policy_watchdog_goes_to_stance_when_states_stop(tmp_path):
         deadline = time.monotonic() + 60
         k = 0
         while time.monotonic() < deadline and len(probe.get(topics.JOINT_COMMAND)) < 5:
-            t = 0.02 * k
-            imu = Imu()
-            imu.header.stamp = to_stamp(t)
-            imu.orientation.w = 1.0
-            js = JointState()
-            js.header.stamp = to_stamp(t)
-            js.name = list(robot.JOINT_NAMES)
-            js.position = robot.DEFAULT_JOINT_POS.tolist()
-            js.velocity = [0.0] * 12
-            js.effort = [0.0] * 12
+            imu, js = standing_state(to_stamp(0.02 * k))
             pub_imu.publish(imu)
             pub_js.publish(js)
             k += 1

@@ -7,7 +7,7 @@ import time
 import numpy as np
 import pytest
 
-from multigait_msgs_py import robot, topics
+from multigait_msgs_py import topics
 
 #: Multi-process ROS tests: `pytest -m "not ros"` skips them for a fast loop.
 pytestmark = pytest.mark.ros
@@ -51,7 +51,7 @@ def test_policy_node_runs_on_wall_stamped_states(tmp_path):
     from sensor_msgs.msg import Imu, JointState
 
     from multigait_control.testing.untrained import write_policy_dir
-    from ros_probe import Probe
+    from ros_probe import Probe, standing_state
 
     write_policy_dir(tmp_path)
     probe = Probe("wall_policy_probe")
@@ -64,16 +64,8 @@ def test_policy_node_runs_on_wall_stamped_states(tmp_path):
         deadline = time.monotonic() + 60
         t_count = None
         while time.monotonic() < deadline:
-            now = clock.now().to_msg()
-            imu = Imu()
-            imu.header.stamp = now
-            imu.orientation.w = 1.0
-            js = JointState()
-            js.header.stamp = clock.now().to_msg()  # a little later than the IMU: not the same stamp
-            js.name = list(robot.JOINT_NAMES)
-            js.position = robot.DEFAULT_JOINT_POS.tolist()
-            js.velocity = [0.0] * 12
-            js.effort = [0.0] * 12
+            imu, _ = standing_state(clock.now().to_msg())
+            _, js = standing_state(clock.now().to_msg())  # a little later than the IMU: not the same stamp
             pub_imu.publish(imu)
             pub_js.publish(js)
             time.sleep(0.005)
