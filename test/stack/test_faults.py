@@ -84,3 +84,95 @@ def test_killed_policy_node_puts_the_robot_in_the_stance_and_a_restart_takes_ove
             os.killpg(restarted.pid, signal.SIGINT)
             restarted.wait(timeout=10)
         probe.close()
+
+
+def _trotting_stack(tmp_path):
+    policies = REPO / "policies"
+    if not all((policies / f"{g}.pt").exists() for g in ("walk", "trot", "gallop")):
+        pytest.skip("no trained policies")
+    jd = trained_joint_dynamics(load_policy(policies / "trot.pt").metadata)
+    cfg = StackConfig(mode="realtime", selector="fsm", policy_dir=str(policies),
+                      extra_sim_params={"joint_damping": jd.damping, "joint_frictionloss": jd.frictionloss,
+                                        "joint_armature": jd.armature})
+    stack = Stack(cfg, log_dir=str(tmp_path / "logs"))
+    stack.env["ROS_DOMAIN_ID"] = os.environ["ROS_DOMAIN_ID"]
+    return cfg, stack
+
+
+def _drive(probe, seconds, vx=0.6):
+    t_end = time.monotonic() + seconds
+    while time.monotonic() < t_end:
+        probe.send_cmd_vel(vx)
+        time.sleep(0.1)
+
+
+def _restart(stack, cfg, name):
+    p = subprocess.Popen(commands(cfg)[name], env=stack.env, stdout=open(stack.log_dir + f"/{name}2.log", "w"),
+                         stderr=subprocess.STDOUT, start_new_session=True)
+    stack.procs[name + "2"] = p  # stopped with the stack
+    return p
+
+
+def test_killed_selector_keeps_the_gait_in_force_and_a_restart_picks_up(tmp_path):
+    from multigait_msgs_py.codec import gait_command_from_msg
+
+    cfg, stack = _trotting_stack(tmp_path)
+    probe = Probe("selector_fault_probe")
+    try:
+        with stack:
+            probe.wait_for(lambda: len(probe.get(topics.JOINT_COMMAND)) > 50, 60, "/joint_command from the policy")
+            _drive(probe, 3.0)
+            before = gait_command_from_msg(probe.get(topics.GAIT_COMMAND)[-1][2])
+            os.killpg(stack.procs["selector"].pid, signal.SIGKILL)
+            probe.clear()
+            _drive(probe, 3.0)
+            assert not probe.get(topics.GAIT_COMMAND)  # the selector is gone
+            v = [m.twist.twist.linear.x for w, _, m in probe.get(topics.ODOM) if w > time.monotonic() - 1.5]
+            assert abs(float(np.mean(v)) - 0.6) < 0.2, float(np.mean(v))  # still trotting on the gait in force
+            assert len(probe.get(topics.JOINT_COMMAND)) > 100
+            probe.clear()
+            _restart(stack, cfg, "selector")
+            deadline = time.monotonic() + 60
+            while not probe.get(topics.GAIT_COMMAND) and time.monotonic() < deadline:
+                _drive(probe, 0.2)  # the teleop keeps sending while the selector comes back
+            _drive(probe, 1.0)
+            after = [gait_command_from_msg(m) for _, _, m in probe.get(topics.GAIT_COMMAND)]
+            assert all(c.active_gait == before.active_gait for c in after)  # picks up without a jump
+            assert all(abs(c.frequency - before.frequency) < 1e-6 for c in after)
+            assert min(m.pose.pose.position.z for _, _, m in probe.get(topics.ODOM)) > 0.15
+    finally:
+        probe.close()
+
+
+def test_killed_sim_puts_the_policy_in_its_stance_once_and_a_restarted_sim_is_driven_again(tmp_path):
+    cfg, stack = _trotting_stack(tmp_path)
+    probe = Probe("sim_fault_probe")
+    try:
+        with stack:
+            probe.wait_for(lambda: len(probe.get(topics.JOINT_COMMAND)) > 50, 60, "/joint_command from the policy")
+            _drive(probe, 2.0)
+            os.killpg(stack.procs["sim"].pid, signal.SIGKILL)
+            probe.clear()
+            _drive(probe, 2.0)
+
+            def safe_diags():
+                return [m for _, _, m in probe.get(topics.DIAGNOSTICS)
+                        if m.status[0].name == "multigait_policy" and m.status[0].level == bytes([2])]
+
+            assert len(safe_diags()) == 1, [m.status[0].message for m in safe_diags()]  # said once
+            stance = probe.get(topics.JOINT_COMMAND)[-1][2]
+            np.testing.assert_allclose(stance.position, robot.DEFAULT_JOINT_POS, atol=1e-6)
+            probe.clear()
+            _restart(stack, cfg, "sim")
+            probe.wait_for(lambda: len(probe.get(topics.JOINT_COMMAND)) > 100, 60, "/joint_command for the new sim")
+            _drive(probe, 4.0)
+            cmds = probe.get(topics.JOINT_COMMAND)
+            odom = probe.get(topics.ODOM)
+            assert cmds[-1][1] > 3.0  # ticking on the new sim's clock
+            assert min(m.pose.pose.position.z for _, _, m in odom) > 0.15
+            v = [m.twist.twist.linear.x for w, _, m in odom if w > time.monotonic() - 1.0]
+            assert float(np.mean(v)) > 0.3, float(np.mean(v))  # and it trots again
+        log = (tmp_path / "logs" / "policy.log").read_text()
+        assert log.count("safe damped stance") == 1 and "state streams are back" in log
+    finally:
+        probe.close()

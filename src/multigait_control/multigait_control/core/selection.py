@@ -66,6 +66,11 @@ class CommandFilter:
         self._decayed = np.zeros(3)
         self._last_now: float | None = None
 
+    @property
+    def has_command(self) -> bool:
+        """True once a valid command has been received."""
+        return self._received_at is not None
+
     def update(self, vx: float, vy: float, wz: float, now: float) -> tuple[bool, str]:
         clamped, msg = validate_command(self.limits, vx, vy, wz)
         if clamped is None:

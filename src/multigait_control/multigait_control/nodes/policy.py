@@ -126,6 +126,15 @@ class PolicyNode:
         self.js_wall = time.monotonic()
         t = stamp_to_sec(msg.header.stamp)
         dt = self.config.control_dt
+        if self.last_tick is not None and t < self.last_tick - 0.5:
+            # A restarted simulator starts again at t = 0: restart this node's clock-bound
+            # state (ticks, history and phase, gait commands stamped on the old timeline).
+            self.log.warn(f"state time went back from {self.last_tick:.2f} s to {t:.2f} s: restarting the runner")
+            self.last_tick = None
+            self.pending_js = None
+            self.gait_queue.clear()
+            self.stamped = StampedCommands(self.stamped.limits)
+            self.runner.reset()
         if self.sim_time:
             due = abs(round(t / dt) * dt - t) < EPS and (self.last_tick is None or t > self.last_tick + EPS)
         else:  # wall stamps: the first state of each control slot

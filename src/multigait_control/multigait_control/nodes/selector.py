@@ -42,6 +42,9 @@ from multigait_msgs_py.codec import gait_command_msg
 from multigait_msgs_py.rosutil import diagnostic, require, run_node, stamp_to_sec
 
 EPS = 1e-6
+#: Wall seconds a selector out of lock-step waits at start for a velocity command (see __init__):
+#: DDS discovery of the command publisher took up to 1.7 s here under load.
+STARTUP_WAIT_S = 3.0
 
 
 class SelectorNode:
@@ -83,6 +86,10 @@ class SelectorNode:
         self.pub_diag = node.create_publisher(DiagnosticArray, topics.DIAGNOSTICS, 10)
         node.create_subscription(Twist, topics.CMD_VEL, self._on_cmd_vel, topics.command_qos())
         node.create_subscription(TwistStamped, topics.CMD_VEL_STAMPED, self._on_cmd_stamped, topics.command_qos(1000))
+        # Out of lock-step, a selector that starts (or restarts) beside a running stack holds
+        # its first ticks until it hears a velocity command, for up to STARTUP_WAIT_S, rather
+        # than switching the robot to the gait of a zero command (the gait in force stays).
+        self.started_wall = time.monotonic()
         self.sim_time = bool(node.get_parameter("use_sim_time").value)
         if self.sim_time:
             node.create_subscription(Clock, topics.CLOCK, self._on_clock, topics.clock_qos())
@@ -154,10 +161,21 @@ class SelectorNode:
         self.pending = (slot * self.period, time.monotonic())
         self._try_tick()
 
+    def _waiting_for_command(self) -> bool:
+        """At start out of lock-step: no velocity command heard yet, and one may still come
+        (STARTUP_WAIT_S, or up to 4x that while a /cmd_vel publisher is on the graph)."""
+        if self.filter.has_command or self.stamped.active:
+            return False
+        waited = time.monotonic() - self.started_wall
+        publisher = self.node.count_publishers(topics.CMD_VEL) + self.node.count_publishers(topics.CMD_VEL_STAMPED)
+        return waited < (4 * STARTUP_WAIT_S if publisher else STARTUP_WAIT_S)
+
     def _tick(self, t: float) -> None:
         command = self.stamped.at(t)
         if command is None:
             command = self.filter.current(time.monotonic())
+        if self.mode != "fixed" and not self.lockstep and self.current is None and self._waiting_for_command():
+            return
         if self.mode == "fixed":
             cmd = self.fixed
         elif self.mode == "fsm":
