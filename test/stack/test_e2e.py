@@ -45,9 +45,17 @@ def test_realtime_rates_fsm_switching_and_bad_input(policy_dir, probe, tmp_path)
     stack = Stack(cfg, log_dir=str(tmp_path / "logs"))
     stack.env["ROS_DOMAIN_ID"] = __import__("os").environ["ROS_DOMAIN_ID"]
     with stack:
-        probe.wait_for(lambda: len(probe.get(topics.JOINT_COMMAND)) > 50, 60, "/joint_command from the policy")
+        # a teleop at rest sends zero: the selector's first ticks wait for a velocity command
+        deadline = time.monotonic() + 60
+        while len(probe.get(topics.JOINT_COMMAND)) <= 50 or not probe.get(topics.GAIT_COMMAND):
+            assert time.monotonic() < deadline, "no /joint_command and /gait_command from the stack"
+            probe.send_cmd_vel(0.0)
+            time.sleep(0.1)
         probe.clear()
-        time.sleep(4.0)
+        t_end = time.monotonic() + 4.0
+        while time.monotonic() < t_end:
+            probe.send_cmd_vel(0.0)
+            time.sleep(0.1)
         js, jc, gc = (probe.get(t) for t in (topics.JOINT_STATES, topics.JOINT_COMMAND, topics.GAIT_COMMAND))
         # All three nodes run on sim time, so each wall rate is its nominal rate times the sim's
         # real-time factor. The sim is paced to the wall clock and never runs ahead of it; when
