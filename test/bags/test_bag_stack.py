@@ -95,6 +95,8 @@ def test_exact_redrive_reproduces_a_recorded_gait_transition(tmp_path):
     policy_args = ["-m", "multigait_control.nodes.policy", "--ros-args", "-p", "use_sim_time:=true",
                    "-p", f"policy_dir:={policies}",
                    "-p", "lockstep:=true"]
+    # the recorder counts as a listener: the applied commands and gait commands are recorded from t = 0
+    recorded_policy_args = [*policy_args, "-p", "stamped_commands:=true", "-p", "lockstep_wait_subscribers:=1"]
     seconds = 2.5
     bags = {}
     for run in ("recorded", "redriven"):
@@ -106,17 +108,24 @@ def test_exact_redrive_reproduces_a_recorded_gait_transition(tmp_path):
             rec_topics = [] if run == "recorded" else ["--topics", topics.JOINT_STATES, topics.GAIT_COMMAND]
             procs["record"] = bt.start(["-m", "multigait_control.bags.record", "-o", str(bags[run]), *rec_topics])
             bt.wait_for_line(procs["record"], "recording")
-            procs["policy"] = bt.start(policy_args)
+            procs["policy"] = bt.start(recorded_policy_args if run == "recorded" else policy_args)
             if run == "recorded":
+                # as bring-up drives a lock-step profile: stamped from t = 0, the policy and the
+                # selector waiting for each tick's command
                 procs["selector"] = bt.start(["-m", "multigait_control.nodes.selector", "--ros-args",
-                                              "-p", "use_sim_time:=true",
-                                              "-p", "mode:=fsm"])
-                procs["profile"] = bt.start(["-m", "multigait_control.nodes.profile", str(profile)])
+                                              "-p", "use_sim_time:=true", "-p", "lockstep:=true",
+                                              "-p", "stamped_commands:=true", "-p", "mode:=fsm",
+                                              "-p", "lockstep_wait_subscribers:=2"])
+                procs["profile"] = bt.start(["-m", "multigait_control.nodes.profile", str(profile), "--start", "0",
+                                             "--wait-subscribers", "3"])  # policy, selector, recorder
             else:
                 procs["replay"] = bt.start(["-m", "multigait_control.bags.replay", str(bags["recorded"]), "--redrive",
                                             "--exact", "--clock-timeout", "60"])
             procs["sim"] = bt.start(sim_args)
-            _run_until_clock(ros, clock, seconds)
+            try:
+                _run_until_clock(ros, clock, seconds)
+            except AssertionError as exc:
+                raise AssertionError(f"{run} run: {exc}") from None
             for name in ("sim", "policy", "selector", "profile", "replay", "record"):
                 if name in procs:
                     code, _, err = bt.stop(procs.pop(name), signal.SIGINT)

@@ -30,11 +30,11 @@ def test_stamped_schedule_covers_every_tick_ahead_of_the_clock_and_ends_standing
     cmds = StampedCommands()
     for stamp, vx, wz in first + rest:
         cmds.add(stamp, vx, 0.0, wz)
-    assert cmds.at(50.0)[0] == 0.0 and cmds.covers(50.0)
+    assert cmds.at(50.0)[0] == 0.0 and cmds.covers(50.0, from_start=True)
 
 
-def test_stamped_commands_do_not_cover_ticks_before_their_first_stamp():
+def test_a_stream_expected_from_the_start_does_not_cover_ticks_before_its_first_stamp():
     c = StampedCommands()
     c.add(1.0, 0.3, 0.0, 0.0)
-    assert not c.covers(0.5) and c.covers(1.0)
+    assert c.covers(0.5) and not c.covers(0.5, from_start=True) and c.covers(1.0, from_start=True)
     assert c.at(0.5) is None and c.at(1.0)[0] == pytest.approx(0.3)

@@ -138,10 +138,13 @@ class StampedCommands:
         i = bisect.bisect_right(self.entries, t + eps, key=lambda e: e[0])
         return self.entries[i - 1][1].copy() if i else None
 
-    def covers(self, t: float, eps: float = 1e-6) -> bool:
-        """True when the tick at t may run: a command stamped at or after t has arrived, and
-        one stamped at or before t (so ``at(t)`` is the stream's, not a fallback)."""
-        return bool(self.entries) and self.entries[-1][0] >= t - eps and self.entries[0][0] <= t + eps
+    def covers(self, t: float, eps: float = 1e-6, from_start: bool = False) -> bool:
+        """True when the tick at t may run: a command stamped at or after t has arrived (a
+        re-drive of a bag whose stream starts late runs its early ticks on /cmd_vel); with
+        ``from_start`` (a stream expected from t = 0) also one stamped at or before t."""
+        if not self.entries or self.entries[-1][0] < t - eps:
+            return False
+        return not from_start or self.entries[0][0] <= t + eps
 
 
 def fsm_select(speed: float) -> GaitCommand:

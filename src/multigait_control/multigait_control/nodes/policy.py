@@ -222,7 +222,7 @@ class PolicyNode:
         slot = np.floor(max(t - self.config.gait_delay, 0.0) / self.selector_period + EPS) * self.selector_period
         if not any(s >= slot - EPS for s, _ in self.gait_queue):
             return topics.GAIT_COMMAND
-        if (self.stamped.active or self.expect_stamped) and not self.stamped.covers(t):
+        if (self.stamped.active or self.expect_stamped) and not self.stamped.covers(t, from_start=self.expect_stamped):
             return topics.CMD_VEL_STAMPED
         return ""
 

@@ -122,7 +122,8 @@ class SelectorNode:
             self.log.info(f"lock-step: waiting for {self.wait_subscribers} {topics.GAIT_COMMAND} subscriptions",
                           throttle_duration_sec=5.0)
             return  # the lock-step sim resends /clock, which retries
-        waiting = self.lockstep and (self.stamped.active or self.expect_stamped) and not self.stamped.covers(t)
+        waiting = self.lockstep and (self.stamped.active or self.expect_stamped) \
+            and not self.stamped.covers(t, from_start=self.expect_stamped)
         if waiting and time.monotonic() - since < self.lockstep_wait:
             return
         if waiting:
