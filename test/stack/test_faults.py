@@ -27,24 +27,13 @@ def _tilt_deg(odom_msg) -> float:
 
 
 def test_killed_policy_node_puts_the_robot_in_the_stance_and_a_restart_takes_over(tmp_path):
-    policies = REPO / "policies"
-    if not all((policies / f"{g}.pt").exists() for g in ("walk", "trot", "gallop")):
-        pytest.skip("no trained policies")
-    jd = trained_joint_dynamics(load_policy(policies / "trot.pt").metadata)
-    cfg = StackConfig(mode="realtime", selector="fsm", policy_dir=str(policies),
-                      extra_sim_params={"joint_damping": jd.damping, "joint_frictionloss": jd.frictionloss,
-                                        "joint_armature": jd.armature})
-    stack = Stack(cfg, log_dir=str(tmp_path / "logs"))
-    stack.env["ROS_DOMAIN_ID"] = os.environ["ROS_DOMAIN_ID"]
+    cfg, stack = _trotting_stack(tmp_path)
     probe = Probe("fault_probe")
     restarted = None
     try:
         with stack:
             probe.wait_for(lambda: len(probe.get(topics.JOINT_COMMAND)) > 50, 60, "/joint_command from the policy")
-            t_end = time.monotonic() + 4.0
-            while time.monotonic() < t_end:  # trot at 0.6 m/s (FSM: trot 1.2 Hz)
-                probe.send_cmd_vel(0.6)
-                time.sleep(0.1)
+            _drive(probe, 4.0)  # trot at 0.6 m/s (FSM: trot 1.2 Hz)
             probe.clear()
             os.killpg(stack.procs["policy"].pid, signal.SIGKILL)
             t_kill = time.monotonic()
@@ -76,9 +65,7 @@ def test_killed_policy_node_puts_the_robot_in_the_stance_and_a_restart_takes_ove
                                          stderr=subprocess.STDOUT, start_new_session=True)
             probe.wait_for(lambda: len(probe.get(topics.JOINT_COMMAND)) > 0, 60, "/joint_command after the restart")
             t_back = time.monotonic()
-            while time.monotonic() < t_back + 5.0:
-                probe.send_cmd_vel(0.6)
-                time.sleep(0.1)
+            _drive(probe, 5.0)
             odom = probe.get(topics.ODOM)
             t0 = odom[0][0]
             v = np.array([m.twist.twist.linear.x for w, _, m in odom if w > t_back + 3.0])
