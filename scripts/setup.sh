@@ -7,8 +7,8 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 PY=${PYTHON:-python3}
 stamp=.venv/.multigait-setup
-want=$(cat requirements.txt src/*/setup.py | sha256sum | cut -d' ' -f1)
-if [ -f "$stamp" ] && [ "$(cat "$stamp")" = "$want" ] && .venv/bin/python -c "import torch, mujoco, rclpy, multigait_control" 2>/dev/null; then
+want=$(cat requirements.txt src/*/setup.py scripts/build_tf2_msgs.py | sha256sum | cut -d' ' -f1)
+if [ -f "$stamp" ] && [ "$(cat "$stamp")" = "$want" ] && .venv/bin/python -c "import torch, mujoco, rclpy, tf2_msgs, multigait_control" 2>/dev/null; then
   exit 0
 fi
 echo "setup: creating/updating .venv (torch 2.13.0, ROS 2 Jazzy rclpy wheels, MuJoCo, rsl-rl-lib)..."
@@ -17,7 +17,10 @@ pip() { .venv/bin/python -m pip --disable-pip-version-check -q "$@" 2>&1 | grep 
 pip install torch==2.13.0
 pip install -r requirements.txt
 pip install --no-deps -e src/multigait_msgs_py -e src/multigait_sim -e src/multigait_control
-.venv/bin/python -c "import torch, mujoco, rclpy, rsl_rl, rosbags, multigait_control" \
+# tf2_msgs (for /tf) is not on PyPI: generated and compiled here from its one-line definition
+# with the rosidl generators of the wheels (scripts/build_tf2_msgs.py; a no-op where it exists).
+.venv/bin/python scripts/build_tf2_msgs.py | grep -v "^Reading input\|^Writing output" || true
+.venv/bin/python -c "import torch, mujoco, rclpy, rsl_rl, rosbags, tf2_msgs.msg, multigait_control" \
   || { echo "setup: the environment is incomplete (see the pip output above)" >&2; exit 1; }
 echo "$want" > "$stamp"
 echo "setup: done"

@@ -33,7 +33,10 @@ def test_sigkilled_recorder_bag_is_recovered_by_reindex(tmp_path):
         rec = bt.start(["-m", "multigait_control.bags.record", "-o", str(bag), "--topics", topics.JOINT_STATES,
                         "--use-sim-time-stamps"])
         bt.wait_for_line(rec, "/joint_states: 1 publisher")
-        ros.spin_for(4.0)
+        # 3,000 states sent while recording (3 s of a sim that keeps real time; longer on a loaded
+        # machine, where a fixed wall time once gave only 1,339)
+        n0 = len(probe)
+        ros.spin_for(60.0, until=lambda: len(probe) - n0 >= 3000)
         rec.send_signal(signal.SIGKILL)
         rec.wait(timeout=10)
         ros.spin_for(0.2)

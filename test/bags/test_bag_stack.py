@@ -126,10 +126,17 @@ def test_exact_redrive_reproduces_a_recorded_gait_transition(tmp_path):
                 _run_until_clock(ros, clock, seconds)
             except AssertionError as exc:
                 raise AssertionError(f"{run} run: {exc}") from None
-            for name in ("sim", "policy", "selector", "profile", "replay", "record"):
+            # The command side first: the lock-step sim then holds still with its writer alive,
+            # so the recorder gets every state sent (a sim stopped first took the last 0.1 s of
+            # states still on their way to a loaded recorder with it: 379 of 401 in one CI run).
+            for name in ("policy", "selector", "profile", "replay"):
                 if name in procs:
                     code, _, err = bt.stop(procs.pop(name), signal.SIGINT)
                     assert code == 0, (name, err[-2000:])
+            ros.spin_for(1.5)
+            for name in ("sim", "record"):
+                code, _, err = bt.stop(procs.pop(name), signal.SIGINT)
+                assert code == 0, (name, err[-2000:])
         finally:
             for p in procs.values():
                 p.kill()

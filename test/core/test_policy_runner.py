@@ -7,7 +7,7 @@ import pytest
 import torch
 
 from multigait_control.core.policy_file import PolicyConfig, PolicyIncompatible, load_policy, load_policy_dir
-from multigait_control.core.policy_runner import PolicyRunner
+from multigait_control.core.policy_runner import PolicyRunner, hold_pose
 from multigait_control.testing.untrained import make_actor, write_policy, write_policy_dir
 from multigait_msgs_py import robot
 from multigait_msgs_py.codec import GaitCommand
@@ -111,15 +111,39 @@ def test_targets_ramp_in_from_the_nominal_pose_after_a_start(tmp_path):
                                atol=1e-12)
 
 
-def test_non_finite_policy_output_gives_stance(tmp_path):
+def test_start_ramp_begins_at_the_measured_pose(tmp_path):
+    """Taking over from the sim's crouched stance: the first target is 1/n of the way from there."""
+    from multigait_sim.core import SimConfig
+
+    pols = load_policy_dir(write_policy_dir(tmp_path))
+    crouched = SimConfig().stance_pose()
+    assert np.abs(crouched - robot.DEFAULT_JOINT_POS).max() > 0.4
+    args = (crouched, np.zeros(12), np.array([1.0, 0, 0, 0]), np.zeros(3), np.array([0.5, 0, 0]),
+            GaitCommand.for_gait("trot"))
+    ramped, unramped = PolicyRunner(pols), PolicyRunner(pols, PolicyConfig(start_ramp_s=0.0))
+    n = int(round(PolicyConfig().start_ramp_s / PolicyConfig().control_dt))
+    first, b0 = ramped.tick(*args), unramped.tick(*args)
+    np.testing.assert_allclose(first.target, crouched + (b0.target - crouched) / n, atol=1e-12)
+    assert np.abs(first.target - crouched).max() < 0.1
+
+
+def test_non_finite_policy_output_holds_the_measured_joints(tmp_path):
     pols = load_policy_dir(write_policy_dir(tmp_path))
     runner = PolicyRunner(pols)
-    q = robot.DEFAULT_JOINT_POS.copy()
+    q = robot.DEFAULT_JOINT_POS + 0.1  # mid-stride, away from the nominal pose
     q[0] = np.nan  # a NaN observation makes the network output NaN
     res = runner.tick(q, np.zeros(12), np.array([1.0, 0, 0, 0]), np.zeros(3), np.zeros(3),
                       GaitCommand.for_gait("trot"))
     assert res.safe and "not finite" in res.reason
-    np.testing.assert_array_equal(res.target, robot.DEFAULT_JOINT_POS)
+    expected = robot.DEFAULT_JOINT_POS + 0.1
+    expected[0] = robot.DEFAULT_JOINT_POS[0]  # the unreadable joint falls back to its nominal angle
+    np.testing.assert_allclose(res.target, expected, atol=1e-12)
+
+
+def test_hold_pose_clips_to_the_joint_limits():
+    q = robot.JOINT_UPPER + 0.5
+    np.testing.assert_array_equal(hold_pose(q), robot.JOINT_UPPER)
+    np.testing.assert_array_equal(hold_pose(robot.JOINT_LOWER - 1.0), robot.JOINT_LOWER)
 
 
 def test_metadata_records_training_provenance(tmp_path):

@@ -25,6 +25,7 @@ def test_power_terms_on_hand_made_arrays():
     assert p["pd_damping"][0] == pytest.approx(0.5 * (1 + 4 + 0.25))
     np.testing.assert_allclose(p["per_joint"][0, :3], [3.0, 8.0, 1.0])
     assert p["abs"][0] == pytest.approx(metrics.joint_power(qd, tau)[0])
+    assert p["net_abs"][0] == pytest.approx(6.0)  # |3 - 8 - 1|: eq. 24's |q_dot^T tau|
 
 
 def test_power_terms_take_per_environment_damping():

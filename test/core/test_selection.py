@@ -80,3 +80,35 @@ def test_stamped_commands_apply_by_stamp_and_validate():
     ok, why = s.add(0.06, 9.0, 0.0, 0.0)  # clamped to Table 5's range
     assert ok and "clamped" in why and s.at(0.06)[0] < 9.0
     assert s.at(-0.5) is None
+
+
+def test_command_slew_limits_the_forward_speed_step_on_the_tick_clock():
+    from multigait_control.core.selection import CommandSlew
+
+    slew = CommandSlew(accel=1.0)
+    step = np.array([2.0, 0.0, 0.3])
+    outs = [slew.apply(step, 0.02 * k) for k in range(120)]
+    vx = np.array([o[0] for o in outs])
+    assert vx[0] == 0.0  # from standing
+    np.testing.assert_allclose(np.diff(vx[:100]), 0.02)  # 1 m/s^2 at 50 Hz
+    assert vx[100] == pytest.approx(2.0) and vx[-1] == 2.0
+    assert all(o[2] == 0.3 for o in outs)  # the yaw rate passes unchanged
+    down = slew.apply(np.zeros(3), 0.02 * 119 + 0.5)  # a tick 0.5 s after the last: 0.5 m/s less
+    assert down[0] == pytest.approx(1.5)
+    slew.reset()
+    assert slew.apply(step, 10.0)[0] == 0.0
+    assert CommandSlew(accel=0.0).apply(step, 0.0)[0] == 2.0  # 0: steps pass
+    with pytest.raises(ValueError):
+        CommandSlew(accel=float("nan"))
+
+
+def test_command_slew_passes_a_stream_that_respects_the_limit():
+    """A re-drive of recorded applied commands comes out as recorded."""
+    from multigait_control.core.selection import CommandSlew
+
+    first = CommandSlew(1.0)
+    applied = [first.apply(np.array([v, 0.0, 0.0]), 0.02 * k)
+               for k, v in enumerate([0.0] * 5 + [1.5] * 100 + [0.2] * 100)]
+    again = CommandSlew(1.0)
+    for k, a in enumerate(applied):
+        np.testing.assert_array_equal(again.apply(a, 0.02 * k), a)

@@ -20,3 +20,14 @@ def test_step_command_from_standstill_reaches_90_percent_within_3_s(gait, freque
     assert not run["fell"]
     t90 = rise_time(run["t"], run["v"], speed)
     assert t90 <= 3.0, t90
+
+
+def test_random_command_steps_on_the_core_are_survived_with_the_slew():
+    """Two minutes of the soak's random steps through the FSM, slewed at 1 m/s^2: no fall."""
+    from multigait_control.evaluation.command_steps import run
+
+    if not all((REPO / "policies" / f"{g}.pt").exists() for g in ("walk", "trot", "gallop")):
+        pytest.skip("no trained policies")
+    res = run(2.0, seed=0, accel=1.0, policies=str(REPO / "policies"))
+    assert res["commands"] >= 12
+    assert res["falls"] == 0, res["fall_log"]

@@ -84,7 +84,8 @@ def test_policy_node_refuses_missing_policies(tmp_path):
 
 @pytest.mark.ros
 def test_policy_watchdog_goes_to_stance_when_states_stop(tmp_path):
-    """Feed the policy node a few states, stop: it must publish the nominal stance and say why."""
+    """Feed the policy node a few states of a crouched robot, stop: it must hold the joints where
+    they were last measured (not jump to the nominal pose) and say why."""
     from sensor_msgs.msg import Imu, JointState
 
     from multigait_control.testing.untrained import write_policy_dir
@@ -93,6 +94,9 @@ def test_policy_watchdog_goes_to_stance_when_states_stop(tmp_path):
     from ros_probe import Probe, standing_state
 
     write_policy_dir(tmp_path)
+    crouched = robot.DEFAULT_JOINT_POS.copy()
+    crouched[1::3] += 0.25
+    crouched[2::3] -= 0.5
     probe = Probe("watchdog_probe")
     pub_js = probe.node.create_publisher(JointState, topics.JOINT_STATES, topics.sensor_qos())
     pub_imu = probe.node.create_publisher(Imu, topics.IMU, topics.sensor_qos())
@@ -104,6 +108,7 @@ def test_policy_watchdog_goes_to_stance_when_states_stop(tmp_path):
         k = 0
         while time.monotonic() < deadline and len(probe.get(topics.JOINT_COMMAND)) < 5:
             imu, js = standing_state(to_stamp(0.02 * k))
+            js.position = crouched.tolist()
             pub_imu.publish(imu)
             pub_js.publish(js)
             k += 1
@@ -113,21 +118,22 @@ def test_policy_watchdog_goes_to_stance_when_states_stop(tmp_path):
         time.sleep(1.5)  # states stopped: the watchdog fires after 0.5 s
         cmds = probe.get(topics.JOINT_COMMAND)
         assert cmds, "no stance command after the states stopped"
-        np.testing.assert_allclose(cmds[-1][2].position, robot.DEFAULT_JOINT_POS, atol=1e-6)
+        np.testing.assert_allclose(cmds[-1][2].position, crouched, atol=1e-6)
     finally:
         node.terminate()
         out, _ = node.communicate(timeout=20)
         probe.close()
-    assert "safe damped stance" in out
+    assert "holding the joints where they are" in out
 
 
 @pytest.mark.ros
 @pytest.mark.parametrize("node, param", [
     ("multigait_sim.sim", "terrain:=moon"), ("multigait_sim.sim", "joint_state_rate:=300.0"),
     ("multigait_sim.sim", "command_timeout:=-1.0"), ("multigait_sim.sim", "joint_damping:=-0.5"),
+    ("multigait_sim.sim", "tf_rate:=300.0"), ("multigait_control.nodes.foxglove", "status_rate:=0.0"),
     ("multigait_control.nodes.policy", "state_timeout:=-1.0"), ("multigait_control.nodes.policy", "cmd_timeout:=0.0"),
     ("multigait_control.nodes.selector", "period:=-0.2"), ("multigait_control.nodes.selector", "mode:=magic"),
-    ("multigait_control.nodes.selector", "cmd_timeout:=nan"),
+    ("multigait_control.nodes.selector", "cmd_timeout:=nan"), ("multigait_control.nodes.policy", "cmd_accel:=-1.0"),
 ])
 def test_bad_startup_parameters_give_one_fatal_line_and_exit_2(node, param):
     r = run_node([node, "--ros-args", "-p", param])

@@ -29,3 +29,14 @@ def test_launch_arguments_are_stackconfig_fields_with_its_defaults():
     src = (REPO / "src/multigait_control/launch/multigait.launch.py").read_text()
     assert "StackConfig.launch_arguments()" in src
     ast.parse(src)
+
+
+def test_foxglove_flag_starts_the_bridge_on_its_port():
+    from multigait_control.stack.bringup import commands, parse_args
+
+    assert "foxglove" not in commands(StackConfig.from_args(parse_args([])))
+    cfg = StackConfig.from_args(parse_args(["--foxglove"]))
+    assert cfg.foxglove == 8765
+    cmd = commands(cfg)["foxglove"]
+    assert "multigait_control.nodes.foxglove" in cmd and "port:=8765" in cmd
+    assert StackConfig.from_args(parse_args(["--foxglove", "9001"])).foxglove == 9001

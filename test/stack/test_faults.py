@@ -15,6 +15,7 @@ from multigait_control.core.policy_file import load_policy, trained_joint_dynami
 from multigait_control.stack.bringup import Stack, commands
 from multigait_control.stack.config import StackConfig
 from multigait_msgs_py import robot, topics
+from multigait_sim.core import SimConfig
 from ros_probe import Probe
 
 #: Multi-process ROS tests: `pytest -m "not ros"` skips them for a fast loop.
@@ -51,13 +52,10 @@ def test_killed_policy_node_puts_the_robot_in_the_stance_and_a_restart_takes_ove
             heights = [m.pose.pose.position.z for _, _, m in odom]
             tilts = [_tilt_deg(m) for _, _, m in odom]
             assert t_diag - t_kill < 1.0, t_diag - t_kill
-            # Whether the robot stays up depends on the stride phase at the kill: on the core, the
-            # stance kept the recipe-2 trot up in 8 of 10 tries (recipe 1's: 20 of 20), so a fall is
-            # reported, not asserted (test/sim/test_safe_stance.py checks fixed seeds).
-            fell = min(heights) <= 0.15 or max(tilts) >= 30.0
+            # the crouched stance kept the recipe-2 walk and 0.6 m/s trot up in 32 of 32 stops on the
+            # core (the nominal-pose stance: 29 of 32; SimConfig's comment)
             print(f"stance after the kill: min trunk height {min(heights):.3f} m, max tilt {max(tilts):.1f} deg")
-            if fell:  # a fallen robot cannot show the restart tracking; the README reports the rate
-                pytest.skip(f"the robot fell in the stance (height {min(heights):.3f} m, tilt {max(tilts):.0f} deg)")
+            assert min(heights) > 0.15 and max(tilts) < 30.0, (min(heights), max(tilts))
             assert "safe stance" in (tmp_path / "logs" / "sim.log").read_text()
             # a restarted policy node takes over from the stance and tracks the command again
             probe.clear()
@@ -70,11 +68,11 @@ def test_killed_policy_node_puts_the_robot_in_the_stance_and_a_restart_takes_ove
             t0 = odom[0][0]
             v = np.array([m.twist.twist.linear.x for w, _, m in odom if w > t_back + 3.0])
             assert abs(float(np.mean(v)) - 0.6) < 0.2, float(np.mean(v))
-            # No jump: the stance's target is the nominal pose and the restarted runner ramps its
-            # targets in from it over 0.5 s (the probe may match the new publisher a few ticks
-            # late); without the ramp the first target was 1.03 rad from the nominal pose.
+            # No jump: the restarted runner ramps its targets in over 0.5 s from the joint positions
+            # of its first tick, the stance's crouched pose (the probe may match the new publisher
+            # a few ticks late); without the ramp the first target was 1.03 rad from the pose.
             first = np.asarray(probe.get(topics.JOINT_COMMAND)[0][2].position)
-            assert np.abs(first - robot.DEFAULT_JOINT_POS).max() < 0.5
+            assert np.abs(first - SimConfig().stance_pose()).max() < 0.5
             assert t0 <= t_back + 1.0
     finally:
         if restarted is not None and restarted.poll() is None:
@@ -149,16 +147,23 @@ def test_killed_sim_puts_the_policy_in_its_stance_once_and_a_restarted_sim_is_dr
             probe.wait_for(lambda: len(probe.get(topics.JOINT_COMMAND)) > 50, 60, "/joint_command from the policy")
             _drive(probe, 2.0)
             os.killpg(stack.procs["sim"].pid, signal.SIGKILL)
+            seen = list(probe.get(topics.JOINT_STATES))
             probe.clear()
             _drive(probe, 2.0)
+            seen += probe.get(topics.JOINT_STATES)  # any still in flight when the sim died
 
             def safe_diags():
                 return [m for _, _, m in probe.get(topics.DIAGNOSTICS)
                         if m.status[0].name == "multigait_policy" and m.status[0].level == bytes([2])]
 
             assert len(safe_diags()) == 1, [m.status[0].message for m in safe_diags()]  # said once
+            # the policy holds the joints where the sim's last state put them (no jump to the nominal pose)
             stance = probe.get(topics.JOINT_COMMAND)[-1][2]
-            np.testing.assert_allclose(stance.position, robot.DEFAULT_JOINT_POS, atol=1e-6)
+            states = {(m.header.stamp.sec, m.header.stamp.nanosec): m for _, _, m in seen}
+            held = states.get((stance.header.stamp.sec, stance.header.stamp.nanosec))
+            assert held is not None, "the held targets are not those of a state the sim sent"
+            np.testing.assert_allclose(stance.position, np.clip(held.position, robot.JOINT_LOWER, robot.JOINT_UPPER),
+                                       atol=1e-6)
             probe.clear()
             _restart(stack, cfg, "sim")
             probe.wait_for(lambda: len(probe.get(topics.JOINT_COMMAND)) > 100, 60, "/joint_command for the new sim")
@@ -170,6 +175,6 @@ def test_killed_sim_puts_the_policy_in_its_stance_once_and_a_restarted_sim_is_dr
             v = [m.twist.twist.linear.x for w, _, m in odom if w > time.monotonic() - 1.0]
             assert float(np.mean(v)) > 0.3, float(np.mean(v))  # and it trots again
         log = (tmp_path / "logs" / "policy.log").read_text()
-        assert log.count("safe damped stance") == 1 and "state streams are back" in log
+        assert log.count("holding the joints where they are") == 1 and "state streams are back" in log
     finally:
         probe.close()

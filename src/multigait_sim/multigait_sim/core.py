@@ -52,10 +52,17 @@ class SimConfig:
         pd: PD gains.
         joint: passive joint dynamics (damping, friction loss, armature).
         stance_kd: PD damping (N m s/rad) of the safe stance (``enter_stance``), a real
-            driver's damping mode: four times the nominal kd, so the legs' motion dies out
-            within a stride while kp holds the nominal pose.
+            driver's damping mode: eight times the nominal kd, so the legs' motion dies out
+            within a stride while kp holds the stance pose.
         stance_ramp_s: time (s) the safe stance takes to move the targets from where they
-            were to the nominal pose (no jump in the targets).
+            were to the stance pose (no jump in the targets).
+        stance_kp: PD stiffness (N m/rad) of the safe stance: twice the nominal kp, so legs
+            loaded with half the robot's weight give under 0.2 rad.
+        stance_crouch: how much lower the stance pose is than the nominal one: thighs
+            +crouch and calves -2 crouch (rad), which keeps each foot near under its hip and
+            lowers the trunk by about 5 cm.
+        stance_abduction: hip abduction (rad, outward on every leg) of the stance pose
+            against the nominal pose: a wider support polygon.
     """
 
     timestep: float = 0.001
@@ -71,8 +78,28 @@ class SimConfig:
     projectile_interval: float = 0.0
     pd: PDConfig = field(default_factory=PDConfig)
     joint: JointDynamics = field(default_factory=JointDynamics)
-    stance_kd: float = 2.0
+    # Measured on the core (recipe-2 policies, 8 stop moments each, 3 s in the stance; falls =
+    # trunk under 0.15 m or tilt over 30 deg): nominal pose, kp 20, kd 2: 1 of 8 falls at walk
+    # 1.6 Hz 0.6 m/s and each trot at 0.6 m/s, slow roll-overs on two legs whose joints gave
+    # 0.3-0.5 rad under the load; crouched 0.25 with kp 40, kd 4: 0 of 32 at walk and 0.6 m/s
+    # trot (trunk at 0.21 m, tilt under 22 deg). A robot stopped at 1.5-2.5 m/s still tumbles in
+    # 1-3 of 8 tries (trot 1.5 m/s: 2, gallop 1.5 m/s: 1, gallop 2.5 m/s: 3).
+    stance_kd: float = 4.0
     stance_ramp_s: float = 0.3
+    stance_kp: float = 40.0
+    stance_crouch: float = 0.25
+    stance_abduction: float = 0.0
+
+    def stance_pose(self) -> np.ndarray:
+        """Joint targets (rad, JOINT_NAMES order) of the safe stance: the nominal pose crouched by
+        ``stance_crouch`` and the hips abducted by ``stance_abduction`` outward (negative on the
+        right legs)."""
+        pose = robot.DEFAULT_JOINT_POS.copy()
+        pose[1::3] += self.stance_crouch
+        pose[2::3] -= 2.0 * self.stance_crouch
+        for i, leg in enumerate(robot.LEGS):
+            pose[3 * i] += self.stance_abduction * (-1.0 if leg[1] == "R" else 1.0)
+        return pose
 
 
 @dataclass
@@ -189,19 +216,22 @@ class Simulator:
 
     def enter_stance(self) -> None:
         """The safe stance of a driver whose controller went silent: targets ramp from the
-        ones in force to the nominal pose over ``stance_ramp_s`` with the PD damping raised to
-        ``stance_kd``; ``set_target`` leaves it (nominal gains, the new target)."""
+        ones in force to ``config.stance_pose()`` (crouched) over ``stance_ramp_s`` with the PD
+        gains set to ``stance_kp``, ``stance_kd``; ``set_target`` leaves it (nominal gains, the
+        new target)."""
         if self.in_stance:
             return
         self.in_stance = True
         self._stance_from = self.data.ctrl[self._ctrl_sl].copy()
         self._stance_t0 = float(self.data.time)
+        self._stance_pose = self.config.stance_pose()
         self._schedule = np.zeros((0, 12))
-        self._apply_gains(self.config.stance_kd)
+        self._apply_gains(self.config.stance_kd, self.config.stance_kp)
 
-    def _apply_gains(self, kd: float) -> None:
+    def _apply_gains(self, kd: float, kp: float | None = None) -> None:
         cfg = self.config
-        apply_pd_gains(self.model, self.ids.actuator, PDConfig(cfg.pd.kp, kd, cfg.pd.action_scale),
+        kp = cfg.pd.kp if kp is None else kp
+        apply_pd_gains(self.model, self.ids.actuator, PDConfig(kp, kd, cfg.pd.action_scale),
                        cfg.motor_strength, cfg.pd_factor)
 
     def step(self) -> None:
@@ -209,7 +239,7 @@ class Simulator:
         m, d = self.model, self.data
         if self.in_stance:
             a = min((d.time - self._stance_t0) / max(self.config.stance_ramp_s, 1e-9), 1.0)
-            self.target = self._stance_from + a * (robot.DEFAULT_JOINT_POS - self._stance_from)
+            self.target = self._stance_from + a * (self._stance_pose - self._stance_from)
             d.ctrl[self._ctrl_sl] = self.target
         elif self._sched_i < len(self._schedule):
             # The schedule holds the previous target for the latency, then the new one.

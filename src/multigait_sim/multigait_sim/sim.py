@@ -24,8 +24,9 @@ Parameters (``--ros-args -p name:=value``):
                     before it drops the debt instead of catching up
     command_timeout real time only: once commands have come, no /joint_command for this many
                     wall seconds (default 0.06) puts the robot in the safe stance
-                    (Simulator.enter_stance: targets ramp to the nominal pose with raised
-                    PD damping), said on the log and /diagnostics; the next command leaves it.
+                    (Simulator.enter_stance: targets ramp to a crouched pose with stiffer,
+                    more damped PD gains), said on the log and /diagnostics; the next command
+                    leaves it.
                     0.06 s is 3 control periods: holding a mid-stride target longer is what
                     topples a trotting robot (first recipe's trot at 0.6 m/s, 1.2 Hz, on the
                     core: 0 falls in 20 tries with 60 ms of hold, 2 in 20 with 100 ms, 4 in 10
@@ -33,6 +34,11 @@ Parameters (``--ros-args -p name:=value``):
                     stance's ramp before the next command. 0 disables it.
     viewer          open the MuJoCo viewer (needs a display)
     height_map_rate /height_map rate in Hz (default 5)
+    tf_rate         /tf rate in Hz (default 50, the control rate; must divide 1000; 0: no TF).
+                    /tf carries odom -> base_link (ground truth) and the 12 joint frames,
+                    /tf_static the four feet, once (multigait_sim.frames.FrameTree).
+    robot_description  publish the URDF of the simulated model (multigait_sim.urdf, with
+                    the joint dynamics in force) on /robot_description, once, latched
 
 Every state published at a control boundary (t = k * 20 ms) carries the exact sim
 time in its header; /joint_states is published last so that a node triggered by it
@@ -52,6 +58,7 @@ from multigait_msgs_py.rosutil import diagnostic, require, run_node, stamp_to_se
 from multigait_msgs_py.rosutil import to_stamp as _stamp
 from multigait_sim.core import SimConfig, SimulationDiverged, Simulator
 from multigait_sim.dynamics import JointDynamics
+from multigait_sim.frames import FrameTree
 
 HEIGHT_XS = np.linspace(-0.5, 0.7, 13)
 HEIGHT_YS = np.linspace(-0.3, 0.3, 7)
@@ -87,6 +94,7 @@ class SimNode:
         self.imu_every = self._divisor(steps_per_s, params["imu_rate"], "imu_rate")
         self.clock_every = self._divisor(steps_per_s, params["clock_rate"], "clock_rate")
         self.hm_every = self._divisor(steps_per_s, params["height_map_rate"], "height_map_rate")
+        self.tf_every = 0 if params["tf_rate"] == 0 else self._divisor(steps_per_s, params["tf_rate"], "tf_rate")
         self.resend_s = params["lockstep_resend_s"]
         self.wait_subscribers = int(params["lockstep_wait_subscribers"])
         self.max_lag = params["max_lag_s"]
@@ -103,6 +111,7 @@ class SimNode:
         self.pub_diag = node.create_publisher(DiagnosticArray, topics.DIAGNOSTICS, 10)
         node.create_subscription(JointState, topics.JOINT_COMMAND, self._on_command, topics.command_qos())
         self._JointState, self._Imu, self._Odometry, self._Clock = JointState, Imu, Odometry, Clock
+        self._start_viewer_topics(params)
         self._names = list(robot.JOINT_NAMES)
         self._lock = threading.Lock()
         self._cmd_event = threading.Event()
@@ -125,6 +134,46 @@ class SimNode:
         if rate <= 0 or steps_per_s % int(round(steps_per_s / rate)) != 0:
             raise ValueError(f"{name} must divide {steps_per_s} Hz, got {rate}")
         return int(round(steps_per_s / rate))
+
+    def _start_viewer_topics(self, params: dict) -> None:
+        """Publishers of /tf, /tf_static and /robot_description; the latched two are sent now."""
+        from std_msgs.msg import String
+
+        self.frames = FrameTree(self.sim.model)
+        self.pub_tf = None
+        if self.tf_every:
+            try:
+                from geometry_msgs.msg import TransformStamped
+                from tf2_msgs.msg import TFMessage
+            except ImportError:
+                self.log.warn("tf2_msgs is not installed (pip machine: python scripts/build_tf2_msgs.py builds "
+                              "it): no /tf or /tf_static")
+                self.tf_every = 0
+            else:
+                self._TFMessage, self._TransformStamped = TFMessage, TransformStamped
+                self.pub_tf = self.node.create_publisher(TFMessage, topics.TF, topics.tf_qos())
+                self.pub_tf_static = self.node.create_publisher(TFMessage, topics.TF_STATIC, topics.latched_qos())
+                self.pub_tf_static.publish(self._tf_message(self.frames.static(), _stamp(self.sim.time)))
+        if params["robot_description"]:
+            from multigait_sim.urdf import urdf_from_model
+
+            self.pub_description = self.node.create_publisher(String, topics.ROBOT_DESCRIPTION,
+                                                              topics.latched_qos())
+            self.pub_description.publish(String(data=urdf_from_model(self.sim.model)))
+
+    def _tf_message(self, transforms, stamp):
+        msg = self._TFMessage()
+        for t in transforms:
+            ts = self._TransformStamped()
+            ts.header.stamp = stamp
+            ts.header.frame_id = t.parent
+            ts.child_frame_id = t.child
+            tr = ts.transform.translation
+            tr.x, tr.y, tr.z = (float(v) for v in t.translation)
+            rot = ts.transform.rotation
+            rot.w, rot.x, rot.y, rot.z = (float(v) for v in t.rotation)
+            msg.transforms.append(ts)
+        return msg
 
     def _open_viewer(self) -> None:
         import os
@@ -201,7 +250,7 @@ class SimNode:
             elif self._command_stale() and not self.sim.in_stance:
                 self.sim.enter_stance()
                 self.stance_entries += 1
-                why = f"no /joint_command for {self.command_timeout} s: safe stance (damped, nominal pose)"
+                why = f"no /joint_command for {self.command_timeout} s: safe stance (damped, crouched)"
                 self.log.warn(f"{why} (#{self.stance_entries})", throttle_duration_sec=5.0)
                 self._diagnose(1, why)
             if not self._advance(1):
@@ -224,16 +273,40 @@ class SimNode:
         last = self._last_cmd_wall
         return self.command_timeout > 0 and last is not None and time.monotonic() - last > self.command_timeout
 
+    #: wall seconds the lock-step start waits for its readers to acknowledge the t = 0 state
+    ACK_TIMEOUT_S = 30.0
+
+    def _await_first_state_acked(self) -> None:
+        """Hold t = 0 until every matched /joint_states reader has acknowledged the first state.
+
+        Discovery is two-sided: this writer counts a reader as soon as it has discovered it, but
+        the reader drops samples until it has discovered the writer too. Under load that took
+        longer than any fixed wait (a recorder lost the first 55 ms of states in CI), and the
+        writer's keep-last history no longer held them when it caught up. A reliable reader
+        acknowledges only what it has accepted, so once the t = 0 state is acknowledged every
+        later state reaches it.
+        """
+        from rclpy.duration import Duration
+
+        deadline = time.monotonic() + self.ACK_TIMEOUT_S
+        while not self._stop.is_set():
+            if self.pub_js.wait_for_all_acked(Duration(seconds=0.1)):
+                return
+            if time.monotonic() > deadline:
+                self.log.warning(f"lock-step: the first /joint_states was not acknowledged by every reader in "
+                                 f"{self.ACK_TIMEOUT_S:.0f} s; going on (a reader may miss the start)")
+                return
+
     def _run_lockstep(self) -> None:
         if self.wait_subscribers > 0:
             self.log.info(f"lock-step: waiting for {self.wait_subscribers} /joint_states subscriptions")
             while self.pub_js.get_subscription_count() < self.wait_subscribers:
                 if self._stop.wait(0.05):
                     return
-            # Discovery is two-sided: the subscriber side may still be matching this writer.
-            self._stop.wait(0.2)
             self._take_pending()
         self._publish(boundary=True)
+        if self.wait_subscribers > 0:
+            self._await_first_state_acked()
         last_pub = time.monotonic()
         while not self._stop.is_set():
             if not self._cmd_event.wait(timeout=0.05):
@@ -277,7 +350,8 @@ class SimNode:
         js_due = boundary or k % self.js_every == 0
         imu_due = boundary or k % self.imu_every == 0
         clock_due = boundary or k % self.clock_every == 0
-        if not (js_due or imu_due or clock_due):
+        tf_due = bool(self.tf_every) and k % self.tf_every == 0
+        if not (js_due or imu_due or clock_due or tf_due):
             return
         stamp = _stamp(self.sim.time)
         r = self.sim.readings() if (js_due or imu_due or boundary) else None
@@ -293,6 +367,8 @@ class SimNode:
             self.pub_js.publish(js)
         if clock_due:
             self.pub_clock.publish(self._Clock(clock=stamp))
+        if tf_due:
+            self.pub_tf.publish(self._tf_message(self.frames.moving(self.sim.data.qpos), stamp))
         if boundary:
             self._publish_odom(r, stamp)
             self.pub_contacts.publish(labelled_msg([("force", r.foot_force), ("contact", r.contact.astype(float))]))
@@ -342,6 +418,8 @@ PARAMS = {
     "imu_rate": 50.0,
     "clock_rate": 50.0,
     "height_map_rate": 5.0,
+    "tf_rate": 50.0,
+    "robot_description": True,
     "latency_ms": 0.0,
     "motor_strength": 1.0,
     "pd_factor": 1.0,

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-import struct
+from multigait_msgs_py.schemas import cdr_stamp_ns, typestore  # noqa: F401 - the bag modules take them here
 
 NS = 1_000_000_000
 #: rosbag2 metadata format written: 8 is what ROS 2 Jazzy writes and reads (9 changed the QoS encoding).
@@ -19,20 +19,6 @@ class BagWriteError(BagError):
     """Writing failed (disk full, file too large, I/O error); the bag was closed readable with what was saved."""
 
 
-# ------------------------------------------------------------------ type store
-_TYPESTORE = None
-
-
-def typestore():
-    """The ROS 2 Jazzy type store of rosbags (message definitions, hashes, CDR (de)serialisation)."""
-    global _TYPESTORE
-    if _TYPESTORE is None:
-        from rosbags.typesys import Stores, get_typestore
-
-        _TYPESTORE = get_typestore(Stores.ROS2_JAZZY)
-    return _TYPESTORE
-
-
 def check_msgtype(msgtype: str) -> None:
     """Raise BagError unless ``msgtype`` (e.g. ``sensor_msgs/msg/JointState``) is a known Jazzy type."""
     if msgtype not in typestore().fielddefs:
@@ -43,17 +29,6 @@ def header_first(msgtype: str) -> bool:
     """True when the type's first field is a std_msgs/Header or a builtin_interfaces/Time (e.g. Clock)."""
     fields = typestore().fielddefs.get(msgtype, ((), []))[1]
     return bool(fields) and fields[0][1][-1] in ("std_msgs/msg/Header", "builtin_interfaces/msg/Time")
-
-
-def cdr_stamp_ns(data: bytes) -> int:
-    """Sim-time stamp (ns) of a serialised message whose first field is a Header or a Time.
-
-    CDR: a 4-byte encapsulation header (byte 1 is 1 for little endian), then int32 sec and
-    uint32 nanosec, 4-aligned from the start of the payload, so at bytes 4..12.
-    """
-    fmt = "<iI" if data[1] == 1 else ">iI"
-    sec, nsec = struct.unpack_from(fmt, data, 4)
-    return sec * NS + nsec
 
 
 def make_qos(reliability: int, durability: int, history: int = 3, depth: int = 0, liveliness: int = 1,

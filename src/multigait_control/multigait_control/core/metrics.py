@@ -51,10 +51,11 @@ def joint_power_terms(joint_vel: np.ndarray, torque: np.ndarray, damping=0.0, fr
     legs do on the motors, <= 0), ``damping`` (dissipated in passive joint damping,
     d q_dot^2), ``friction`` (dissipated in joint friction loss, f |q_dot|) and
     ``pd_damping`` (what the PD law's own derivative term -kd q_dot takes out, kd q_dot^2:
-    part of the motor torque, so part of ``abs``; exact while the torque is not clipped); and
-    ``per_joint`` (..., 12) |q_dot_j tau_j|. ``damping``, ``frictionloss`` and ``pd_kd``
-    (N m s/rad, N m, N m s/rad) broadcast against (...,), so a batch may carry
-    per-environment values.
+    part of the motor torque, so part of ``abs``; exact while the torque is not clipped);
+    ``net_abs`` |sum_j q_dot_j tau_j| (eq. 24 as printed: one joint's negative work offsets
+    another's positive work at the same instant); and ``per_joint`` (..., 12) |q_dot_j tau_j|.
+    ``damping``, ``frictionloss`` and ``pd_kd`` (N m s/rad, N m, N m s/rad) broadcast against
+    (...,), so a batch may carry per-environment values.
     """
     qd = np.asarray(joint_vel, float)
     p = qd * np.asarray(torque, float)
@@ -65,6 +66,7 @@ def joint_power_terms(joint_vel: np.ndarray, torque: np.ndarray, damping=0.0, fr
         "damping": np.asarray(damping) * np.sum(qd * qd, axis=-1),
         "friction": np.asarray(frictionloss) * np.sum(np.abs(qd), axis=-1),
         "pd_damping": np.asarray(pd_kd) * np.sum(qd * qd, axis=-1),
+        "net_abs": np.abs(np.sum(p, axis=-1)),
         "per_joint": np.abs(p),
     }
 
@@ -92,11 +94,12 @@ def power_breakdown(joint_vel: np.ndarray, torque: np.ndarray, mass: float, spee
     Mean powers in W: ``abs`` (sum |q_dot tau|), ``positive``, ``negative``, ``damping``,
     ``friction``, ``pd_damping`` (with the PD's kd, ``pd_kd``); their shares of ``abs``;
     ``cot`` (eq. 15 over the segment, mean_cot) and
-    ``cot_positive`` (positive work only); ``per_joint`` {name: mean |q_dot tau|};
+    ``cot_positive`` (positive work only), ``cot_net`` (eq. 24's |q_dot^T tau|, ``net_abs``;
+    for comparison only: the project's CoT is ``cot``); ``per_joint`` {name: mean |q_dot tau|};
     ``jitter`` (action_jitter, nan without actions).
     """
     terms = joint_power_terms(joint_vel, torque, damping, frictionloss, pd_kd)
-    keys = ("abs", "positive", "negative", "damping", "friction", "pd_damping")
+    keys = ("abs", "positive", "negative", "damping", "friction", "pd_damping", "net_abs")
     mean = {k: float(np.mean(terms[k])) for k in keys}
     names = joint_names or tuple(f"j{i}" for i in range(terms["per_joint"].shape[-1]))
     per_joint = np.mean(terms["per_joint"].reshape(-1, len(names)), axis=0)
@@ -108,6 +111,7 @@ def power_breakdown(joint_vel: np.ndarray, torque: np.ndarray, mass: float, spee
         "pd_damping_share": round(share(mean["pd_damping"]), 4),
         "cot": round(mean_cot(terms["abs"], mass, speed), 4),
         "cot_positive": round(mean_cot(terms["positive"], mass, speed), 4),
+        "cot_net": round(mean_cot(terms["net_abs"], mass, speed), 4),
         "per_joint_w": {n: round(float(v), 3) for n, v in zip(names, per_joint, strict=True)},
         "jitter": round(action_jitter(actions, control_dt), 4) if actions is not None else float("nan"),
     }

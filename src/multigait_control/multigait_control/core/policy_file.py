@@ -36,8 +36,9 @@ class PolicyConfig:
         obs: observation layout and scales the policies must have been trained with.
         pd: PD gains and action scale the policies must have been trained with.
         gait_delay: a /gait_command stamped t applies from the first tick at or after t + gait_delay (s).
-        start_ramp_s: after a (re)start the joint targets blend from the nominal pose to the
-            policy's over this time (s), so a policy taking over from the stance (a fresh
+        start_ramp_s: after a (re)start the joint targets blend from the joint positions of
+            the first tick (where the robot stands: the nominal pose, or the sim's crouched
+            safe stance) to the policy's over this time (s), so a policy taking over (a fresh
             history, a fresh phase) cannot jump the joints (its first action may be large).
     """
 

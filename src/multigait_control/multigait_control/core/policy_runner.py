@@ -13,6 +13,15 @@ from multigait_msgs_py.codec import GaitCommand
 from multigait_msgs_py.gait_table import GAIT_NAMES
 
 
+def hold_pose(q) -> np.ndarray:
+    """Joint targets (12,) rad that hold the joints where they are measured, ``q`` (12,) rad:
+    what the policy side sends when it cannot trust its own output, rather than jump to the
+    nominal pose mid-stride. Clipped to the joint limits; a non-finite reading falls back to
+    the nominal angle of that joint."""
+    q = np.asarray(q, float)
+    return np.clip(np.where(np.isfinite(q), q, robot.DEFAULT_JOINT_POS), robot.JOINT_LOWER, robot.JOINT_UPPER)
+
+
 @dataclass
 class TickResult:
     """What one policy tick produced: joint targets (12,) rad, the raw blended action, the phase."""
@@ -69,6 +78,9 @@ class PolicyRunner:
             self.obs_builder.reset(np.array([0]), s)
             self.phase = PhaseGenerator(1, gait.theta)
             self.started = True
+            # The start ramp begins where the joints are (a standing robot, or the sim's crouched
+            # safe stance), so a (re)start never jumps the targets.
+            self._ramp_from = hold_pose(q)
         signal = self.phase.signal()
         phi = self.phase.phase()
         swing = self.phase.swing()
@@ -82,12 +94,12 @@ class PolicyRunner:
         self.phase.step(cfg.control_dt, gait.theta)
         if not np.all(np.isfinite(action)):
             self.last_action[:] = 0.0
-            return TickResult(robot.DEFAULT_JOINT_POS.copy(), np.zeros(12), phi[0], swing[0], signal[0], True,
+            return TickResult(hold_pose(q), np.zeros(12), phi[0], swing[0], signal[0], True,
                               "policy output is not finite")
         self.last_action[0] = action
         target = np.clip(robot.DEFAULT_JOINT_POS + cfg.pd.action_scale * action, robot.JOINT_LOWER, robot.JOINT_UPPER)
         self.ticks += 1
         n_ramp = int(round(cfg.start_ramp_s / cfg.control_dt))
         if self.ticks <= n_ramp:
-            target = robot.DEFAULT_JOINT_POS + self.ticks / n_ramp * (target - robot.DEFAULT_JOINT_POS)
+            target = self._ramp_from + self.ticks / n_ramp * (target - self._ramp_from)
         return TickResult(target, action, phi[0], swing[0], signal[0])

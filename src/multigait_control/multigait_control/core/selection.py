@@ -27,6 +27,15 @@ class CommandLimits:
         wz: yaw rate range (rad/s), as trained.
         timeout: a command older than this (s, wall clock) is stale.
         decay: deceleration (m/s^2 and rad/s^2) towards standing once stale.
+        accel: largest change of the forward speed command the nodes pass on (m/s^2, on the
+            tick clock; CommandSlew); 0 (the default) passes steps through. The policies were
+            trained with one command per episode, so a step while moving is outside what they
+            saw: on the core, under the soak's random steps (0-2.5 m/s, held 2-10 s, FSM),
+            1.0 m/s^2 took the falls from 11 to 0 in 20 minutes (two seeds). It is not the
+            default because the stack's sim-restart test (test_faults) then failed in 5 of 7
+            runs (one fall, four under 0.3 m/s a second later; 0 of 3 without it): the FSM,
+            following the slewed speed, switches walk -> trot at 0.4 m/s while the freshly
+            spawned robot accelerates; the cause is not measured yet.
     """
 
     vx: tuple[float, float] = (SPEED_MIN, SPEED_MAX)
@@ -34,6 +43,7 @@ class CommandLimits:
     wz: tuple[float, float] = (-0.5, 0.5)
     timeout: float = 1.0
     decay: float = 1.0
+    accel: float = 0.0
 
 
 def validate_command(limits: CommandLimits, vx: float, vy: float, wz: float,
@@ -100,6 +110,33 @@ class CommandFilter:
             self._decayed = np.sign(self._decayed) * np.maximum(np.abs(self._decayed) - step, 0.0)
         self._last_now = now
         return self._decayed.copy() if self.stale(now) else self.command.copy()
+
+
+class CommandSlew:
+    """Limits how fast the forward speed command changes: at most ``accel`` m/s^2 of the tick
+    clock (sim time in the stack, so lock-step runs stay deterministic). Starts from standing;
+    ``reset`` (a restarted runner, time going back) starts from standing again. A stream that
+    already respects the limit passes unchanged (a re-drive of recorded applied commands)."""
+
+    def __init__(self, accel: float):
+        if not accel >= 0:
+            raise ValueError(f"command acceleration limit must be >= 0, got {accel}")
+        self.accel = float(accel)
+        self.reset()
+
+    def reset(self) -> None:
+        self._vx = 0.0
+        self._t: float | None = None
+
+    def apply(self, command: np.ndarray, t: float) -> np.ndarray:
+        """The command (3,) to use at tick time ``t`` (s): ``command`` with v_x slewed."""
+        out = np.array(command, float)
+        if self.accel > 0:
+            dt = 0.0 if self._t is None else max(t - self._t, 0.0)
+            step = self.accel * dt
+            out[0] = self._vx + float(np.clip(out[0] - self._vx, -step, step))
+        self._vx, self._t = float(out[0]), t
+        return out
 
 
 class StampedCommands:

@@ -52,16 +52,21 @@ class RobotStatus:
         if name == "multigait_policy" and "safe" in values:
             self.policy_stance = values["safe"] in ("True", "true", True)
 
-    def line(self, wall: float) -> str:
-        """e.g. ``trot 1.2 Hz | v +0.58 m/s | CoT 0.92`` plus any warning."""
-        gait = f"{self.gait[0]} {self.gait[1]:.1f} Hz" if self.gait else "no gait yet"
-        if self.speed:
-            v = float(np.mean([s for _, s in self.speed]))
-            p = float(np.mean([w for _, w in self.power])) if self.power else float("nan")
-            speed = f"v {v:+.2f} m/s"
-            cot = f"CoT {metrics.mean_cot(np.array([p]), NOMINAL_MASS, np.array([v])):.2f}" if self.power else "CoT -"
-        else:
-            speed, cot = "v -", "CoT -"
+    def mean_speed(self) -> float | None:
+        """Mean forward speed (m/s) over the window; None before the first /odom."""
+        return float(np.mean([s for _, s in self.speed])) if self.speed else None
+
+    def cot(self) -> float | None:
+        """CoT over the window: mean sum |q_dot tau| / (m g |mean speed|) (metrics.mean_cot); None
+        before both /odom and /joint_states arrived."""
+        v = self.mean_speed()
+        if v is None or not self.power:
+            return None
+        p = float(np.mean([w for _, w in self.power]))
+        return float(metrics.mean_cot(np.array([p]), NOMINAL_MASS, np.array([v])))
+
+    def warnings(self, wall: float) -> list[str]:
+        """Why the picture may be wrong: no or stale /odom, the sim's or the policy's stance."""
         warn = []
         if self.last_state_wall is None:
             warn.append("WAITING for /odom")
@@ -71,4 +76,12 @@ class RobotStatus:
             warn.append("SAFE STANCE (sim: no /joint_command)")
         if self.policy_stance:
             warn.append("STANCE (policy: state streams stale)")
-        return " | ".join([gait, speed, cot] + warn)
+        return warn
+
+    def line(self, wall: float) -> str:
+        """e.g. ``trot 1.2 Hz | v +0.58 m/s | CoT 0.92`` plus any warning."""
+        gait = f"{self.gait[0]} {self.gait[1]:.1f} Hz" if self.gait else "no gait yet"
+        v, cot = self.mean_speed(), self.cot()
+        speed = "v -" if v is None else f"v {v:+.2f} m/s"
+        cot_text = "CoT -" if cot is None else f"CoT {cot:.2f}"
+        return " | ".join([gait, speed, cot_text] + self.warnings(wall))

@@ -112,7 +112,7 @@ def format_breakdown(b: dict) -> str:
     lines = [f"{b['gait']} {b['frequency']} Hz at {b['speed']} m/s: mean speed {b['mean_speed']:.3f} m/s, "
              f"RMSE {b['tracking_rmse']:.3f}, fell {b['fell']}, 90 % rise {b['rise_time_90_s']} s",
              f"  sum |q_dot tau| {b['abs_w']:8.2f} W   CoT {b['cot']:.3f}   "
-             f"(positive work only: CoT {b['cot_positive']:.3f})",
+             f"(positive work only: CoT {b['cot_positive']:.3f}; eq. 24's |q_dot^T tau|: {b['cot_net']:.3f})",
              f"  positive work   {b['positive_w']:8.2f} W   negative {b['negative_w']:.2f} W",
              f"  passive damping {b['damping_w']:8.2f} W   ({100 * b['damping_share']:.1f} %)",
              f"  friction loss   {b['friction_w']:8.2f} W   ({100 * b['friction_share']:.1f} %)",

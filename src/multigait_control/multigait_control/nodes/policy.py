@@ -19,12 +19,15 @@ stamped stream from t = 0 and wait for it from the first tick). Every tick publi
 command it used on /cmd_vel_applied (TwistStamped, stamp = the tick).
 
 Watchdog: no /joint_states or /imu for ``state_timeout`` wall seconds puts the node in
-a safe damped stance (nominal pose targets, said on the log and /diagnostics); a
-non-finite policy output is never published (stance instead).
+its safe state (said on the log and /diagnostics): it publishes the last measured joint
+positions as targets once and then nothing, so the sim, missing /joint_command, moves the
+robot to its crouched damped stance from where it is (no jump to the nominal pose). A
+non-finite policy output is never published (the measured joint positions instead).
 
 Parameters: policy_dir, gaits (comma list of the policies to load, default all three),
 lockstep, state_timeout, cmd_timeout, gait_delay, lockstep_wait_s, selector_period,
-stamped_commands, lockstep_wait_subscribers.
+stamped_commands, lockstep_wait_subscribers, cmd_accel (m/s^2: the forward command reaches the
+policy slewed at most this fast on sim time, core.selection.CommandSlew; default 0: steps pass).
 """
 
 from __future__ import annotations
@@ -35,8 +38,8 @@ import numpy as np
 
 from multigait_control.core.paths import policy_dir as policy_dir_default
 from multigait_control.core.policy_file import PolicyConfig, PolicyIncompatible, load_policy_dir
-from multigait_control.core.policy_runner import PolicyRunner
-from multigait_control.core.selection import CommandFilter, CommandLimits, StampedCommands
+from multigait_control.core.policy_runner import PolicyRunner, hold_pose
+from multigait_control.core.selection import CommandFilter, CommandLimits, CommandSlew, StampedCommands
 from multigait_msgs_py import robot, topics
 from multigait_msgs_py.codec import CodecError, gait_command_from_msg, labelled_msg
 from multigait_msgs_py.gait_table import GAIT_NAMES
@@ -60,7 +63,7 @@ class PolicyNode:
         self.node = node
         self.log = node.get_logger()
         require(params, positive=("state_timeout", "cmd_timeout", "selector_period"),
-                non_negative=("gait_delay", "lockstep_wait_s", "lockstep_wait_subscribers"))
+                non_negative=("gait_delay", "lockstep_wait_s", "lockstep_wait_subscribers", "cmd_accel"))
         self.config = PolicyConfig(gait_delay=params["gait_delay"])
         policy_dir = params["policy_dir"] or str(policy_dir_default())
         gaits = tuple(g.strip() for g in params["gaits"].split(",") if g.strip())
@@ -76,6 +79,8 @@ class PolicyNode:
         self.selector_period = params["selector_period"]
         self.filter = CommandFilter(CommandLimits(timeout=params["cmd_timeout"]))
         self.stamped = StampedCommands(CommandLimits(timeout=params["cmd_timeout"]))
+        self.slew = CommandSlew(params["cmd_accel"])
+        self._hold: np.ndarray | None = None  # targets while waiting for the first /gait_command
         # Expect /cmd_vel_stamped from t = 0 (a lock-step profile): wait for it from the first tick.
         self.expect_stamped = bool(params["stamped_commands"])
         # Lock-step: hold the first tick until /cmd_vel_applied has this many subscriptions (a
@@ -135,6 +140,7 @@ class PolicyNode:
             self.gait_queue.clear()
             self.stamped = StampedCommands(self.stamped.limits)
             self.runner.reset()
+            self.slew.reset()
         if self.sim_time:
             due = abs(round(t / dt) * dt - t) < EPS and (self.last_tick is None or t > self.last_tick + EPS)
         else:  # wall stamps: the first state of each control slot
@@ -256,16 +262,23 @@ class PolicyNode:
             self.log.info("state streams are back: leaving the safe stance")
             self.safe = False
             self.runner.reset()
+            self.slew.reset()
         gait = self._gait_for(t)
         command = self.stamped.at(t)
         if command is None:
             command = self.filter.current(time.monotonic())
+        command = self.slew.apply(command, t)
         self._publish_applied(t, command)
         if gait is None:
-            target = robot.DEFAULT_JOINT_POS.copy()
-            self.log.info("waiting for /gait_command: holding the stance", throttle_duration_sec=5.0)
+            # Hold the pose found at the first waiting tick (the sim's crouched safe stance after
+            # a restart of this node), not the nominal pose: no jump in the targets.
+            if self._hold is None:
+                self._hold = hold_pose(js.position)
+            target = self._hold.copy()
+            self.log.info("waiting for /gait_command: holding the pose", throttle_duration_sec=5.0)
             phase = None
         else:
+            self._hold = None
             q = np.asarray(js.position, float)
             qd = np.asarray(js.velocity, float)
             o, w = imu.orientation, imu.angular_velocity
@@ -311,10 +324,11 @@ class PolicyNode:
         if stale and not self.lockstep:
             self.safe = True
             self.safe_reason = f"no {' or '.join(stale)} for {self.state_timeout} s"
-            self.log.error(f"{self.safe_reason}: safe damped stance")
+            self.log.error(f"{self.safe_reason}: holding the joints where they are, no more targets "
+                           f"(the sim's watchdog takes the robot to its damped stance)")
             self._diag(2, self.safe_reason)
             if self.js is not None:
-                self._publish_target(stamp_to_sec(self.js.header.stamp), robot.DEFAULT_JOINT_POS)
+                self._publish_target(stamp_to_sec(self.js.header.stamp), hold_pose(self.js.position))
 
     def _diag(self, level: int, message: str) -> None:
         t = stamp_to_sec(self.js.header.stamp) if self.js is not None else 0.0
@@ -335,6 +349,7 @@ PARAMS = {
     "stamped_commands": False,
     "lockstep_wait_subscribers": 0,
     "selector_period": 0.2,
+    "cmd_accel": CommandLimits.accel,
 }
 
 

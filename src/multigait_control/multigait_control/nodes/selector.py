@@ -18,7 +18,8 @@ until the command of its stamp has arrived, so the gait chosen never depends on 
 messages arrive.
 
 Parameters: mode, gait, frequency, period, policy_dir, cmd_timeout, lockstep,
-lockstep_wait_s, stamped_commands, lockstep_wait_subscribers.
+lockstep_wait_s, stamped_commands, lockstep_wait_subscribers, cmd_accel (m/s^2: the FSM
+selects on the forward command slewed as the policy node slews it; default 0: on the raw command).
 """
 
 from __future__ import annotations
@@ -32,6 +33,7 @@ from multigait_control.core.paths import policy_dir as default_policy_dir
 from multigait_control.core.selection import (
     CommandFilter,
     CommandLimits,
+    CommandSlew,
     LearnedSelector,
     StampedCommands,
     fixed_select,
@@ -58,7 +60,7 @@ class SelectorNode:
         self.node = node
         self.log = node.get_logger()
         require(params, positive=("period", "cmd_timeout"),
-                non_negative=("lockstep_wait_s", "lockstep_wait_subscribers"))
+                non_negative=("lockstep_wait_s", "lockstep_wait_subscribers", "cmd_accel"))
         self.mode = params["mode"]
         self.period = params["period"]
         if self.mode == "fixed":
@@ -70,6 +72,8 @@ class SelectorNode:
             raise ValueError(f"mode must be learned, fsm or fixed, got {self.mode!r}")
         self.filter = CommandFilter(CommandLimits(timeout=params["cmd_timeout"]))
         self.stamped = StampedCommands(CommandLimits(timeout=params["cmd_timeout"]))
+        self.slew = CommandSlew(params["cmd_accel"])
+        self._last_t = 0.0
         self.expect_stamped = bool(params["stamped_commands"])
         self.lockstep = bool(params["lockstep"])
         self.lockstep_wait = float(params["lockstep_wait_s"])
@@ -175,6 +179,11 @@ class SelectorNode:
         command = self.stamped.at(t)
         if command is None:
             command = self.filter.current(time.monotonic())
+        if t < self._last_t:
+            self.slew.reset()  # a restarted sim: time went back
+        self._last_t = t
+        # the gait follows the slewed speed the policy is given, not the raw step
+        command = self.slew.apply(command, t)
         if self.mode != "fixed" and not self.lockstep and self.current is None and self._waiting_for_command():
             return
         if self.mode == "fixed":
@@ -212,6 +221,7 @@ PARAMS = {
     "lockstep_wait_s": 2.0,
     "stamped_commands": False,
     "lockstep_wait_subscribers": 0,
+    "cmd_accel": CommandLimits.accel,
 }
 
 

@@ -71,6 +71,8 @@ def commands(cfg: StackConfig) -> dict[str, list[str]]:
         n_stamped = 1 + (cfg.selector != "none") + listeners
         extra = ["--start", "0", "--wait-subscribers", str(n_stamped)] if stamped else []
         out["profile"] = [py, "-m", "multigait_control.nodes.profile", cfg.profile, *extra]
+    if cfg.foxglove:
+        out["foxglove"] = [py, "-m", "multigait_control.nodes.foxglove", *ros_args({"port": cfg.foxglove})]
     return out
 
 
@@ -87,16 +89,32 @@ class Stack:
 
     def start(self) -> Stack:
         for name, cmd in commands(self.cfg).items():
-            if self.log_dir:
-                os.makedirs(self.log_dir, exist_ok=True)
-                f = open(os.path.join(self.log_dir, f"{name}.log"), "w")
-                self._logs.append(f)
-                out = f
-            else:
-                out = subprocess.DEVNULL if self.quiet else None
-            self.procs[name] = subprocess.Popen(cmd, env=self.env, stdout=out, stderr=subprocess.STDOUT,
-                                                start_new_session=True)
+            self._spawn(name, cmd)
         return self
+
+    def _spawn(self, name: str, cmd: list[str]) -> None:
+        if self.log_dir:
+            os.makedirs(self.log_dir, exist_ok=True)
+            # a restarted process appends to the log of its first run
+            f = open(os.path.join(self.log_dir, f"{name}.log"), "a" if name in self.procs else "w")
+            self._logs.append(f)
+            out = f
+        else:
+            out = subprocess.DEVNULL if self.quiet else None
+        self.procs[name] = subprocess.Popen(cmd, env=self.env, stdout=out, stderr=subprocess.STDOUT,
+                                            start_new_session=True)
+
+    def restart(self, name: str, timeout: float = 5.0) -> None:
+        """Stop one process (SIGINT, then SIGKILL after ``timeout`` s) and start it again."""
+        p = self.procs[name]
+        if p.poll() is None:
+            os.killpg(p.pid, signal.SIGINT)
+            try:
+                p.wait(timeout=timeout)
+            except subprocess.TimeoutExpired:
+                os.killpg(p.pid, signal.SIGKILL)
+                p.wait()
+        self._spawn(name, commands(self.cfg)[name])
 
     def dead(self) -> dict[str, int]:
         """Processes that exited, name -> return code (a profile that finished counts too)."""
@@ -127,6 +145,7 @@ class Stack:
 def parse_args(argv=None):
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     StackConfig.add_arguments(ap)
+    StackConfig.add_foxglove_argument(ap)
     ap.add_argument("--teleop", action="store_true", help="run the keyboard teleop in this terminal")
     ap.add_argument("--log-dir", default=None, help="write each process's output to <dir>/<name>.log")
     return ap.parse_args(argv)

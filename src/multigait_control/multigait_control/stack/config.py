@@ -20,6 +20,10 @@ def _f(default, help: str, choices: tuple | None = None, launch: bool = False, c
     return field(default=default, metadata=meta)
 
 
+#: Foxglove's default WebSocket port.
+FOXGLOVE_PORT = 8765
+
+
 @dataclass
 class StackConfig:
     """What to start (every field is a ``bringup --flag``; those marked launch are also launch arguments).
@@ -43,6 +47,8 @@ class StackConfig:
             selector: every listener counted must take those streams, and records each
             from t = 0.
         extra_sim_params: more sim parameters, name -> value (programmatic only).
+        foxglove: TCP port of the Foxglove bridge (nodes/foxglove.py) to start beside the
+            stack; 0 starts none (``--foxglove [PORT]``, 8765 when no port is given).
     """
 
     mode: str = _f("realtime", "sim mode", ("realtime", "lockstep"), launch=True)
@@ -59,6 +65,13 @@ class StackConfig:
     domain: int | None = _f(None, "ROS_DOMAIN_ID (default: private, from this process's id)")
     wait_subscribers: int = _f(0, "lock-step: hold t=0 until /joint_states has N subscriptions (policy + recorder: 2)")
     extra_sim_params: dict = _f({}, "", cli=False)
+    foxglove: int = _f(0, "", cli=False)
+
+    @staticmethod
+    def add_foxglove_argument(parser: argparse.ArgumentParser) -> None:
+        """``--foxglove [PORT]``: also start the live Foxglove view (bring-up and the demo)."""
+        parser.add_argument("--foxglove", nargs="?", type=int, const=FOXGLOVE_PORT, default=0, metavar="PORT",
+                            help=f"also serve a live Foxglove view on ws://127.0.0.1:PORT (default {FOXGLOVE_PORT})")
 
     @classmethod
     def add_arguments(cls, parser: argparse.ArgumentParser) -> None:
@@ -75,7 +88,8 @@ class StackConfig:
 
     @classmethod
     def from_args(cls, ns: argparse.Namespace) -> StackConfig:
-        return cls(**{f.name: getattr(ns, f.name) for f in fields(cls) if f.metadata.get("cli", True)})
+        kw = {f.name: getattr(ns, f.name) for f in fields(cls) if f.metadata.get("cli", True)}
+        return cls(**kw, foxglove=getattr(ns, "foxglove", 0) or 0)
 
     @classmethod
     def launch_arguments(cls) -> dict[str, str]:

@@ -225,7 +225,7 @@ def start_recorder(bag: str, env: dict, log_dir: Path) -> subprocess.Popen:
     return p
 
 
-def stop_recorder(p: subprocess.Popen | None, bag: str) -> None:
+def stop_recorder(p: subprocess.Popen | None, bag: str, who: str = "demo") -> None:
     """Close the bag (SIGINT, as Ctrl-C would) after the stack has stopped publishing."""
     if p is None or getattr(p, "stopped", False):
         return
@@ -238,9 +238,9 @@ def stop_recorder(p: subprocess.Popen | None, bag: str) -> None:
         p.kill()
         code = p.wait()
     if code == 0:
-        print(f"demo: recorded {bag} (analyze: python -m multigait_control.bags.analyze {bag} -o <dir>)")
+        print(f"{who}: recorded {bag} (analyze: python -m multigait_control.bags.analyze {bag} -o <dir>)")
     else:
-        print(f"demo: the recorder exited with {code}; see its log", file=sys.stderr)
+        print(f"{who}: the recorder exited with {code}; see its log", file=sys.stderr)
 
 
 def main(argv=None) -> int:
@@ -251,6 +251,7 @@ def main(argv=None) -> int:
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--timeout", type=float, default=900.0, help="wall-clock limit (s)")
     ap.add_argument("--record", default="", metavar="BAG", help="also record every topic to this new bag")
+    StackConfig.add_foxglove_argument(ap)
     a = ap.parse_args(argv)
     policy_dir = a.policy_dir or default_policy_dir()
     try:
@@ -265,7 +266,8 @@ def main(argv=None) -> int:
         print(f"demo: cannot start: {a.record} exists already (a bag is never overwritten)", file=sys.stderr)
         return 2
     cfg = StackConfig(mode="lockstep", selector="fsm", policy_dir=policy_dir, profile=a.profile, seed=a.seed,
-                      wait_subscribers=3 if a.record else 2)  # the policy node, the collector, the recorder
+                      wait_subscribers=3 if a.record else 2,  # the policy node, the collector, the recorder
+                      foxglove=a.foxglove)
     stack = Stack(cfg, log_dir=str(out_dir / "logs"))
     recorder = start_recorder(a.record, stack.env, out_dir / "logs") if a.record else None
     atexit.register(stop_recorder, recorder, a.record)  # Ctrl-C too: the bag is closed readable

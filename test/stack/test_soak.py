@@ -1,0 +1,48 @@
+"""The soak command runs the real-time stack for a minute and reports every figure it promises."""
+
+import json
+import subprocess
+import sys
+
+import pytest
+
+from multigait_control.stack.soak import random_schedule, trained_yaw_range
+
+pytestmark = [pytest.mark.ros]
+
+
+def test_random_schedule_covers_the_run_within_the_ranges():
+    sched = random_schedule(10.0, seed=3, yaw_range=(-0.4, 0.4))
+    starts = [s for s, _, _ in sched]
+    holds = [b - a for a, b in zip(starts, starts[1:])]
+    assert starts[0] == 0.0 and starts[-1] < 600.0 <= starts[-1] + 10.0
+    assert all(2.0 <= h <= 10.0 for h in holds)
+    assert all(0.0 <= vx <= 2.5 and -0.4 <= wz <= 0.4 for _, vx, wz in sched)
+    assert max(vx for _, vx, _ in sched) > 2.0  # the whole speed range is exercised
+    assert random_schedule(10.0, seed=3, yaw_range=(-0.4, 0.4)) == sched
+
+
+def test_trained_yaw_range_is_the_policies_intersection():
+    lo, hi = trained_yaw_range("policies")
+    assert -0.5 <= lo < 0 < hi <= 0.5
+
+
+def test_one_minute_soak_reports_rates_memory_recorder_and_real_time(tmp_path):
+    out = tmp_path / "soak"
+    r = subprocess.run([sys.executable, "-m", "multigait_control.soak", "--minutes", "1", "--out", str(out),
+                        "--bag", str(tmp_path / "bag")], capture_output=True, text=True, timeout=240)
+    assert r.returncode == 0, r.stdout + r.stderr
+    res = json.loads((out / "soak.json").read_text())
+    print(r.stdout)
+    assert 0.95 < res["minutes"] < 1.2
+    assert sum(res["nan"].values()) == 0 and res["rejected"] == 0
+    assert set(res["rates"]) == {"sim /joint_states", "sim /odom", "policy /joint_command", "selector /gait_command"}
+    # nominal 200, 50, 50 and 5 Hz; a loaded 2-core machine may lose some, never most
+    assert res["rates"]["sim /joint_states"]["median"] > 150 and res["rates"]["selector /gait_command"]["min"] > 2
+    assert set(res["rss_mb"]) == {"sim", "policy", "selector", "record", "soak"}
+    assert all(a > 10 and b > 10 for a, b in res["rss_mb"].values())
+    assert 0.8 < res["real_time_factor"] <= 1.02
+    rec = res["recorder"]
+    assert rec["joint_states_recorded"] > 8000 and rec["joint_states_missing"] <= rec["joint_states_recorded"] // 100
+    assert rec["messages"]["/tf"] > 2000 and rec["messages"]["/cmd_vel"] > 500
+    assert "falls" in r.stdout and "real-time factor" in r.stdout
