@@ -7,6 +7,13 @@
 # a 0.9-1.7 m/s range but cost 3.2 Hz tracking, so the middle). Velocity beta 3: the
 # first recipe's 2 left RMSE 0.11 at 1.5 m/s (target 0.08), and beta 5 from 3100 on the
 # damped model cost 3.2 Hz range and CoT. The command curriculum starts at 0.6-1.2 m/s.
+#
+# Recipe 3 (issue 8, this file): recipe 2 plus, from iteration 0, jointvel alpha 1.0 and beta
+# 1/800 (steepest at 20 rad/s, the ||q_dot|| the recipe-2 gallop ran at in training; see
+# train_trot.yaml for why), the bfloat16 encoder, and recipe 2's command-curriculum
+# threshold of 0.5 m/s (its stage from iteration 1103) from the start. 2,000 iterations:
+# 3.2 Hz range 0.9-2.7 m/s (recipe 2: 1.2-2.5), CoT_avg 1.28 (1.47), RMSE at 1.5 m/s 0.230
+# (0.283); 2.0 Hz still without a feasible range.
 gait: gallop
 seed: 1
 iterations: 2000
@@ -19,17 +26,18 @@ env:
   freq_range: [2.0, 3.2]
   command_curriculum: true
   command_curriculum_start: 0.6
+  command_curriculum_error: 0.5
   reward:
-    alpha: {velocity: 4.0, energy: 1.0, swing: 1.0, stance: 1.0}
-    beta: {velocity: 3.0, energy: 0.5}
+    alpha: {velocity: 4.0, energy: 1.0, swing: 1.0, stance: 1.0, jointvel: 1.0}
+    beta: {velocity: 3.0, energy: 0.5, jointvel: 0.00125}
+model:
+  encoder_bf16: true
 ppo:
   entropy_coef: 0.001
 runner:
   update_threads: 2
-stages:
-  # The command curriculum never rose past 1.3 m/s in 1,100 iterations (vx_max 1.2 -> 1.3): its
-  # raise threshold is an episode speed error under 0.35 m/s, and on the curriculum terrain
-  # (mean level 3.3 of 6) the gallop's sat at 0.34-0.42 (curve.csv), so it trained on 0.6-1.3 m/s
-  # commands only, against a 0.9-2.5 m/s target. Threshold 0.5 from 1103.
-  - from: 1103
-    set: {env.command_curriculum_error: 0.5}
+stages: []
+# command_curriculum_error 0.5 was recipe 2's stage from iteration 1103: the command curriculum
+# had not risen past 1.3 m/s in 1,100 iterations with 0.35 (the gallop's episode speed error on
+# the curriculum terrain sat at 0.34-0.42), so it trained on 0.6-1.3 m/s commands only, against
+# a 0.9-2.5 m/s target.

@@ -16,6 +16,18 @@
 #   the paper's 0.45-0.7, and keeps 84 % of that slope at 0.6 and 27 % at 2.0 (beta 0.2,
 #   the first recipe's, peaks at 1.6 and has half the slope at 0.6; beta 1 has 4 % of
 #   its peak slope left at 2.0).
+#
+# Recipe 3 (issue 8, this file): recipe 2 plus two changes, from iteration 0.
+# - jointvel (eq. 17) alpha 1.0 and beta 1/324 (was 0.15 and 1/900): the PD's kd q_dot^2
+#   component is 60-80 % of the recipe-2 trot's joint power at 0.6 m/s and above, and it grows
+#   with ||q_dot||^2, the argument of this kernel; the old kernel was steepest at 21 rad/s
+#   and worth 2 % of the reward while the trot ran at 13-15 rad/s (evaluation.training_power);
+#   1/324 puts the steepest slope at 12.7 rad/s. Against the same recipe without it (same
+#   seed, 2,000 iterations each, runs/ablation/trot_recipe2_bf16): CoT_avg 0.92 / 1.28 at
+#   1.2 / 2.4 Hz against 1.72 / 1.44 (recipe 2's committed run: 1.47 / 1.58), 1.2 Hz range
+#   0.1-1.2 m/s against 0.0-0.5 (committed 0.0-1.0), RMSE at 0.375 m/s 0.115 / 0.139
+#   against 0.086 / 0.131.
+# - model.encoder_bf16: the history encoder in bfloat16 (training throughput, issue 9).
 gait: trot
 seed: 1
 iterations: 2000
@@ -26,8 +38,10 @@ env:
   yaw_range: [-0.5, 0.5]
   freq_range: [1.2, 2.4]
   reward:
-    alpha: {velocity: 4.0, energy: 1.0}
-    beta: {velocity: 5.0, energy: 0.5}
+    alpha: {velocity: 4.0, energy: 1.0, jointvel: 1.0}
+    beta: {velocity: 5.0, energy: 0.5, jointvel: 0.0030864}
+model:
+  encoder_bf16: true
 ppo:
   entropy_coef: 0.001
 runner:

@@ -20,6 +20,7 @@ import torch
 
 from multigait_control.training.config import build, load_config, make_env_config
 from multigait_control.training.env import GaitEnv
+from multigait_control.training.model import native_bf16
 
 
 def raw_mj_step(model, steps: int = 5000) -> float:
@@ -82,6 +83,9 @@ def main(argv=None) -> int:
         "env_code_over_physics": round(env_code / tm["physics_s"], 3),
         "raw_mj_step_per_s_1thread": round(raw_mj_step(env.base_model)),
         "rollout_substeps_per_s": round(tm["steps"] * env.nsub / tm["physics_s"]),
+        # emulated bfloat16 is several times slower: a result is read with the CPU it ran on
+        "encoder_bf16": bool(cfg["model"]["encoder_bf16"]),
+        "cpu_capability": torch.backends.cpu.get_cpu_capability(), "native_bf16": native_bf16(),
     }
     for k, v in res.items():
         print(f"{k:32s} {v}")

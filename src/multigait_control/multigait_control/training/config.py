@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import dataclasses
 import subprocess
+import warnings
 from pathlib import Path
 
 import yaml
@@ -32,6 +33,8 @@ PPO_DEFAULTS = {
     "estimator_lr": 1e-3,
     "estimator_epochs": 1,
 }
+#: Network options beyond Table 1's sizes (which ``build`` fixes).
+MODEL_DEFAULTS = {"encoder_bf16": False}
 RUNNER_DEFAULTS = {"num_steps_per_env": 24, "save_interval": 25, "collect_threads": 1, "update_threads": 1}
 
 
@@ -71,6 +74,7 @@ def load_config(gait: str, config_path: str | None, overrides: list[str], iterat
     cfg.setdefault("env", {})
     cfg["ppo"] = {**PPO_DEFAULTS, **cfg.get("ppo", {})}
     cfg["runner"] = {**RUNNER_DEFAULTS, **cfg.get("runner", {})}
+    cfg["model"] = {**MODEL_DEFAULTS, **cfg.get("model", {})}
     for st in sorted(stages, key=lambda st: st["from"]):
         if st["from"] <= iteration:
             for key, value in st["set"].items():
@@ -85,6 +89,7 @@ def load_config(gait: str, config_path: str | None, overrides: list[str], iterat
 def recipe_of(cfg: dict) -> dict:
     """What makes the policy: the config without the iteration budget and the thread count."""
     out = {k: v for k, v in cfg.items() if k != "iterations"}
+    out["model"] = {**MODEL_DEFAULTS, **cfg.get("model", {})}  # records from before the key existed
     out["env"] = {k: v for k, v in cfg.get("env", {}).items() if k != "nthread"}
     out["runner"] = {k: v for k, v in cfg.get("runner", {}).items() if k not in ("collect_threads", "update_threads")}
     return out
@@ -125,6 +130,16 @@ def make_env_config(cfg: dict):
 def build(cfg: dict, env):
     from rsl_rl.algorithms import PPO
 
+    from multigait_control.training.model import native_bf16
+
+    bf16 = bool(cfg.get("model", MODEL_DEFAULTS)["encoder_bf16"])
+    if bf16 and not native_bf16():
+        # Kept as asked (the recipe's numerics), but said loudly: emulated bfloat16 made the
+        # walk 5.4x slower on an AVX2-only CPU.
+        warnings.warn("model.encoder_bf16 is on but this CPU has no AMX-BF16 or AVX512-BF16: bfloat16 is "
+                      "emulated and training runs several times slower (825 against 4,432 env steps/s "
+                      "measured on an AVX2 CPU); pass --set model.encoder_bf16=false", stacklevel=2)
+
     train_cfg = {
         "algorithm": dict(cfg["ppo"]),
         "actor": {
@@ -136,6 +151,7 @@ def build(cfg: dict, env):
             "obs_normalization": True,
             "distribution_cfg": {"class_name": "GaussianDistribution", "init_std": cfg.get("init_std", 1.0),
                                  "std_type": "scalar"},
+            "encoder_bf16": bf16,
         },
         "critic": {"class_name": "MLPModel", "hidden_dims": [256, 128], "activation": "elu",
                    "obs_normalization": True},

@@ -63,6 +63,9 @@ class EnvConfig:
         vx_range: forward speed command range (m/s).
         yaw_range: yaw-rate command range (rad/s).
         zero_command_prob: share of episodes commanded to stand still.
+        command_resample_s: draw a new command (same range, same standing share) every this
+            many seconds of an episode (0: one command per episode, as the committed
+            policies were trained; the live stack changes commands mid-stride).
         command_curriculum: start with forward commands up to vx_range[0] +
             command_curriculum_start (m/s) and raise the top by command_curriculum_step
             whenever the finished episodes' mean speed error is under
@@ -100,6 +103,7 @@ class EnvConfig:
     vx_range: tuple[float, float] = (0.0, 1.5)
     yaw_range: tuple[float, float] = (-0.5, 0.5)
     zero_command_prob: float = 0.05
+    command_resample_s: float = 0.0
     command_curriculum: bool = False
     command_curriculum_start: float = 1.0
     command_curriculum_step: float = 0.1
@@ -308,11 +312,7 @@ class GaitEnv:
             d.qvel[0:2] = self.rng.uniform(-0.2, 0.2, 2)
             mujoco.mj_getState(self.base_model, d, self.state[e], self.state_spec)
         # Commands and gait frequency (fixed per environment when an evaluation set them).
-        vx = self.rng.uniform(cfg.vx_range[0], self.vx_max, n)
-        wz = self.rng.uniform(*cfg.yaw_range, n)
-        stand = self.rng.random(n) < cfg.zero_command_prob
-        vx[stand] = 0.0
-        wz[stand] = 0.0
+        vx, wz = self._draw_commands(n)
         freq = self.rng.uniform(*cfg.freq_range, n)
         if self.fixed_command is not None:
             vx, wz = self.fixed_command[env_ids, 0], self.fixed_command[env_ids, 2]
@@ -331,6 +331,29 @@ class GaitEnv:
         s0 = proprio_state(gravity_in_body(qpos[:, 3:7]), qvel[:, 3:6], qpos[:, self.ids.qpos_adr],
                            qvel[:, self.ids.dof_adr], cfg.obs)
         self.obs_builder.reset(env_ids, s0)
+
+    def _draw_commands(self, n: int) -> tuple[np.ndarray, np.ndarray]:
+        """n forward speeds (m/s, up to the command curriculum's top) and yaw rates (rad/s);
+        a share ``zero_command_prob`` of them standing still."""
+        cfg = self.cfg
+        vx = self.rng.uniform(cfg.vx_range[0], self.vx_max, n)
+        wz = self.rng.uniform(*cfg.yaw_range, n)
+        stand = self.rng.random(n) < cfg.zero_command_prob
+        vx[stand] = 0.0
+        wz[stand] = 0.0
+        return vx, wz
+
+    def _resample_commands(self) -> None:
+        """With ``command_resample_s``, give each env a new command (not a new gait frequency)
+        every that many seconds of its episode, so the policy learns to change speed."""
+        every = int(round(self.cfg.command_resample_s / self.cfg.control_dt))
+        if every <= 0 or self.fixed_command is not None:
+            return
+        steps = self.episode_length_buf.numpy()
+        ids = np.flatnonzero((steps > 0) & (steps % every == 0))
+        if len(ids):
+            vx, wz = self._draw_commands(len(ids))
+            self.command[ids] = np.stack([vx, np.zeros(len(ids)), wz], axis=1)
 
     # ------------------------------------------------------------------ step
     def get_observations(self) -> TensorDict:
@@ -413,6 +436,7 @@ class GaitEnv:
         fell, time_out, diverged = self._terminations(m)
         reward = np.where(diverged, 0.0, reward)
         extras = self._log_and_reset(m, terms, fell, time_out, diverged, a)
+        self._resample_commands()
         self._obs = self._compute_obs(m["torque"], m["foot_force"][:, -1], m["height"])
         self.timing["step_s"] += time.perf_counter() - t_step
         self.timing["steps"] += self.num_envs

@@ -13,6 +13,8 @@ and the decoder reconstructs s_t, i.e. eq. 3's "next state" relative to the hist
 from __future__ import annotations
 
 import copy
+import re
+from pathlib import Path
 
 import torch
 import torch.nn as nn
@@ -24,6 +26,22 @@ from tensordict import TensorDict
 LATENT_DIM = 16
 VEL_DIM = 3
 PROPRIO_DIM = 30
+
+
+def native_bf16() -> bool:
+    """True when this CPU multiplies bfloat16 in hardware (AMX-BF16 or AVX512-BF16).
+
+    Without it autocast emulates bfloat16, and ``model.encoder_bf16`` slows training down
+    instead: on an AVX2-only AMD EPYC the walk ran 825 env steps/s with it against 4,432
+    without (``training.benchmark --gait walk --iterations 3``, README "Throughput").
+    """
+    try:
+        flags = Path("/proc/cpuinfo").read_text()
+    except OSError:
+        flags = ""
+    if flags:
+        return bool(re.search(r"\b(amx_bf16|avx512_bf16)\b", flags))
+    return "AMX" in torch.backends.cpu.get_cpu_capability()
 
 
 class EstimatorActor(MLPModel):
@@ -41,6 +59,7 @@ class EstimatorActor(MLPModel):
         activation: str = "elu",
         obs_normalization: bool = True,
         distribution_cfg: dict | None = None,
+        encoder_bf16: bool = False,
     ) -> None:
         groups = obs_groups[obs_set]
         if groups[-1] != "history":
@@ -51,13 +70,23 @@ class EstimatorActor(MLPModel):
                          distribution_cfg)
         self.encoder = MLP(self.history_dim, 2 * LATENT_DIM + VEL_DIM, list(encoder_dims), activation)
         self.decoder = MLP(LATENT_DIM + VEL_DIM, PROPRIO_DIM, list(decoder_dims), activation)
+        self.encoder_bf16 = encoder_bf16
 
     def _get_latent_dim(self) -> int:
         return LATENT_DIM + VEL_DIM + self.policy_dim
 
     def encode(self, normalized: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
-        """(B, obs_dim) normalised obs -> z_mean (B, 16), z_logvar (B, 16), v_hat (B, 3)."""
-        out = self.encoder(normalized[:, self.policy_dim :])
+        """(B, obs_dim) normalised obs -> z_mean (B, 16), z_logvar (B, 16), v_hat (B, 3), float32.
+
+        With ``encoder_bf16`` the encoder's matrix products run in bfloat16 (weights and
+        gradients stay float32): the 750 -> 512 layer is two thirds of the network's
+        arithmetic, and with AMX a PPO mini-batch step ran 1.5x faster here (README). Its
+        outputs are cast back to float32, so the backbone, the critic and the PPO losses are
+        computed as before; the exported policy runs the encoder in float32.
+        """
+        with torch.autocast("cpu", dtype=torch.bfloat16, enabled=self.encoder_bf16):
+            out = self.encoder(normalized[:, self.policy_dim :])
+        out = out.float()
         return out[:, :LATENT_DIM], out[:, LATENT_DIM : 2 * LATENT_DIM], out[:, 2 * LATENT_DIM :]
 
     def get_latent(self, obs, masks=None, hidden_state=None) -> torch.Tensor:
