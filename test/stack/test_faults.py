@@ -34,7 +34,7 @@ def test_killed_policy_node_puts_the_robot_in_the_stance_and_a_restart_takes_ove
     try:
         with stack:
             probe.wait_for(lambda: len(probe.get(topics.JOINT_COMMAND)) > 50, 60, "/joint_command from the policy")
-            _drive(probe, 4.0)  # trot at 0.6 m/s (FSM: trot 1.2 Hz)
+            _drive_sim(probe, 4.0)  # trot at 0.6 m/s (FSM: trot 1.2 Hz)
             probe.clear()
             os.killpg(stack.procs["policy"].pid, signal.SIGKILL)
             t_kill = time.monotonic()
@@ -63,10 +63,11 @@ def test_killed_policy_node_puts_the_robot_in_the_stance_and_a_restart_takes_ove
                                          stderr=subprocess.STDOUT, start_new_session=True)
             probe.wait_for(lambda: len(probe.get(topics.JOINT_COMMAND)) > 0, 60, "/joint_command after the restart")
             t_back = time.monotonic()
-            _drive(probe, 5.0)
+            t_first = probe.get(topics.JOINT_COMMAND)[0][1]  # sim time of the new node's first target seen
+            _drive_sim(probe, 5.0)
             odom = probe.get(topics.ODOM)
             t0 = odom[0][0]
-            v = np.array([m.twist.twist.linear.x for w, _, m in odom if w > t_back + 3.0])
+            v = np.array([m.twist.twist.linear.x for m in _in_window(odom, t_first + 3.0)])
             assert abs(float(np.mean(v)) - 0.6) < 0.2, float(np.mean(v))
             # No jump: the restarted runner ramps its targets in over 0.5 s from the joint positions
             # of its first tick, the stance's crouched pose (the probe may match the new publisher
@@ -95,10 +96,39 @@ def _trotting_stack(tmp_path):
 
 
 def _drive(probe, seconds, vx=0.6):
+    """Teleop: /cmd_vel at 10 Hz for ``seconds`` of wall time."""
     t_end = time.monotonic() + seconds
     while time.monotonic() < t_end:
         probe.send_cmd_vel(vx)
         time.sleep(0.1)
+
+
+def _drive_sim(probe, sim_seconds, vx=0.6, wall_cap=60.0) -> tuple[float, float]:
+    """Teleop at 10 Hz until the sim has advanced ``sim_seconds`` by its /joint_states stamps,
+    counted from the first state the probe receives; returns that window (t0, t1) in sim time.
+
+    The behaviour under test is defined in sim time. A machine that stalls (CI once ran
+    3 s of wall time in which the real-time sim, which drops its debt after such a lag,
+    advanced 0.1 s) would otherwise shorten a wall-time window to a few ticks.
+    """
+    deadline = time.monotonic() + wall_cap
+    t0 = None
+    while True:
+        now = probe.latest_stamp()
+        if now >= 0.0 and t0 is None:
+            t0 = now
+        if t0 is not None and now >= t0 + sim_seconds:
+            return t0, now
+        if time.monotonic() > deadline:
+            raise AssertionError(f"the sim advanced {0.0 if t0 is None else now - t0:.2f} s of the "
+                                 f"{sim_seconds} s asked in {wall_cap} s of wall time")
+        probe.send_cmd_vel(vx)
+        time.sleep(0.1)
+
+
+def _in_window(msgs, t0, t1=float("inf")):
+    """The messages of a probe list stamped within [t0, t1] (sim time)."""
+    return [m for _, stamp, m in msgs if t0 - 1e-9 <= stamp <= t1 + 1e-9]
 
 
 def _restart(stack, cfg, name):
@@ -116,15 +146,17 @@ def test_killed_selector_keeps_the_gait_in_force_and_a_restart_picks_up(tmp_path
     try:
         with stack:
             probe.wait_for(lambda: len(probe.get(topics.JOINT_COMMAND)) > 50, 60, "/joint_command from the policy")
-            _drive(probe, 3.0)
+            _drive_sim(probe, 3.0)
             before = gait_command_from_msg(probe.get(topics.GAIT_COMMAND)[-1][2])
             os.killpg(stack.procs["selector"].pid, signal.SIGKILL)
             probe.clear()
-            _drive(probe, 3.0)
+            t0, t1 = _drive_sim(probe, 3.0)
             assert not probe.get(topics.GAIT_COMMAND)  # the selector is gone
-            v = [m.twist.twist.linear.x for w, _, m in probe.get(topics.ODOM) if w > time.monotonic() - 1.5]
+            v = [m.twist.twist.linear.x for m in _in_window(probe.get(topics.ODOM), t1 - 1.5, t1)]
             assert abs(float(np.mean(v)) - 0.6) < 0.2, float(np.mean(v))  # still trotting on the gait in force
-            assert len(probe.get(topics.JOINT_COMMAND)) > 100
+            # and the policy answered (nearly) every 20 ms control period of the window
+            ticks = len(_in_window(probe.get(topics.JOINT_COMMAND), t0, t1))
+            assert ticks > 0.8 * (t1 - t0) / 0.02, (ticks, t0, t1)
             probe.clear()
             _restart(stack, cfg, "selector")
             deadline = time.monotonic() + 60
@@ -145,7 +177,7 @@ def test_killed_sim_puts_the_policy_in_its_stance_once_and_a_restarted_sim_is_dr
     try:
         with stack:
             probe.wait_for(lambda: len(probe.get(topics.JOINT_COMMAND)) > 50, 60, "/joint_command from the policy")
-            _drive(probe, 2.0)
+            _drive_sim(probe, 2.0)
             os.killpg(stack.procs["sim"].pid, signal.SIGKILL)
             seen = list(probe.get(topics.JOINT_STATES))
             probe.clear()
@@ -167,12 +199,12 @@ def test_killed_sim_puts_the_policy_in_its_stance_once_and_a_restarted_sim_is_dr
             probe.clear()
             _restart(stack, cfg, "sim")
             probe.wait_for(lambda: len(probe.get(topics.JOINT_COMMAND)) > 100, 60, "/joint_command for the new sim")
-            _drive(probe, 4.0)
+            _, t1 = _drive_sim(probe, 4.0)
             cmds = probe.get(topics.JOINT_COMMAND)
             odom = probe.get(topics.ODOM)
             assert cmds[-1][1] > 3.0  # ticking on the new sim's clock
             assert min(m.pose.pose.position.z for _, _, m in odom) > 0.15
-            v = [m.twist.twist.linear.x for w, _, m in odom if w > time.monotonic() - 1.0]
+            v = [m.twist.twist.linear.x for m in _in_window(odom, t1 - 1.0, t1)]
             assert float(np.mean(v)) > 0.3, float(np.mean(v))  # and it trots again
         log = (tmp_path / "logs" / "policy.log").read_text()
         assert log.count("holding the joints where they are") == 1 and "state streams are back" in log
