@@ -8,6 +8,14 @@
 # commands by marching in place at 0.02-0.15 m/s within the paper's 0.3 m/s threshold;
 # at beta 8 a 0.15 m/s shortfall cost 16 % of the velocity kernel, at 12 it costs 24 %,
 # more than a stride's energy term can give back at these speeds.
+#
+# Recipe 3 (issue 8, this file): recipe 2 plus, from iteration 0, jointvel (eq. 17) alpha 0.5
+# and beta 1/288 (steepest at 12 rad/s; the trot's alpha 1.0 with the walk's beta 1/98 held
+# the 0.8 Hz walk under 0.28 m/s: runs/ablation/walk_jointvel) and the bfloat16 encoder, which
+# the run switched off at iteration 599 when it moved to a CPU without native bfloat16 (the
+# stage below replays that). 2,000 iterations: CoT_avg 1.18 / 1.44 at 0.8 / 1.6 Hz (recipe 2:
+# 1.28 / 1.57), ranges 0.0-0.6 / 0.0-0.9 m/s (0.0-0.5 / 0.0-0.8), RMSE at 0.375 m/s 0.138 /
+# 0.080 (0.110 / 0.086); the 0.8 Hz walk falls short of commands above 0.3 m/s (75 % at 0.5).
 gait: walk
 seed: 1
 iterations: 2000
@@ -18,10 +26,13 @@ env:
   yaw_range: [-0.4, 0.4]
   freq_range: [0.8, 1.6]
   reward:
-    alpha: {velocity: 4.0, energy: 1.0, swing: 2.0, stance: 2.0}
-    beta: {velocity: 12.0, energy: 0.5, swing: 0.0016}
+    alpha: {velocity: 4.0, energy: 1.0, swing: 2.0, stance: 2.0, jointvel: 0.5}
+    beta: {velocity: 12.0, energy: 0.5, swing: 0.0016, jointvel: 0.0034722}
+model:
+  encoder_bf16: true
 ppo:
   entropy_coef: 0.001
 runner:
   update_threads: 2
-stages: []
+stages:
+  - {from: 599, set: {model.encoder_bf16: false}}
