@@ -65,7 +65,7 @@ def test_recorder_captures_every_joint_state_of_the_stack(tmp_path):
     # the first stamp is left out: lock-step re-sends of it may reach one before the other has matched
     in_rec = np.sort(rec[(rec > lo) & (rec <= hi)])
     in_probe = np.sort(seen[(seen > lo) & (seen <= hi)])
-    assert in_rec.size > 500 and np.array_equal(in_rec, in_probe)
+    assert in_rec.size > 500 and np.array_equal(in_rec, in_probe), _difference(in_rec, in_probe, lo, hi)
     # and no sim step is missing: unique stamps every 2 ms (500 Hz) from the first to the last
     u = np.unique(rec)
     assert np.all(np.diff(u) == 2_000_000), np.flatnonzero(np.diff(u) != 2_000_000)[:10]
@@ -167,3 +167,14 @@ def test_exact_redrive_reproduces_a_recorded_gait_transition(tmp_path):
                  for *_, d in rec.messages([topics.GAIT_COMMAND])]
     assert "walk" in gaits and "trot" in gaits  # the run holds a gait transition
     assert a[ta[-1]] != a[ta[0]]  # and the robot moved
+
+
+def _difference(rec, seen, lo, hi) -> str:
+    """Which stamps (s) the bag and the probe hold a different number of times, for the message."""
+    stamps = np.union1d(rec, seen)
+    n_rec = np.searchsorted(rec, stamps, "right") - np.searchsorted(rec, stamps, "left")
+    n_seen = np.searchsorted(seen, stamps, "right") - np.searchsorted(seen, stamps, "left")
+    diff = np.flatnonzero(n_rec != n_seen)
+    pairs = [f"{stamps[i] * 1e-9:.3f} s: bag {n_rec[i]}, probe {n_seen[i]}" for i in diff[:12]]
+    return (f"window {lo * 1e-9:.3f}-{hi * 1e-9:.3f} s, bag {rec.size}, probe {seen.size}; "
+            f"{diff.size} stamps differ: {'; '.join(pairs)}")

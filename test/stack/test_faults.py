@@ -15,7 +15,6 @@ from multigait_control.core.policy_file import load_policy, trained_joint_dynami
 from multigait_control.stack.bringup import Stack, commands
 from multigait_control.stack.config import StackConfig
 from multigait_msgs_py import robot, topics
-from multigait_sim.core import SimConfig
 from ros_probe import Probe
 
 #: Multi-process ROS tests: `pytest -m "not ros"` skips them for a fast loop.
@@ -69,12 +68,17 @@ def test_killed_policy_node_puts_the_robot_in_the_stance_and_a_restart_takes_ove
             t0 = odom[0][0]
             v = np.array([m.twist.twist.linear.x for m in _in_window(odom, t_first + 3.0)])
             assert abs(float(np.mean(v)) - 0.6) < 0.2, float(np.mean(v))
-            # No jump: the restarted runner ramps its targets in over 0.5 s from the joint positions
-            # of its first tick, the stance's crouched pose (the probe may match the new publisher
-            # a few ticks late); without the ramp the first target was 1.03 rad from the pose.
-            first = np.asarray(probe.get(topics.JOINT_COMMAND)[0][2].position)
-            assert np.abs(first - SimConfig().stance_pose()).max() < 0.5
             assert t0 <= t_back + 1.0
+            # No jump: the restarted runner ramps its targets in over 0.5 s from the joint positions
+            # of its first tick (the stance's crouched pose); without the ramp the first target was
+            # 1.03 rad from the pose. The sim says how far the first target it took was from the
+            # joints. (The probe's first target is no measure: it may match the new publisher late,
+            # once 0.58 rad from the pose, the ramp half done.)
+            jumps = [float(kv.value) for _, _, m in probe.get(topics.DIAGNOSTICS) if m.status[0].name == "multigait_sim"
+                     for kv in m.status[0].values if kv.key == "resume_jump_rad"]
+            assert jumps, "no resume diagnostic from the sim"
+            print(f"first target after the restart: {jumps[0]:.3f} rad from the joints")
+            assert jumps[0] < 0.3, jumps
     finally:
         if restarted is not None and restarted.poll() is None:
             os.killpg(restarted.pid, signal.SIGINT)

@@ -244,8 +244,12 @@ class SimNode:
             p = self._take_pending()
             if p is not None:
                 if self.sim.in_stance:
-                    self.log.info("/joint_command is back: leaving the safe stance", throttle_duration_sec=5.0)
-                    self._diagnose(0, "commands resumed: left the safe stance")
+                    # A resuming controller should ramp in from where the joints are: say how far
+                    # its first target is from them (a restarted policy node's ramp keeps it small).
+                    jump = float(np.max(np.abs(np.asarray(p[1]) - self.sim.readings().q)))
+                    self.log.info(f"/joint_command is back: leaving the safe stance (first target {jump:.2f} rad "
+                                  f"from the joints)", throttle_duration_sec=5.0)
+                    self._diagnose(0, "commands resumed: left the safe stance", {"resume_jump_rad": f"{jump:.3f}"})
                 self.sim.set_target(p[1])
             elif self._command_stale() and not self.sim.in_stance:
                 self.sim.enter_stance()
@@ -403,11 +407,11 @@ class SimNode:
         v.angular.x, v.angular.y, v.angular.z = r.ang_vel_b.tolist()
         self.pub_odom.publish(od)
 
-    def _diagnose(self, level: int, message: str) -> None:
+    def _diagnose(self, level: int, message: str, extra: dict | None = None) -> None:
         self.pub_diag.publish(diagnostic(self.sim.time, "multigait_sim", level, message, {
             "sim_time": f"{self.sim.time:.3f}", "divergences": self.divergences, "safe_stance": self.sim.in_stance,
             "stance_entries": self.stance_entries,
-            "commands_rejected": self.commands_rejected}))
+            "commands_rejected": self.commands_rejected, **(extra or {})}))
 
 
 PARAMS = {

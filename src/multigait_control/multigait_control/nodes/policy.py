@@ -18,6 +18,9 @@ profile drives the stack deterministically (``stamped_commands:=true``: expect t
 stamped stream from t = 0 and wait for it from the first tick). Every tick publishes the
 command it used on /cmd_vel_applied (TwistStamped, stamp = the tick).
 
+The node ticks only while /joint_command has a subscriber, so that a restarted node's start
+ramp begins when the sim (or driver) takes its targets, not before.
+
 Watchdog: no /joint_states or /imu for ``state_timeout`` wall seconds puts the node in
 its safe state (said on the log and /diagnostics): it publishes the last measured joint
 positions as targets once and then nothing, so the sim, missing /joint_command, moves the
@@ -242,6 +245,12 @@ class PolicyNode:
             return  # the watchdog timer retries
         imu = self._imu_for(js)
         if imu is None:
+            return
+        if self.pub_cmd.get_subscription_count() == 0:
+            # Nobody takes the targets yet (a sim or driver still matching it): start the runner,
+            # and so its ramp from the measured joints, only once someone does.
+            self.log.info(f"no {topics.JOINT_COMMAND} subscriber yet: not ticking", throttle_duration_sec=5.0)
+            self.pending_js = None
             return
         t = stamp_to_sec(js.header.stamp)
         missing = self._lockstep_missing(t) if self.lockstep else ""
