@@ -248,3 +248,41 @@ def test_command_resampling_changes_commands_within_episodes_only_when_asked():
         assert np.all(np.abs(env.command[:, 2]) <= max(abs(v) for v in env.cfg.yaw_range) + 1e-12)
         obs = env.get_observations()["policy"]
         assert obs.shape == (16, 53)
+
+
+def _one_update(alg, env, steps=4):
+    obs = env.get_observations()
+    with torch.inference_mode():
+        for _ in range(steps):
+            a = alg.act(obs)
+            obs, r, d, ex = env.step(a)
+            alg.process_env_step(obs, r, d, ex)
+        alg.compute_returns(obs)
+    return alg.update()
+
+
+def test_set_reads_exponent_floats():
+    cfg = load_config("trot", None, ["ppo.estimator_lr=1e-4", "runner.save_interval=5", "model.encoder_bf16=false"])
+    assert cfg["ppo"]["estimator_lr"] == pytest.approx(1e-4) and isinstance(cfg["ppo"]["estimator_lr"], float)
+    assert cfg["runner"]["save_interval"] == 5 and cfg["model"]["encoder_bf16"] is False
+
+
+def test_update_logs_how_far_ppo_and_the_estimator_moved_the_policy():
+    base = ["runner.num_steps_per_env=4", "model.encoder_bf16=false"]
+    env = small_env()
+    frozen = build(load_config("trot", None, [*base, "ppo.estimator_lr=0"]), env)
+    losses = _one_update(frozen, env)
+    assert losses["policy_kl_ppo"] > 0.0
+    assert losses["policy_kl_estimator"] == 0.0  # lr 0: the estimator pass leaves the policy as it was
+    env = small_env()
+    moving = build(load_config("trot", None, [*base, "ppo.estimator_lr=1e-2"]), env)
+    assert _one_update(moving, env)["policy_kl_estimator"] > 0.0
+
+
+def test_a_resumed_run_uses_the_configs_estimator_lr_not_the_checkpoints():
+    env = small_env()
+    base = ["runner.num_steps_per_env=4", "model.encoder_bf16=false"]
+    saved = build(load_config("trot", None, [*base, "ppo.estimator_lr=1e-3"]), env).save()
+    resumed = build(load_config("trot", None, [*base, "ppo.estimator_lr=1e-4"]), env)
+    resumed.load(saved, None, strict=True)
+    assert [g["lr"] for g in resumed.estimator_optimizer.param_groups] == [pytest.approx(1e-4)]

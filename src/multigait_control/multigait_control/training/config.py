@@ -60,6 +60,18 @@ def _set(cfg: dict, key: str, value) -> None:
     node[parts[-1]] = value
 
 
+def parse_value(text: str):
+    """A ``--set`` value as YAML would read it, except that ``1e-4`` is a float: YAML 1.1
+    reads a float without a dot as a string, and a string learning rate fails deep in torch."""
+    value = yaml.safe_load(text)
+    if isinstance(value, str):
+        try:
+            return float(value)
+        except ValueError:
+            pass
+    return value
+
+
 def load_config(gait: str, config_path: str | None, overrides: list[str], iteration: int = 0) -> dict:
     """The config in force at ``iteration``: YAML, then its stages with ``from`` <= iteration,
     then the ``--set`` overrides. The stages themselves are returned under ``stages``."""
@@ -81,7 +93,7 @@ def load_config(gait: str, config_path: str | None, overrides: list[str], iterat
                 _set(cfg, key, value)
     for ov in overrides:
         key, _, value = ov.partition("=")
-        _set(cfg, key, yaml.safe_load(value))
+        _set(cfg, key, parse_value(value))
     cfg["stages"] = stages
     return cfg
 

@@ -148,14 +148,35 @@ class EstimatorPPO(PPO):
                  estimator_kl_weight: float = 1e-3, **kwargs) -> None:
         super().__init__(*args, **kwargs)
         actor = self._raw_actor
+        self.estimator_lr = estimator_lr
         self.estimator_epochs = estimator_epochs
         self.estimator_kl_weight = estimator_kl_weight
         self.estimator_optimizer = torch.optim.Adam(
             list(actor.encoder.parameters()) + list(actor.decoder.parameters()), lr=estimator_lr
         )
 
+    def _policy_params(self, obs: TensorDict) -> tuple[torch.Tensor, ...]:
+        with torch.no_grad():
+            self.actor(obs, stochastic_output=True)
+            return tuple(p.clone() for p in self.actor.output_distribution_params)
+
+    def _kl(self, old: tuple[torch.Tensor, ...], new: tuple[torch.Tensor, ...]) -> float:
+        return float(self.actor.get_kl_divergence(old, new).mean())
+
     def update(self) -> dict[str, float]:
+        """PPO's update, then the estimator pass; the losses also say how far each moved the
+        policy: ``policy_kl_ppo`` (rollout policy to after PPO and the normaliser update) and
+        ``policy_kl_estimator`` (after PPO to after the estimator pass), KL summed over the
+        action dims and averaged over every 6th sample of the rollout.
+
+        The estimator shares the encoder with the policy, so its optimiser moves the policy
+        outside PPO's trust region: at estimator lr 1e-3 that pass moved the trained trot by KL
+        0.034-0.072 per iteration, 2-4x PPO's own step (desired_kl 0.01); at 1e-4, 0.002-0.004.
+        """
+        probe = self.storage.observations.flatten(0, 1)[::6]
+        rollout = tuple(p.flatten(0, 1)[::6].clone() for p in self.storage.distribution_params)
         losses = super().update()
+        after_ppo = self._policy_params(probe)
         obs = self.storage.observations.flatten(0, 1)
         actor: EstimatorActor = self._raw_actor
         total = {"velocity": 0.0, "reconstruction": 0.0, "kl": 0.0}
@@ -174,6 +195,8 @@ class EstimatorPPO(PPO):
                     total[k] += float(loss[k].detach())
                 count += 1
         losses.update({f"estimator_{k}": v / max(count, 1) for k, v in total.items()})
+        losses["policy_kl_ppo"] = self._kl(rollout, after_ppo)
+        losses["policy_kl_estimator"] = self._kl(after_ppo, self._policy_params(probe))
         return losses
 
     def save(self) -> dict:
@@ -185,4 +208,7 @@ class EstimatorPPO(PPO):
         it = super().load(loaded_dict, load_cfg, strict)
         if "estimator_optimizer_state_dict" in loaded_dict and (load_cfg is None or load_cfg.get("optimizer")):
             self.estimator_optimizer.load_state_dict(loaded_dict["estimator_optimizer_state_dict"])
+            # load_state_dict restores the saved lr; the config's is the one a resumed recipe asks for
+            for group in self.estimator_optimizer.param_groups:
+                group["lr"] = self.estimator_lr
         return it
