@@ -61,6 +61,18 @@ def diagnostic(stamp_s: float, name: str, level: int, message: str, values: dict
     return arr
 
 
+def _shut_down_within(rclpy, seconds: float) -> bool:
+    """True once the default context is shut down, waiting at most ``seconds`` for it."""
+    import time
+
+    deadline = time.monotonic() + seconds
+    while rclpy.ok():
+        if time.monotonic() > deadline:
+            return False
+        time.sleep(0.01)
+    return True
+
+
 def run_node(name: str, make_shell, params: dict) -> int:
     """Init rclpy, build the node's shell from its parameters, spin, and shut down cleanly.
 
@@ -84,10 +96,14 @@ def run_node(name: str, make_shell, params: dict) -> int:
         rclpy.spin(node)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
-    except Exception:
-        if rclpy.ok():
+    except Exception as exc:
+        # rclpy shuts the context down on SIGINT/SIGTERM from its own thread, after the signal:
+        # an entity used in that window fails (once seen: pybind11's "Unable to convert call
+        # argument '0' to Python object") while rclpy.ok() is still true. So wait a moment for
+        # the shutdown before calling it an error.
+        if not _shut_down_within(rclpy, 1.0):
             raise
-        # SIGINT shut the context down while spin was entering a wait: a normal stop.
+        node.get_logger().info(f"stopped by a signal during a callback ({type(exc).__name__}: {exc})")
     finally:
         if shell is not None and hasattr(shell, "stop"):
             shell.stop()
