@@ -70,6 +70,11 @@ class EnvConfig:
             command_curriculum_start (m/s) and raise the top by command_curriculum_step
             whenever the finished episodes' mean speed error is under
             command_curriculum_error (m/s); without it the whole vx_range is sampled.
+        command_curriculum_episodes: finished episodes pooled into one curriculum decision
+            (256: about one episode length of the 256 envs). 0 is the first recipes' rule:
+            decide on the episodes that end in one control step, when at least 8 do; once
+            falls and resets have spread the episodes' ends over time, that happens almost only
+            after a synchronised reset (a resume), so the range grew only when a run was resumed.
         freq_range: gait frequency range sampled per episode (Hz).
         randomize: apply Table 2's domain randomisation.
         payload_range: added trunk mass (kg).
@@ -108,6 +113,7 @@ class EnvConfig:
     command_curriculum_start: float = 1.0
     command_curriculum_step: float = 0.1
     command_curriculum_error: float = 0.35
+    command_curriculum_episodes: int = 256
     freq_range: tuple[float, float] = (1.2, 2.4)
     randomize: bool = True
     payload_range: tuple[float, float] = (-2.0, 4.0)
@@ -195,6 +201,7 @@ class GaitEnv:
         if cfg.command_curriculum:
             self.vx_max = min(cfg.vx_range[0] + cfg.command_curriculum_start, cfg.vx_range[1])
         self.vel_err_sum = np.zeros(n)
+        self._curriculum_pool = [0.0, 0]  # summed mean speed errors and count of finished episodes
         # Set by an evaluation: per-env commands (N, 3) and gait frequencies (N,) kept across resets.
         self.fixed_command: np.ndarray | None = None
         #: Wall time inside step() and inside the physics call, and env steps taken (benchmarks).
@@ -510,6 +517,23 @@ class GaitEnv:
         time_out = TM.time_out(self.episode_length_buf.numpy(), self.max_episode_length, off, fell)
         return fell, time_out, diverged
 
+    def _command_curriculum(self, errors: np.ndarray) -> None:
+        """Raise the forward command range's top by command_curriculum_step when the pooled
+        finished episodes' mean speed error (m/s; ``errors`` (K,), one per episode) is under
+        command_curriculum_error."""
+        cfg = self.cfg
+        if cfg.command_curriculum_episodes <= 0:
+            ready, mean_err = len(errors) >= 8, float(np.mean(errors))
+        else:
+            self._curriculum_pool[0] += float(np.sum(errors))
+            self._curriculum_pool[1] += len(errors)
+            ready = self._curriculum_pool[1] >= cfg.command_curriculum_episodes
+            mean_err = self._curriculum_pool[0] / self._curriculum_pool[1]
+            if ready:
+                self._curriculum_pool = [0.0, 0]
+        if ready and mean_err < cfg.command_curriculum_error:
+            self.vx_max = min(self.vx_max + cfg.command_curriculum_step, cfg.vx_range[1])
+
     def _log_and_reset(self, m: dict, terms: dict, fell: np.ndarray, time_out: np.ndarray, diverged: np.ndarray,
                        a: np.ndarray) -> dict:
         """Episode sums and logs, the command curriculum, resets of the finished environments,
@@ -526,10 +550,10 @@ class GaitEnv:
                 extras["log"][f"/reward/{k}"] = float(np.mean(self.episode_sums[k][done_ids] / steps))
                 self.episode_sums[k][done_ids] = 0.0
             extras["log"]["/episode/fall_rate"] = float(np.mean(fell[done_ids]))
-            mean_err = float(np.mean(self.vel_err_sum[done_ids] / steps))
+            errors = self.vel_err_sum[done_ids] / steps
             self.vel_err_sum[done_ids] = 0.0
-            if cfg.command_curriculum and len(done_ids) >= 8 and mean_err < cfg.command_curriculum_error:
-                self.vx_max = min(self.vx_max + cfg.command_curriculum_step, cfg.vx_range[1])
+            if cfg.command_curriculum:
+                self._command_curriculum(errors)
             extras["log"]["/curriculum/vx_max"] = self.vx_max
             extras["log"]["/curriculum/level"] = float(np.mean(self.level))
             if np.any(diverged):
