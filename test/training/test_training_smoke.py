@@ -309,3 +309,18 @@ def test_command_curriculum_first_recipes_rule_needs_eight_endings_in_one_step()
     assert env.vx_max == top
     env._command_curriculum(np.full(8, 0.1))
     assert env.vx_max == pytest.approx(top + 0.1)
+
+
+def test_a_resumed_curve_keeps_its_rows_and_gains_newly_logged_columns(tmp_path):
+    import csv
+
+    from multigait_control.training.runner import TrainLog
+
+    (tmp_path / "curve.csv").write_text("iteration,mean_reward\n1,5.0\n")
+    log = TrainLog(tmp_path, "trot", 1, 3)
+    log.write({"iteration": 2, "mean_reward": 6.0, "loss_policy_kl_estimator": 0.002})
+    log.close()
+    rows = list(csv.DictReader(open(tmp_path / "curve.csv")))
+    assert [r["iteration"] for r in rows] == ["1", "2"]
+    assert rows[0]["mean_reward"] == "5.0" and rows[0]["loss_policy_kl_estimator"] == ""
+    assert float(rows[1]["loss_policy_kl_estimator"]) == 0.002

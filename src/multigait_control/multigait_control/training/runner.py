@@ -49,9 +49,18 @@ class TrainLog:
             names = list(row.keys()) + [k for k in fixed if k not in row]
             if not self.new_curve:
                 # Appending: keep the file's own column order (a resumed run's first row may
-                # carry its keys in another order, or ones the header does not have).
+                # carry its keys in another order); a column the header lacks (logged by newer
+                # code) is added at the end, the earlier rows left empty there.
                 with open(self.curve_path, newline="") as f:
-                    names = next(csv.reader(f), names)
+                    rows = list(csv.reader(f))
+                header = rows[0] if rows else names
+                added = [k for k in names if k not in header]
+                names = header + added
+                if added:
+                    self.curve.close()
+                    with open(self.curve_path, "w", newline="") as f:
+                        csv.writer(f).writerows([names] + [r + [""] * len(added) for r in rows[1:]])
+                    self.curve = open(self.curve_path, "a", newline="")
             self.curve_writer = csv.DictWriter(self.curve, fieldnames=names, extrasaction="ignore", restval="")
             if self.new_curve:
                 self.curve_writer.writeheader()
