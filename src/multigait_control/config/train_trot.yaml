@@ -27,13 +27,7 @@
 #   1.2 / 2.4 Hz against 1.72 / 1.44 (recipe 2's committed run: 1.47 / 1.58), 1.2 Hz range
 #   0.1-1.2 m/s against 0.0-0.5 (committed 0.0-1.0), RMSE at 0.375 m/s 0.115 / 0.139
 #   against 0.086 / 0.131.
-# - model.encoder_bf16: the history encoder in bfloat16 (training throughput, issue 9); that
-#   run is runs/recipe3/trot. The committed trot (runs/trot) is the same recipe with a float32
-#   encoder (this CPU has no native bfloat16), same seed and threads, 2,000 iterations: 1.2 Hz
-#   range 0.2-1.3 m/s, CoT_avg 1.02 / 1.17, RMSE at 0.375 m/s 0.092 / 0.056, at 0.9 m/s
-#   (2.4 Hz) 0.074, against the bfloat16 run's 0.1-1.2, 0.92 / 1.28, 0.115 / 0.139, 0.150.
-#   The same with the estimator lr at 1e-4 (runs/candidate/trot, not committed: see the
-#   README) was no better: 1.2 Hz range 0.1-1.2, CoT_avg 1.12 / 1.10, RMSE 0.103 / 0.049, 0.097.
+# - model.encoder_bf16: the history encoder in bfloat16 (training throughput, issue 9).
 gait: trot
 seed: 1
 iterations: 2000
@@ -47,7 +41,7 @@ env:
     alpha: {velocity: 4.0, energy: 1.0, jointvel: 1.0}
     beta: {velocity: 5.0, energy: 0.5, jointvel: 0.0030864}
 model:
-  encoder_bf16: false
+  encoder_bf16: true
 ppo:
   entropy_coef: 0.001
 runner:
