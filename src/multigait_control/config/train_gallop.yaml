@@ -13,7 +13,14 @@
 # train_trot.yaml for why), the bfloat16 encoder, and recipe 2's command-curriculum
 # threshold of 0.5 m/s (its stage from iteration 1103) from the start. 2,000 iterations:
 # 3.2 Hz range 0.9-2.7 m/s (recipe 2: 1.2-2.5), CoT_avg 1.28 (1.47), RMSE at 1.5 m/s 0.230
-# (0.283); 2.0 Hz still without a feasible range.
+# (0.283); 2.0 Hz still without a feasible range. It ran under the first recipes' command-
+# curriculum rule (command_curriculum_episodes 0, set below so that this file replays it): the
+# range rose from 1.3 m/s only after the run's resume at iteration 1,103 (README).
+#
+# Tried after it, not committed (runs/ablation/gallop_r4, results/ablation/gallop_r4_*): a float32
+# encoder and estimator lr 1e-4, 2,000 iterations under the old rule (the range stayed at 1.3 m/s:
+# falls from 2.3 m/s commands), then 1,300 more pooling 256 episodes per curriculum decision (range
+# to 2.8 m/s): 3.2 Hz range 0.8-1.8 m/s, RMSE at 1.5 m/s 0.137, CoT_avg 1.21; no 2.0 Hz range.
 gait: gallop
 seed: 1
 iterations: 2000
@@ -27,6 +34,7 @@ env:
   command_curriculum: true
   command_curriculum_start: 0.6
   command_curriculum_error: 0.5
+  command_curriculum_episodes: 0
   reward:
     alpha: {velocity: 4.0, energy: 1.0, swing: 1.0, stance: 1.0, jointvel: 1.0}
     beta: {velocity: 3.0, energy: 0.5, jointvel: 0.00125}
