@@ -41,20 +41,25 @@ def test_env_step_shapes_and_reward_terms():
     assert "/metrics/vel_error" in logs
 
 
+def _one_update(alg, env, steps=4):
+    """One rollout of ``steps`` control steps and one PPO update; returns the losses."""
+    obs = env.get_observations()
+    with torch.inference_mode():
+        for _ in range(steps):
+            a = alg.act(obs)
+            obs, r, d, ex = env.step(a)
+            alg.process_env_step(obs, r, d, ex)
+        alg.compute_returns(obs)
+    return alg.update()
+
+
 def test_one_ppo_iteration_and_export(tmp_path):
     env = small_env()
     # float32 throughout, so the export must equal the eager network to float precision
     # (the bfloat16 encoder has its own test below)
     cfg = load_config("trot", None, ["runner.num_steps_per_env=4", "model.encoder_bf16=false"])
     alg = build(cfg, env)
-    obs = env.get_observations()
-    with torch.inference_mode():
-        for _ in range(4):
-            a = alg.act(obs)
-            obs, r, d, ex = env.step(a)
-            alg.process_env_step(obs, r, d, ex)
-        alg.compute_returns(obs)
-    losses = alg.update()
+    losses = _one_update(alg, env)
     for key in ("value", "surrogate", "estimator_velocity", "estimator_reconstruction"):
         assert np.isfinite(losses[key]), key
     record = {"seed": 1, "iterations": 1, "steps": 64, "wall_time_s": 1.0, "config": cfg}
@@ -191,13 +196,7 @@ def test_encoder_bf16_keeps_float32_outputs_close_to_float32_and_exports_float32
     scale = float(torch.cat([z32, lv32, v32], 1).abs().max())
     err = float(torch.cat([z16 - z32, lv16 - lv32, v16 - v32], 1).abs().max())
     assert 0.0 < err < 0.05 * scale  # bfloat16 really ran, and within its rounding
-    obs = env.get_observations()
-    with torch.inference_mode():
-        for _ in range(4):
-            obs, r, d, ex = env.step(alg.act(obs))
-            alg.process_env_step(obs, r, d, ex)
-        alg.compute_returns(obs)
-    losses = alg.update()
+    losses = _one_update(alg, env)
     assert np.isfinite(losses["surrogate"]) and np.isfinite(losses["estimator_velocity"])
     record = {"seed": 1, "iterations": 1, "steps": 64, "wall_time_s": 1.0, "config": cfg}
     p = load_policy(export_policy(alg, env.cfg, record, tmp_path / "trot.pt"), gait="trot")
@@ -248,17 +247,6 @@ def test_command_resampling_changes_commands_within_episodes_only_when_asked():
         assert np.all(np.abs(env.command[:, 2]) <= max(abs(v) for v in env.cfg.yaw_range) + 1e-12)
         obs = env.get_observations()["policy"]
         assert obs.shape == (16, 53)
-
-
-def _one_update(alg, env, steps=4):
-    obs = env.get_observations()
-    with torch.inference_mode():
-        for _ in range(steps):
-            a = alg.act(obs)
-            obs, r, d, ex = env.step(a)
-            alg.process_env_step(obs, r, d, ex)
-        alg.compute_returns(obs)
-    return alg.update()
 
 
 def test_set_reads_exponent_floats():
