@@ -51,6 +51,14 @@ class Probe:
         with self.lock:
             self.msgs.clear()
 
+    def take(self, topic):
+        """What ``topic`` received so far, and clear everything, in one step: a message that the
+        spinner appends between a ``get`` and a ``clear`` would be in neither."""
+        with self.lock:
+            got = list(self.msgs[topic])
+            self.msgs.clear()
+        return got
+
     def wait_for(self, predicate, timeout: float, what: str):
         deadline = time.monotonic() + timeout
         while time.monotonic() < deadline:

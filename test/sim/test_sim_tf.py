@@ -43,11 +43,13 @@ def test_sim_node_publishes_tf_tree_and_robot_description():
     try:
         sim = bt.start(["-m", "multigait_sim.sim", "--ros-args", "-p", "mode:=realtime", "-p", "tf_rate:=100.0"])
         tf = ros.probe(topics.TF, TFMessage, topics.tf_qos(1000))
-        ros.spin_for(1.0)
-        # late subscribers still get the latched topics
+        # conditions, not fixed windows: a loaded machine may take seconds to start the sim
+        ros.spin_for(60.0, until=lambda: len(tf) > 60)
+        # late subscribers, joining after the sim has published, still get the latched topics
         static = ros.probe(topics.TF_STATIC, TFMessage, topics.latched_qos())
         desc = ros.probe(topics.ROBOT_DESCRIPTION, String, topics.latched_qos())
-        ros.spin_for(2.0)
+        ros.spin_for(30.0, until=lambda: static and desc)
+        ros.spin_for(0.5)  # and only once
         bt.stop(sim, signal.SIGINT)
     finally:
         ros.close()

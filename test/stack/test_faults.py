@@ -154,8 +154,10 @@ def test_killed_selector_keeps_the_gait_in_force_and_a_restart_picks_up(tmp_path
             before = gait_command_from_msg(probe.get(topics.GAIT_COMMAND)[-1][2])
             os.killpg(stack.procs["selector"].pid, signal.SIGKILL)
             probe.clear()
+            t_clear = time.monotonic()
             t0, t1 = _drive_sim(probe, 3.0)
-            assert not probe.get(topics.GAIT_COMMAND)  # the selector is gone
+            # the selector is gone (a command it sent before the kill may still reach a busy probe)
+            assert not [w for w, _, _ in probe.get(topics.GAIT_COMMAND) if w > t_clear + 1.0]
             v = [m.twist.twist.linear.x for m in _in_window(probe.get(topics.ODOM), t1 - 1.5, t1)]
             assert abs(float(np.mean(v)) - 0.6) < 0.2, float(np.mean(v))  # still trotting on the gait in force
             # and the policy answered (nearly) every 20 ms control period of the window
@@ -183,8 +185,7 @@ def test_killed_sim_puts_the_policy_in_its_stance_once_and_a_restarted_sim_is_dr
             probe.wait_for(lambda: len(probe.get(topics.JOINT_COMMAND)) > 50, 60, "/joint_command from the policy")
             _drive_sim(probe, 2.0)
             os.killpg(stack.procs["sim"].pid, signal.SIGKILL)
-            seen = list(probe.get(topics.JOINT_STATES))
-            probe.clear()
+            seen = probe.take(topics.JOINT_STATES)
             _drive(probe, 2.0)
             seen += probe.get(topics.JOINT_STATES)  # any still in flight when the sim died
 
