@@ -249,6 +249,32 @@ def test_command_resampling_changes_commands_within_episodes_only_when_asked():
         assert obs.shape == (16, 53)
 
 
+def test_frequency_resampling_changes_the_gait_period_without_a_phase_jump():
+    steps = 5
+    env = small_env(command_resample_s=0.1, frequency_resample=True, zero_command_prob=0.0)
+    before = env.phase.period.copy()
+    clock = env.phase.clock.copy()
+    for _ in range(steps):
+        env.step(torch.zeros(16, 12))
+    kept = env.episode_length_buf.numpy() == steps
+    assert kept.sum() >= 8
+    period = env.phase.period[kept]
+    assert np.all(period[:, 0] != before[kept, 0]) and np.all(period == period[:, :1])  # one period per env
+    lo, hi = env.cfg.freq_range
+    assert np.all((1.0 / period >= lo - 1e-9) & (1.0 / period <= hi + 1e-9))
+    np.testing.assert_array_equal(env.theta[kept, 8:12], period)
+    # the change came after the 5th step's clock advance, and kept the clock (no phase jump)
+    dt = env.cfg.control_dt
+    expect = np.mod(clock[kept] + steps * dt / before[kept], 1.0)
+    np.testing.assert_allclose(env.phase.clock[kept], expect, atol=1e-9)
+    env = small_env(command_resample_s=0.1, zero_command_prob=0.0)  # commands only, by default
+    before = env.phase.period.copy()
+    for _ in range(steps):
+        env.step(torch.zeros(16, 12))
+    kept = env.episode_length_buf.numpy() == steps
+    np.testing.assert_array_equal(env.phase.period[kept], before[kept])
+
+
 def test_set_reads_exponent_floats():
     cfg = load_config("trot", None, ["ppo.estimator_lr=1e-4", "runner.save_interval=5", "model.encoder_bf16=false"])
     assert cfg["ppo"]["estimator_lr"] == pytest.approx(1e-4) and isinstance(cfg["ppo"]["estimator_lr"], float)

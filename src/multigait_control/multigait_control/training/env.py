@@ -66,6 +66,10 @@ class EnvConfig:
         command_resample_s: draw a new command (same range, same standing share) every this
             many seconds of an episode (0: one command per episode, as the committed
             policies were trained; the live stack changes commands mid-stride).
+        frequency_resample: with ``command_resample_s``, also draw a new gait frequency from
+            ``freq_range`` at each change (the FSM of Table 5 changes the trot's and the
+            gallop's frequency as the speed crosses a band); the phase clock integrates, so
+            the phase never jumps.
         command_curriculum: start with forward commands up to vx_range[0] +
             command_curriculum_start (m/s) and raise the top by command_curriculum_step
             whenever the finished episodes' mean speed error is under
@@ -109,6 +113,7 @@ class EnvConfig:
     yaw_range: tuple[float, float] = (-0.5, 0.5)
     zero_command_prob: float = 0.05
     command_resample_s: float = 0.0
+    frequency_resample: bool = False
     command_curriculum: bool = False
     command_curriculum_start: float = 1.0
     command_curriculum_step: float = 0.1
@@ -351,8 +356,9 @@ class GaitEnv:
         return vx, wz
 
     def _resample_commands(self) -> None:
-        """With ``command_resample_s``, give each env a new command (not a new gait frequency)
-        every that many seconds of its episode, so the policy learns to change speed."""
+        """With ``command_resample_s``, give each env a new command (and, with
+        ``frequency_resample``, a new gait frequency) every that many seconds of its episode,
+        so the policy learns to change speed."""
         every = int(round(self.cfg.command_resample_s / self.cfg.control_dt))
         if every <= 0 or self.fixed_command is not None:
             return
@@ -361,6 +367,10 @@ class GaitEnv:
         if len(ids):
             vx, wz = self._draw_commands(len(ids))
             self.command[ids] = np.stack([vx, np.zeros(len(ids)), wz], axis=1)
+            if self.cfg.frequency_resample:
+                period = 1.0 / self.rng.uniform(*self.cfg.freq_range, len(ids))
+                self.theta[ids, 8:12] = period[:, None]
+                self.phase.period[ids] = period[:, None]
 
     # ------------------------------------------------------------------ step
     def get_observations(self) -> TensorDict:
