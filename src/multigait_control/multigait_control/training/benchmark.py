@@ -21,6 +21,7 @@ import torch
 from multigait_control.training.config import build, load_config, make_env_config
 from multigait_control.training.env import GaitEnv
 from multigait_control.training.model import native_bf16
+from multigait_control.training.runner import rollout
 
 
 def raw_mj_step(model, steps: int = 5000) -> float:
@@ -52,14 +53,7 @@ def main(argv=None) -> int:
 
     def iteration() -> float:
         """One PPO iteration; returns the seconds spent in the update."""
-        obs = env.get_observations()
-        torch.set_num_threads(collect_threads)
-        with torch.inference_mode():
-            for _ in range(n_steps):
-                actions = alg.act(obs)
-                obs, r, d, ex = env.step(actions)
-                alg.process_env_step(obs, r, d, ex)
-            alg.compute_returns(obs)
+        rollout(env, alg, env.get_observations(), n_steps, collect_threads)
         tu = time.perf_counter()
         torch.set_num_threads(update_threads)
         alg.update()

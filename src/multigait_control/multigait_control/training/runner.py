@@ -21,6 +21,23 @@ import torch
 from multigait_control.training.config import build, git_commit, make_env_config, recipe_of
 
 
+def rollout(env, alg, obs, num_steps: int, threads: int, on_step=None):
+    """``num_steps`` env steps of the acting policy into ``alg``'s storage, then the returns,
+    with ``threads`` torch threads; ``on_step(reward, dones, extras)`` sees each step (tensors
+    (N,), (N,) and the env's extras). Returns the last observation. The one rollout loop of
+    training and of the training benchmark."""
+    torch.set_num_threads(threads)
+    with torch.inference_mode():
+        for _ in range(num_steps):
+            actions = alg.act(obs)
+            obs, rew, dones, extras = env.step(actions)
+            alg.process_env_step(obs, rew, dones, extras)
+            if on_step is not None:
+                on_step(rew, dones, extras)
+        alg.compute_returns(obs)
+    return obs
+
+
 class TrainLog:
     """curve.csv, TensorBoard and the progress bar of one training session."""
 
@@ -147,25 +164,21 @@ class Runner:
     def collect(self, obs, stats: dict) -> tuple[object, dict[str, list[float]]]:
         """One rollout of num_steps_per_env steps into the algorithm's storage; returns the
         last observation and the env's per-step logs."""
-        env, alg = self.env, self.alg
         logs: dict[str, list[float]] = {}
-        torch.set_num_threads(self.collect_threads)
-        with torch.inference_mode():
-            for _ in range(self.cfg["runner"]["num_steps_per_env"]):
-                actions = alg.act(obs)
-                obs, rew, dones, extras = env.step(actions)
-                alg.process_env_step(obs, rew, dones, extras)
-                stats["ep_reward"] += rew
-                stats["ep_len"] += 1
-                d = dones.bool()
-                if d.any():
-                    stats["done_rewards"].extend(stats["ep_reward"][d].tolist())
-                    stats["done_lens"].extend(stats["ep_len"][d].tolist())
-                    stats["ep_reward"][d] = 0
-                    stats["ep_len"][d] = 0
-                for k, v in extras["log"].items():
-                    logs.setdefault(k, []).append(float(v))
-            alg.compute_returns(obs)
+
+        def on_step(rew, dones, extras):
+            stats["ep_reward"] += rew
+            stats["ep_len"] += 1
+            d = dones.bool()
+            if d.any():
+                stats["done_rewards"].extend(stats["ep_reward"][d].tolist())
+                stats["done_lens"].extend(stats["ep_len"][d].tolist())
+                stats["ep_reward"][d] = 0
+                stats["ep_len"][d] = 0
+            for k, v in extras["log"].items():
+                logs.setdefault(k, []).append(float(v))
+
+        obs = rollout(self.env, self.alg, obs, self.cfg["runner"]["num_steps_per_env"], self.collect_threads, on_step)
         return obs, logs
 
     def learn(self, end_it: int, max_minutes: float | None, stop_requested: list) -> str:
