@@ -35,7 +35,9 @@ class CommandLimits:
             default because the stack's sim-restart test (test_faults) then failed in 5 of 7
             runs (one fall, four under 0.3 m/s a second later; 0 of 3 without it): the FSM,
             following the slewed speed, switches walk -> trot at 0.4 m/s while the freshly
-            spawned robot accelerates; the cause is not measured yet.
+            spawned robot accelerates; the cause is not measured yet (on the ROS-free core the
+            same start, FSM and slew run without a fall: README, "Training the trot on command
+            changes").
     """
 
     vx: tuple[float, float] = (SPEED_MIN, SPEED_MAX)
