@@ -13,6 +13,7 @@ from multigait_control.training.config import build, load_config
 from multigait_control.training.env import EnvConfig, GaitEnv
 from multigait_control.training.export import export_policy
 from multigait_control.training.rewards import TERMS
+from multigait_control.training.runner import rollout
 
 
 def small_env(**kw):
@@ -43,13 +44,7 @@ def test_env_step_shapes_and_reward_terms():
 
 def _one_update(alg, env, steps=4):
     """One rollout of ``steps`` control steps and one PPO update; returns the losses."""
-    obs = env.get_observations()
-    with torch.inference_mode():
-        for _ in range(steps):
-            a = alg.act(obs)
-            obs, r, d, ex = env.step(a)
-            alg.process_env_step(obs, r, d, ex)
-        alg.compute_returns(obs)
+    rollout(env, alg, env.get_observations(), steps, torch.get_num_threads())
     return alg.update()
 
 
