@@ -29,8 +29,9 @@ class Probe:
         self.node.create_subscription(Float32MultiArray, topics.GAIT_COMMAND, self._cb(topics.GAIT_COMMAND),
                                       topics.gait_qos(depth=50))
         self.node.create_subscription(Odometry, topics.ODOM, self._cb(topics.ODOM), deep)
-        # the lock-step stack's listeners take /cmd_vel_applied too (StackConfig.wait_subscribers)
+        # the lock-step stack's listeners take /cmd_vel_applied and /cmd_vel_stamped (StackConfig.wait_subscribers)
         self.node.create_subscription(TwistStamped, topics.CMD_VEL_APPLIED, self._cb(topics.CMD_VEL_APPLIED), deep)
+        self.node.create_subscription(TwistStamped, topics.CMD_VEL_STAMPED, self._cb(topics.CMD_VEL_STAMPED), deep)
         self.node.create_subscription(DiagnosticArray, topics.DIAGNOSTICS, self._cb(topics.DIAGNOSTICS), 50)
         self.cmd_pub = self.node.create_publisher(Twist, topics.CMD_VEL, topics.command_qos())
         self.gait_pub = self.node.create_publisher(Float32MultiArray, topics.GAIT_COMMAND, topics.gait_qos())

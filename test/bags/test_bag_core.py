@@ -218,12 +218,14 @@ def test_redrive_schedule_on_bag_sim_time(tmp_path):
     assert s.next_due == pytest.approx(1.1, abs=1e-6)
 
 
-def _applied_run(tmp_path, name: str, t0_ns: int = 0):
-    """Applied commands every 20 ms from t0, gait commands received 7 ms into each 200 ms slot."""
+def _applied_run(tmp_path, name: str, t0_ns: int = 0, first_slot: int = 0):
+    """Applied commands every 20 ms from t0, gait commands received 7 ms into each 200 ms slot
+    from ``first_slot``."""
     ms = 1_000_000
     applied = [(bt.WALL0 + t0_ns + k * 20 * ms, bt.twist_stamped(t0_ns + k * 20 * ms, 0.1 * k)) for k in range(50)]
     clock = [(bt.WALL0 + k * 20 * ms, bt.clock(k * 20 * ms)) for k in range(50)]
-    gait = [(bt.WALL0 + k * 200 * ms + 7 * ms, bt.gait_command("walk" if k < 3 else "trot")) for k in range(5)]
+    gait = [(bt.WALL0 + k * 200 * ms + 7 * ms, bt.gait_command("walk" if k < 3 else "trot"))
+            for k in range(first_slot, 5)]
     return bt.write_topic_bag(tmp_path / name, {topics.CMD_VEL_APPLIED: applied, topics.CLOCK: clock,
                                                 topics.GAIT_COMMAND: gait})
 
@@ -243,6 +245,10 @@ def test_exact_redrive_schedule(tmp_path):
 
 def test_exact_redrive_refuses_what_it_cannot_reproduce(tmp_path):
     with Bag(_applied_run(tmp_path, "late", t0_ns=440_000_000)) as b, pytest.raises(BagError, match="from t=0"):
+        ExactRedriveSchedule(b)
+    # the recorded first tick ran without a gait command; a live lock-step policy waits for one
+    with Bag(_applied_run(tmp_path, "no_gait0", first_slot=2)) as b, \
+            pytest.raises(BagError, match="no /gait_command at t=0"):
         ExactRedriveSchedule(b)
     bag = bt.write_synthetic_run(tmp_path / "s")  # no /cmd_vel_applied
     with Bag(bag) as b, pytest.raises(BagError, match="/cmd_vel_applied"):

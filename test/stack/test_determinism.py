@@ -55,3 +55,38 @@ def test_two_lockstep_demo_runs_record_identical_streams(tmp_path):
         assert a[topic] == b[topic], f"{topic}: the runs differ ({len(a[topic])} vs {len(b[topic])} messages)"
     assert a[topics.JOINT_STATES][0][0] == 0 and a[topics.CMD_VEL_APPLIED][0][0] == 0  # from t = 0
     assert len(a[topics.CMD_VEL_APPLIED]) == 221  # every 20 ms tick of [0, 4.4] s
+
+
+def test_a_command_profile_that_starts_late_still_drives_the_first_lockstep_tick(tmp_path):
+    """The policy and the selector wait for the first stamped command however long the profile
+    takes to start (here 2 s longer than their ``lockstep_wait_s``): on a timeout, the first
+    tick would run on /cmd_vel's standing command and the run would depend on start-up times."""
+    import time
+
+    from multigait_control.stack.bringup import Stack, commands
+    from multigait_control.stack.config import StackConfig
+    from ros_probe import Probe
+
+    profile = tmp_path / "late.yaml"
+    profile.write_text("rate: 20\nsegments:\n  - hold: {speed: 0.2, duration: 1.0}\n")
+    cfg = StackConfig(mode="lockstep", selector="fsm", policy_dir=str(write_policy_dir(tmp_path / "pol")),
+                      profile=str(profile), seed=2, wait_subscribers=2)  # the policy node and the probe
+    stack = Stack(cfg, log_dir=str(tmp_path / "logs"))
+    stack.env["ROS_DOMAIN_ID"] = os.environ["ROS_DOMAIN_ID"]
+    cmds = commands(cfg)
+    probe = Probe("late_profile_probe")
+    try:
+        for name in ("sim", "policy", "selector"):
+            stack._spawn(name, cmds[name])
+        probe.wait_for(lambda: probe.get(topics.JOINT_STATES), 120, "the lock-step sim's state at t = 0")
+        time.sleep(4.0)  # lockstep_wait_s (2 s) and more
+        assert not probe.get(topics.CMD_VEL_APPLIED), "the first tick ran without the profile"
+        stack._spawn("profile", cmds["profile"])
+        probe.wait_for(lambda: len(probe.get(topics.CMD_VEL_APPLIED)) >= 5, 60, "ticks driven by the profile")
+        first = min(probe.get(topics.CMD_VEL_APPLIED), key=lambda m: m[1])
+        assert first[1] == 0.0 and abs(first[2].twist.linear.x - 0.2) < 1e-9, (first[1], first[2].twist.linear.x)
+        assert "waiting for the first /cmd_vel_stamped" in (tmp_path / "logs" / "selector.log").read_text()
+        assert "waiting for the first" in (tmp_path / "logs" / "policy.log").read_text()
+    finally:
+        stack.stop()
+        probe.close()

@@ -187,6 +187,10 @@ class ExactRedriveSchedule(RedriveSchedule):
                                f"to place {topics.GAIT_COMMAND} in sim time")
             gsim = map_to_sim(gts, ref)
         slots = np.round(gsim / selector_period) * selector_period
+        if not len(slots) or slots.min() > 1e-6:
+            # a lock-step policy's first tick waits for a /gait_command of slot 0 (nodes/policy.py)
+            raise BagError(f"bag {bag.path} has no {topics.GAIT_COMMAND} at t=0: an exact re-drive needs "
+                           "the run from t=0 with its selector")
         self.queue = [(max(t - lead_s, 0.0), topics.CMD_VEL_STAMPED, d) for t, d in applied]
         self.queue += [(float(s), topics.GAIT_COMMAND, d) for s, (_, d) in zip(slots, gait)]
         self.queue.sort(key=lambda x: x[0])

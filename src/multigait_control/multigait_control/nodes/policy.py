@@ -8,7 +8,8 @@ of each ``control_dt`` slot of its stamps and takes the newest /imu, which must 
 force at tick t is the newest valid /gait_command stamped at or before t - gait_delay.
 In lock-step mode (``lockstep:=true``) a tick also waits (up to ``lockstep_wait_s``
 wall seconds) for the selector's command of the latest 200 ms slot, so that two runs
-with one seed are identical.
+with one seed are identical; the node's first tick waits for what it misses without that
+timeout (peers that are still starting), saying so on the log every 5 s.
 
 Velocity command: from /cmd_vel through CommandFilter; once a /cmd_vel_stamped message
 arrives the node follows that stream instead (the newest command stamped at or before the
@@ -254,6 +255,12 @@ class PolicyNode:
             return
         t = stamp_to_sec(js.header.stamp)
         missing = self._lockstep_missing(t) if self.lockstep else ""
+        if missing and self.ticks == 0:
+            # A peer still starting (a loaded machine can take many seconds to import torch and
+            # discover) is waited for without the timeout: a first tick run on a timeout would
+            # make two lock-step runs of one seed differ.
+            self.log.info(f"lock-step: waiting for the first {missing}", throttle_duration_sec=5.0)
+            return  # the watchdog timer retries
         if missing:
             if self.pending_since is None:
                 self.pending_since = time.monotonic()

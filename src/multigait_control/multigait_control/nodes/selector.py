@@ -15,7 +15,7 @@ arrives (a command profile, a re-drive), the tick at t takes the command stamped
 before t instead; with ``stamped_commands`` (a lock-step profile) it expects that stream
 from t = 0, and with ``lockstep`` a tick waits (up to ``lockstep_wait_s`` wall seconds)
 until the command of its stamp has arrived, so the gait chosen never depends on when
-messages arrive.
+messages arrive (the first tick waits without that timeout, for a profile still starting).
 
 Parameters: mode, gait, frequency, period, policy_dir, cmd_timeout, lockstep,
 lockstep_wait_s, stamped_commands, lockstep_wait_subscribers, cmd_accel (m/s^2: the FSM
@@ -128,6 +128,11 @@ class SelectorNode:
             return  # the lock-step sim resends /clock, which retries
         waiting = self.lockstep and (self.stamped.active or self.expect_stamped) \
             and not self.stamped.covers(t, from_start=self.expect_stamped)
+        if waiting and self.ticks == 0:
+            # the command profile may still be starting: a first tick run on the timeout would
+            # make two lock-step runs of one seed differ
+            self.log.info(f"lock-step: waiting for the first {topics.CMD_VEL_STAMPED}", throttle_duration_sec=5.0)
+            return  # the lock-step sim resends /clock, which retries
         if waiting and time.monotonic() - since < self.lockstep_wait:
             return
         if waiting:
