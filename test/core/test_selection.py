@@ -1,7 +1,7 @@
 import numpy as np
 import pytest
 
-from multigait_control.core.selection import CommandFilter, CommandLimits, fixed_select, fsm_select
+from multigait_control.core.selection import CommandFilter, CommandLimits, SpeedWindow, fixed_select, fsm_select
 
 
 @pytest.mark.parametrize(
@@ -112,3 +112,41 @@ def test_command_slew_passes_a_stream_that_respects_the_limit():
     again = CommandSlew(1.0)
     for k, a in enumerate(applied):
         np.testing.assert_array_equal(again.apply(a, 0.02 * k), a)
+
+
+def _gf(cmd):
+    return cmd.active_gait, cmd.frequency
+
+
+def test_fsm_downshift_waits_for_the_measured_speed():
+    gallop24, gallop32 = fsm_select(1.5), fsm_select(2.5)
+    # stepped down to 0.7 m/s while the robot still runs 1.4: the gallop stays until it slows
+    assert _gf(fsm_select(0.7, measured=1.4, current=gallop24)) == ("gallop", 2.4)
+    assert _gf(fsm_select(0.7, measured=0.8, current=gallop24)) == ("trot", 1.2)
+    # a multi-band step goes down as far as the measured speed allows, one band here
+    assert _gf(fsm_select(0.2, measured=1.2, current=gallop32)) == ("gallop", 2.4)
+    assert _gf(fsm_select(0.2, measured=0.6, current=gallop32)) == ("trot", 1.2)
+    # never up on the measurement alone (a trot overshooting its command stays a trot)
+    trot = fsm_select(0.6)
+    assert _gf(fsm_select(0.6, measured=1.1, current=trot)) == ("trot", 1.2)
+    # backwards: |v| as in Table 5
+    assert _gf(fsm_select(-0.2, measured=-1.0, current=fsm_select(-0.6))) == ("trot", 1.2)
+    # no measurement, or a current gait outside Table 5: Table 5 exactly
+    assert _gf(fsm_select(0.7, measured=None, current=gallop24)) == ("trot", 1.2)
+    assert _gf(fsm_select(0.2, measured=1.4, current=fixed_select("trot", 2.4))) == ("walk", 0.8)
+    assert _gf(fsm_select(0.7, measured=1.4, current=None)) == ("trot", 1.2)
+
+
+def test_speed_window_means_the_last_half_second_up_to_a_stamp():
+    w = SpeedWindow(0.5)
+    assert w.mean(1.0) is None and w.latest is None
+    for k in range(51):  # 0 .. 1.0 s at 50 Hz, speed = stamp
+        w.add(k * 0.02, k * 0.02)
+    assert w.latest == pytest.approx(1.0)
+    # (0.48, 0.98]: 0.5 .. 0.98
+    assert w.mean(0.98) == pytest.approx(np.mean(np.arange(25, 50) * 0.02))
+    assert w.mean(5.0) is None  # nothing within the window: stale
+    w.add(0.3, float("nan"))  # ignored, not taken for a restart
+    assert w.latest == pytest.approx(1.0)
+    w.add(0.0, 0.7)  # time went back over 0.5 s: a restarted sim
+    assert w.mean(0.0) == pytest.approx(0.7)

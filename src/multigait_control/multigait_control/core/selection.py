@@ -186,13 +186,69 @@ class StampedCommands:
         return not from_start or self.entries[0][0] <= t + eps
 
 
-def fsm_select(speed: float) -> GaitCommand:
-    """Table 5 exactly: gait and frequency for the forward speed |v_x| (m/s)."""
+#: Seconds of measured forward speed that the FSM's downshift guard averages: a stride at
+#: 2 Hz, over which a gait's speed oscillates.
+GUARD_WINDOW_S = 0.5
+
+
+def _band(speed: float) -> int:
     v = float(np.clip(abs(speed), SPEED_MIN, np.nextafter(SPEED_MAX, 0.0)))
-    for band in FSM_TABLE:
+    for i, band in enumerate(FSM_TABLE):
         if band.low <= v < band.high:
-            return GaitCommand.for_gait(band.gait, band.frequency)
+            return i
     raise AssertionError("Table 5 covers its own range")  # pragma: no cover
+
+
+def _band_of(cmd: GaitCommand) -> int | None:
+    for i, band in enumerate(FSM_TABLE):
+        if band.gait == cmd.active_gait and abs(band.frequency - cmd.frequency) < 1e-6:
+            return i
+    return None
+
+
+def fsm_select(speed: float, measured: float | None = None, current: GaitCommand | None = None) -> GaitCommand:
+    """Table 5: gait and frequency for the forward speed command |v_x| (m/s).
+
+    Without ``measured`` this is Table 5 exactly. With the robot's mean forward speed
+    ``measured`` (m/s, SpeedWindow) and the ``current`` gait, a switch down goes no lower than
+    the band of max(|speed|, |measured|): the lower gait takes over only once the robot has
+    slowed into its band (never up on the measurement alone). Why: stepped down from 1.6-2.4
+    m/s at 1 m/s^2, the gallop still ran 1.3-1.5 m/s when the command crossed 0.85 m/s, the
+    trot 1.2 Hz (feasible to 1.2-1.3 m/s) took over and fell; see evaluation.command_steps.
+    """
+    i = _band(speed)
+    now = _band_of(current) if current is not None else None
+    if measured is not None and now is not None and i < now:
+        i = min(now, max(i, _band(measured)))
+    band = FSM_TABLE[i]
+    return GaitCommand.for_gait(band.gait, band.frequency)
+
+
+class SpeedWindow:
+    """The robot's measured forward speed (m/s, body x) by stamp (s, sim or wall time), for the
+    FSM's downshift guard: ``mean(until)`` is the mean over the GUARD_WINDOW_S up to ``until``."""
+
+    def __init__(self, window_s: float = GUARD_WINDOW_S):
+        self.window_s = window_s
+        self.samples: list[tuple[float, float]] = []
+
+    def add(self, stamp: float, vx: float) -> None:
+        if not (np.isfinite(stamp) and np.isfinite(vx)):
+            return
+        if self.samples and stamp < self.samples[-1][0] - 0.5:
+            self.samples.clear()  # a restarted sim: time went back
+        self.samples.append((float(stamp), float(vx)))
+        del self.samples[:-200]
+
+    @property
+    def latest(self) -> float | None:
+        """Stamp of the newest sample (s), None before the first."""
+        return self.samples[-1][0] if self.samples else None
+
+    def mean(self, until: float, eps: float = 1e-6) -> float | None:
+        """Mean speed (m/s) over samples stamped in (until - window_s, until]; None if there are none."""
+        v = [x for t, x in self.samples if until - self.window_s + eps < t <= until + eps]
+        return float(np.mean(v)) if v else None
 
 
 def fixed_select(gait: str, frequency: float | None) -> GaitCommand:

@@ -2,12 +2,15 @@
 
     python -m multigait_control.evaluation.command_steps --minutes 10 --seed 0 --accel 1.0  # slewed, 1 m/s^2
     python -m multigait_control.evaluation.command_steps --minutes 10 --seed 0 --accel 0    # raw steps
+    python -m multigait_control.evaluation.command_steps --minutes 2 --seed 1 --no-speed-guard  # Table 5 alone
 
 The stack's loop in one process: the Simulator at 1 kHz, the PolicyRunner at 50 Hz with the
 committed policies, the FSM (Table 5) every 10 ticks, and the soak's seeded random schedule
 (stack.soak.random_schedule: 0-2.5 m/s, the trained yaw range, held 2-10 s) on sim time. The
 forward command goes through core.selection.CommandSlew at ``--accel`` m/s^2 before both the
-FSM and the policy, as in the nodes. A fall (tilt over 60 deg, or the trunk under 0.15 m for
+FSM and the policy, as in the nodes, and the FSM's downshift waits for the measured speed
+(core.selection.fsm_select with a SpeedWindow, as the selector node does on /odom) unless
+``--no-speed-guard``. A fall (tilt over 60 deg, or the trunk under 0.15 m for
 1 s) is logged with the gait and the commands around it, and the robot is reset standing.
 Prints the falls per minute; ``--json`` writes them.
 """
@@ -23,7 +26,7 @@ import numpy as np
 from multigait_control.core.paths import policy_dir
 from multigait_control.core.policy_file import load_policy_dir, trained_joint_dynamics
 from multigait_control.core.policy_runner import PolicyRunner
-from multigait_control.core.selection import CommandLimits, CommandSlew, fsm_select
+from multigait_control.core.selection import CommandLimits, CommandSlew, SpeedWindow, fsm_select
 from multigait_control.stack.soak import (
     FALL_HEIGHT,
     FALL_LOW_S,
@@ -35,36 +38,50 @@ from multigait_control.stack.soak import (
 from multigait_sim.core import SimConfig, Simulator
 
 
-def run(minutes: float, seed: int, accel: float, policies: str) -> dict:
+def _round(x: float | None) -> float | None:
+    return None if x is None else round(x, 3)
+
+
+def run(minutes: float, seed: int, accel: float, policies: str, guard: bool = True) -> dict:
     pols = load_policy_dir(policies)
     sim = Simulator(SimConfig(seed=seed, joint=trained_joint_dynamics(pols["trot"].metadata)))
     runner, slew = PolicyRunner(pols), CommandSlew(accel)
     sched = random_schedule(minutes, seed, trained_yaw_range(policies))
     dt = sim.config.control_period
     falls, seg, low_since, gait = [], 0, None, fsm_select(0.0)
+    speeds, switches = SpeedWindow(), []
     for k in range(int(round(minutes * 60.0 / dt))):
         t = k * dt
         while seg + 1 < len(sched) and sched[seg + 1][0] <= t:
             seg += 1
         command = slew.apply(np.array([sched[seg][1], 0.0, sched[seg][2]]), t)
         if k % 10 == 0:
-            gait = fsm_select(command[0])
+            # the selector node sees /odom up to the previous control boundary (nodes/selector.py)
+            new = fsm_select(command[0], speeds.mean(t - dt) if guard else None, gait)
+            if (new.active_gait, new.frequency) != (gait.active_gait, gait.frequency):
+                switches.append({"t": round(t, 2), "from": f"{gait.active_gait} {gait.frequency:.1f} Hz",
+                                 "to": f"{new.active_gait} {new.frequency:.1f} Hz",
+                                 "vx_applied": round(float(command[0]), 3),
+                                 "vx_measured": _round(speeds.mean(t - dt))})
+            gait = new
         r = sim.readings()
         sim.set_target(runner.tick(r.q, r.qd, r.base_quat, r.ang_vel_b, command, gait).target)
         sim.step_control()
         r = sim.readings()
+        speeds.add(t + dt, r.lin_vel_b[0])
         tilt = tilt_deg(*r.base_quat)
         low_since = (low_since if low_since is not None else t) if r.base_pos[2] < FALL_HEIGHT else None
         if tilt > FALL_TILT_DEG or (low_since is not None and t - low_since >= FALL_LOW_S):
             falls.append({"t": round(t, 2), "gait": f"{gait.active_gait} {gait.frequency:.1f} Hz",
                           "vx_cmd": round(sched[seg][1], 3), "vx_before": round(sched[seg - 1][1], 3) if seg else None,
-                          "since_change_s": round(t - sched[seg][0], 2), "vx_applied": round(float(command[0]), 3)})
+                          "since_change_s": round(t - sched[seg][0], 2), "vx_applied": round(float(command[0]), 3),
+                          "last_switch": switches[-1] if switches else None})
             sim.reset()
             runner.reset()
             slew.reset()
-            low_since = None
-    return {"minutes": minutes, "seed": seed, "accel": accel, "commands": len(sched), "falls": len(falls),
-            "falls_per_minute": len(falls) / minutes, "fall_log": falls}
+            speeds, low_since = SpeedWindow(), None
+    return {"minutes": minutes, "seed": seed, "accel": accel, "speed_guard": guard, "commands": len(sched),
+            "falls": len(falls), "falls_per_minute": len(falls) / minutes, "fall_log": falls, "switches": switches}
 
 
 def main(argv=None) -> int:
@@ -73,10 +90,12 @@ def main(argv=None) -> int:
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--accel", type=float, default=CommandLimits.accel, help="forward command slew (m/s^2; 0: steps)")
     ap.add_argument("--policy-dir", default=str(policy_dir()))
+    ap.add_argument("--no-speed-guard", action="store_true", help="the FSM on the command alone (Table 5)")
     ap.add_argument("--json", help="write the result here")
     a = ap.parse_args(argv)
-    res = run(a.minutes, a.seed, a.accel, a.policy_dir)
-    print(f"{res['minutes']:g} min, seed {res['seed']}, accel {res['accel']:g} m/s^2: {res['falls']} falls "
+    res = run(a.minutes, a.seed, a.accel, a.policy_dir, guard=not a.no_speed_guard)
+    print(f"{res['minutes']:g} min, seed {res['seed']}, accel {res['accel']:g} m/s^2, speed guard "
+          f"{'on' if res['speed_guard'] else 'off'}: {res['falls']} falls "
           f"({res['falls_per_minute']:.2f}/min) in {res['commands']} commands")
     for f in res["fall_log"]:
         print(f"  t {f['t']:7.2f} s  {f['gait']:14s} command {f['vx_before']} -> {f['vx_cmd']} m/s "

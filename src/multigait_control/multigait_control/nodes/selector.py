@@ -1,7 +1,10 @@
 """The ``selector`` node: publishes /gait_command at 5 Hz of sim time.
 
 Modes (parameter ``mode``):
-    fsm     Table 5 on the filtered forward speed command;
+    fsm     Table 5 on the filtered forward speed command; with ``speed_guard`` (default) a
+            switch down waits until the robot's forward speed on /odom (the mean over 0.5 s up to
+            the previous control boundary) has slowed into the lower band
+            (core.selection.fsm_select; without /odom, Table 5 alone);
     fixed   ``gait`` at ``frequency`` Hz (offsets and duty from Table 4; frequency <= 0: nominal);
     learned a TorchScript selector at ``<policy_dir>/selector.pt`` (a clear startup error without it).
 
@@ -17,9 +20,13 @@ from t = 0, and with ``lockstep`` a tick waits (up to ``lockstep_wait_s`` wall s
 until the command of its stamp has arrived, so the gait chosen never depends on when
 messages arrive (the first tick waits without that timeout, for a profile still starting).
 
+In lock-step the guard's tick also waits (up to ``lockstep_wait_s``) for /odom of the
+previous control boundary, which the sim sends before it advances.
+
 Parameters: mode, gait, frequency, period, policy_dir, cmd_timeout, lockstep,
 lockstep_wait_s, stamped_commands, lockstep_wait_subscribers, cmd_accel (m/s^2: the FSM
-selects on the forward command slewed as the policy node slews it; default 0: on the raw command).
+selects on the forward command slewed as the policy node slews it; default 0: on the raw command),
+speed_guard.
 """
 
 from __future__ import annotations
@@ -30,11 +37,13 @@ from pathlib import Path
 import numpy as np
 
 from multigait_control.core.paths import policy_dir as default_policy_dir
+from multigait_control.core.policy_file import PolicyConfig
 from multigait_control.core.selection import (
     CommandFilter,
     CommandLimits,
     CommandSlew,
     LearnedSelector,
+    SpeedWindow,
     StampedCommands,
     fixed_select,
     fsm_select,
@@ -53,6 +62,7 @@ class SelectorNode:
     def __init__(self, node, params: dict):
         from diagnostic_msgs.msg import DiagnosticArray
         from geometry_msgs.msg import Twist, TwistStamped
+        from nav_msgs.msg import Odometry
         from rosgraph_msgs.msg import Clock
         from sensor_msgs.msg import Imu, JointState
         from std_msgs.msg import Float32MultiArray
@@ -73,6 +83,9 @@ class SelectorNode:
         self.filter = CommandFilter(CommandLimits(timeout=params["cmd_timeout"]))
         self.stamped = StampedCommands(CommandLimits(timeout=params["cmd_timeout"]))
         self.slew = CommandSlew(params["cmd_accel"])
+        self.speed_guard = self.mode == "fsm" and bool(params["speed_guard"])
+        self.speeds = SpeedWindow()
+        self.control_dt = PolicyConfig.control_dt
         self._last_t = 0.0
         self.expect_stamped = bool(params["stamped_commands"])
         self.lockstep = bool(params["lockstep"])
@@ -99,6 +112,8 @@ class SelectorNode:
             node.create_subscription(Clock, topics.CLOCK, self._on_clock, topics.clock_qos())
         else:
             node.create_timer(self.period, self._on_wall_timer)
+        if self.speed_guard:
+            node.create_subscription(Odometry, topics.ODOM, self._on_odom, topics.sensor_qos())
         if self.mode == "learned":
             # Only the learned selector looks at the robot; fsm and fixed need the clock alone,
             # which spares them 500 to 1000 /joint_states callbacks per second.
@@ -109,6 +124,15 @@ class SelectorNode:
 
     def _on_cmd_vel(self, msg) -> None:
         self.filter.update_twist(msg, time.monotonic(), self.log)
+
+    def _on_odom(self, msg) -> None:
+        self.speeds.add(stamp_to_sec(msg.header.stamp), msg.twist.twist.linear.x)
+        self._try_tick()
+
+    def _guard_until(self, t: float) -> float:
+        """Newest /odom stamp the tick at t uses: the previous control boundary's, which the
+        lock-step sim has sent before it advanced to t (this boundary's may come after /clock)."""
+        return t - self.control_dt
 
     def _on_cmd_stamped(self, msg) -> None:
         v, w = msg.twist.linear, msg.twist.angular
@@ -128,15 +152,20 @@ class SelectorNode:
             return  # the lock-step sim resends /clock, which retries
         waiting = self.lockstep and (self.stamped.active or self.expect_stamped) \
             and not self.stamped.covers(t, from_start=self.expect_stamped)
+        odom_due = self.lockstep and self.speed_guard and self._guard_until(t) >= -EPS \
+            and (self.speeds.latest is None or self.speeds.latest < self._guard_until(t) - EPS)
         if waiting and self.ticks == 0:
             # the command profile may still be starting: a first tick run on the timeout would
             # make two lock-step runs of one seed differ
             self.log.info(f"lock-step: waiting for the first {topics.CMD_VEL_STAMPED}", throttle_duration_sec=5.0)
             return  # the lock-step sim resends /clock, which retries
-        if waiting and time.monotonic() - since < self.lockstep_wait:
+        if (waiting or odom_due) and time.monotonic() - since < self.lockstep_wait:
             return
         if waiting:
             self.log.warn(f"no /cmd_vel_stamped for t={t:.2f} s after {self.lockstep_wait} s; using the last one")
+        if odom_due:
+            self.log.warn(f"no /odom for t={self._guard_until(t):.2f} s after {self.lockstep_wait} s; "
+                          "the downshift guard uses what it has")
         self.pending = None
         self.ticks += 1
         self._tick(t)
@@ -191,10 +220,12 @@ class SelectorNode:
         command = self.slew.apply(command, t)
         if self.mode != "fixed" and not self.lockstep and self.current is None and self._waiting_for_command():
             return
+        measured = None
         if self.mode == "fixed":
             cmd = self.fixed
         elif self.mode == "fsm":
-            cmd = fsm_select(command[0])
+            measured = self.speeds.mean(self._guard_until(t)) if self.speed_guard else None
+            cmd = fsm_select(command[0], measured, self.current)
         else:
             # The learned selector's observation (height map, command, proprioceptive history,
             # previous theta) is defined by the selector-training issue; until a selector.pt
@@ -206,7 +237,8 @@ class SelectorNode:
         ):
             self.switches += 1
             self.log.info(f"t={t:.2f} s: {self.current.active_gait} {self.current.frequency:.1f} Hz -> "
-                          f"{cmd.active_gait} {cmd.frequency:.1f} Hz (v*={command[0]:.2f} m/s)")
+                          f"{cmd.active_gait} {cmd.frequency:.1f} Hz (v*={command[0]:.2f} m/s, measured "
+                          f"{'-' if measured is None else f'{measured:.2f}'} m/s)")
         self.current = cmd
         self.pub.publish(gait_command_msg(cmd))
         if self.ticks % 25 == 0:
@@ -226,6 +258,7 @@ PARAMS = {
     "lockstep_wait_s": 2.0,
     "stamped_commands": False,
     "lockstep_wait_subscribers": 0,
+    "speed_guard": True,
     "cmd_accel": CommandLimits.accel,
 }
 
