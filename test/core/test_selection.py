@@ -1,7 +1,14 @@
 import numpy as np
 import pytest
 
-from multigait_control.core.selection import CommandFilter, CommandLimits, SpeedWindow, fixed_select, fsm_select
+from multigait_control.core.selection import (
+    CommandFilter,
+    CommandLimits,
+    GuardedFsm,
+    SpeedWindow,
+    fixed_select,
+    fsm_select,
+)
 
 
 @pytest.mark.parametrize(
@@ -118,23 +125,68 @@ def _gf(cmd):
     return cmd.active_gait, cmd.frequency
 
 
-def test_fsm_downshift_waits_for_the_measured_speed():
-    gallop24, gallop32 = fsm_select(1.5), fsm_select(2.5)
-    # stepped down to 0.7 m/s while the robot still runs 1.4: the gallop stays until it slows
-    assert _gf(fsm_select(0.7, measured=1.4, current=gallop24)) == ("gallop", 2.4)
-    assert _gf(fsm_select(0.7, measured=0.8, current=gallop24)) == ("trot", 1.2)
-    # a multi-band step goes down as far as the measured speed allows, one band here
-    assert _gf(fsm_select(0.2, measured=1.2, current=gallop32)) == ("gallop", 2.4)
-    assert _gf(fsm_select(0.2, measured=0.6, current=gallop32)) == ("trot", 1.2)
-    # never up on the measurement alone (a trot overshooting its command stays a trot)
-    trot = fsm_select(0.6)
-    assert _gf(fsm_select(0.6, measured=1.1, current=trot)) == ("trot", 1.2)
+def _fsm_at(gait, freq, guard=True):
+    from multigait_msgs_py.codec import GaitCommand
+
+    fsm = GuardedFsm(guard)
+    fsm.current = GaitCommand.for_gait(gait, freq)
+    return fsm
+
+
+def test_guarded_fsm_waits_for_the_robot_to_slow_then_hands_it_down():
+    # stepped down to 0.7 m/s while the robot still runs 1.4: the gallop stays ...
+    fsm = _fsm_at("gallop", 2.4)
+    assert _gf(fsm.select(0.0, 0.7, measured=1.4)) == ("gallop", 2.4)
+    assert fsm.waiting_since == 0.0
+    assert _gf(fsm.select(0.2, 0.7, measured=1.0)) == ("gallop", 2.4)
+    # ... until it is in the trot's row
+    assert _gf(fsm.select(0.4, 0.7, measured=0.8)) == ("trot", 1.2)
+    assert fsm.waiting_since is None
+    # a gallop at 3.2 Hz slowing under 2.0 m/s goes to its 2.4 Hz row while it waits
+    fsm = _fsm_at("gallop", 3.2)
+    assert _gf(fsm.select(0.0, 0.2, measured=2.3)) == ("gallop", 3.2)
+    assert _gf(fsm.select(0.2, 0.2, measured=1.5)) == ("gallop", 2.4)
+    assert _gf(fsm.select(0.4, 0.2, measured=0.6)) == ("trot", 1.2)
+    # trot -> walk the same way: the trot stays while the robot runs 0.38 m/s or more
+    assert _gf(fsm.select(0.6, 0.2, measured=0.5)) == ("trot", 1.2)
+    assert _gf(fsm.select(0.8, 0.2, measured=0.3)) == ("walk", 0.8)
+    assert _gf(fsm.select(1.0, 0.2, measured=0.6)) == ("walk", 0.8)  # never back up on the measurement
+
+
+def test_guarded_fsm_hands_a_settled_fast_robot_to_the_faster_frequency_after_the_wait():
+    # a gallop that settles above the trot's row (1.05 m/s at a 0.7 m/s command)
+    fsm = _fsm_at("gallop", 2.4)
+    for k in range(10):
+        assert _gf(fsm.select(0.2 * k, 0.7, measured=1.05)) == ("gallop", 2.4)
+    assert _gf(fsm.select(2.0, 0.7, measured=1.05)) == ("trot", 2.4)  # GUARD_MAX_HOLD_S
+    assert _gf(fsm.select(2.2, 0.7, measured=0.95)) == ("trot", 2.4)  # above the row: stays fast
+    assert _gf(fsm.select(2.4, 0.7, measured=0.8)) == ("trot", 1.2)
+    # to the walk after the wait: walk 1.6 Hz, then 0.8 Hz in its row
+    fsm = _fsm_at("trot", 1.2)
+    for k in range(10):
+        assert _gf(fsm.select(0.2 * k, 0.2, measured=0.45)) == ("trot", 1.2)
+    assert _gf(fsm.select(2.0, 0.2, measured=0.45)) == ("walk", 1.6)
+    assert _gf(fsm.select(2.2, 0.2, measured=0.3)) == ("walk", 0.8)
+
+
+def test_guarded_fsm_is_table5_where_the_guard_has_nothing_to_do():
+    # up: Table 5, whatever the measurement (a trot overshooting its command stays a trot)
+    fsm = _fsm_at("trot", 1.2)
+    assert _gf(fsm.select(0.0, 0.6, measured=1.1)) == ("trot", 1.2)
+    assert _gf(fsm.select(0.2, 1.5, measured=0.6)) == ("gallop", 2.4)
+    # between the rows of one gait: Table 5 (gallop 3.2 -> 2.4 Hz at once)
+    assert _gf(_fsm_at("gallop", 3.2).select(0.0, 1.5, measured=2.6)) == ("gallop", 2.4)
+    # no measurement, no current gait, a gait outside Table 5, or the guard off: Table 5
+    assert _gf(_fsm_at("gallop", 2.4).select(0.0, 0.7, measured=None)) == ("trot", 1.2)
+    assert _gf(GuardedFsm().select(0.0, 0.7, measured=1.4)) == ("trot", 1.2)
+    assert _gf(_fsm_at("trot", 1.8).select(0.0, 0.2, measured=1.4)) == ("walk", 0.8)
+    assert _gf(_fsm_at("gallop", 2.4, guard=False).select(0.0, 0.7, measured=1.4)) == ("trot", 1.2)
     # backwards: |v| as in Table 5
-    assert _gf(fsm_select(-0.2, measured=-1.0, current=fsm_select(-0.6))) == ("trot", 1.2)
-    # no measurement, or a current gait outside Table 5: Table 5 exactly
-    assert _gf(fsm_select(0.7, measured=None, current=gallop24)) == ("trot", 1.2)
-    assert _gf(fsm_select(0.2, measured=1.4, current=fixed_select("trot", 2.4))) == ("walk", 0.8)
-    assert _gf(fsm_select(0.7, measured=1.4, current=None)) == ("trot", 1.2)
+    assert _gf(_fsm_at("gallop", 2.4).select(0.0, -0.7, measured=-1.4)) == ("gallop", 2.4)
+    # time going back (a restarted sim) starts over
+    fsm = _fsm_at("gallop", 2.4)
+    assert _gf(fsm.select(5.0, 0.7, measured=1.4)) == ("gallop", 2.4)
+    assert _gf(fsm.select(0.0, 0.7, measured=1.4)) == ("trot", 1.2)
 
 
 def test_speed_window_means_the_last_half_second_up_to_a_stamp():

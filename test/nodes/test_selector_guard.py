@@ -1,4 +1,4 @@
-"""The selector node's FSM downshift guard on /odom (core.selection.fsm_select with a SpeedWindow)."""
+"""The selector node's guarded switch down on /odom (core.selection.GuardedFsm on a SpeedWindow)."""
 
 from __future__ import annotations
 
@@ -61,7 +61,7 @@ class _Driver:
         self._spin.close()
 
 
-def test_a_switch_down_waits_until_the_robot_has_slowed(tmp_path):
+def test_a_switch_down_waits_for_the_robot_then_goes_through_the_faster_trot(tmp_path):
     log = open(tmp_path / "selector.log", "w")
     sel = subprocess.Popen([sys.executable, "-m", "multigait_control.nodes.selector", "--ros-args",
                             "-p", "use_sim_time:=true", "-p", "mode:=fsm"],
@@ -72,13 +72,19 @@ def test_a_switch_down_waits_until_the_robot_has_slowed(tmp_path):
         while not any(g == "gallop 2.4" for _, g in d.got):  # the node up and matched, galloping
             assert time.monotonic() < deadline, "no gallop 2.4 for a 1.5 m/s command"
             d.run(0.4, cmd=1.5, measured=1.5)
-        # stepped down to 0.5 m/s while the robot still runs 1.4: the gallop stays
+        # stepped down to 0.5 m/s while the robot still runs 1.4: the gallop stays ...
         t_down = time.monotonic()
-        d.run(2.0, cmd=0.5, measured=1.4)
+        d.run(1.2, cmd=0.5, measured=1.4)
         time.sleep(1.0)
         held = [g for w, g in d.got if w > t_down + 0.5]  # past those in flight at the step
-        assert len(held) >= 5 and set(held) == {"gallop 2.4"}, held
-        # once it has slowed into the trot's band the trot takes over
+        assert len(held) >= 2 and set(held) == {"gallop 2.4"}, held
+        # ... for at most 2 s of sim time, then the trot takes over at 2.4 Hz ...
+        t_wait = time.monotonic()
+        deadline = time.monotonic() + 30
+        while not any(g == "trot 2.4" for w, g in d.got if w > t_wait):
+            assert time.monotonic() < deadline, d.got[-5:]
+            d.run(0.4, cmd=0.5, measured=1.4)
+        # ... and goes to Table 5's 1.2 Hz once the robot is in the trot's row
         t_slow = time.monotonic()
         deadline = time.monotonic() + 30
         while not any(g == "trot 1.2" for w, g in d.got if w > t_slow):
@@ -89,7 +95,9 @@ def test_a_switch_down_waits_until_the_robot_has_slowed(tmp_path):
         sel.terminate()
         sel.wait(timeout=10)
         log.close()
-    # the switch is logged with the 0.5 s mean it was made on: below the trot band's 0.85 m/s top
-    m = re.search(r"gallop 2\.4 Hz -> trot 1\.2 Hz \(v\*=0\.50 m/s, measured ([0-9.]+) m/s\)",
-                  (tmp_path / "selector.log").read_text())
-    assert m and 0.6 <= float(m.group(1)) < 0.85, m
+    # each switch is logged with the 0.5 s mean it was made on
+    log = (tmp_path / "selector.log").read_text()
+    assert "gallop 2.4 Hz -> trot 2.4 Hz (v*=0.50 m/s, measured 1.40 m/s)" in log, log
+    m = re.search(r"trot 2\.4 Hz -> trot 1\.2 Hz \(v\*=0\.50 m/s, measured ([0-9.]+) m/s\)", log)
+    assert m and 0.6 <= float(m.group(1)) < 0.85, log
+    assert log.count("gallop 2.4 Hz -> trot 2.4 Hz") == 1, log

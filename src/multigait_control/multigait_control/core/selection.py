@@ -200,28 +200,97 @@ def _band(speed: float) -> int:
 
 
 def _band_of(cmd: GaitCommand) -> int | None:
+    """The Table 5 band of a gait command: its row, or for a gait at its faster evaluation
+    frequency (trot 2.4 Hz, walk 1.6 Hz) the gait's top row; None for anything else."""
     for i, band in enumerate(FSM_TABLE):
         if band.gait == cmd.active_gait and abs(band.frequency - cmd.frequency) < 1e-6:
             return i
+    rows = [i for i, band in enumerate(FSM_TABLE) if band.gait == cmd.active_gait]
+    if rows and abs(GAITS[cmd.active_gait].eval_frequencies[1] - cmd.frequency) < 1e-6:
+        return rows[-1]
     return None
 
 
-def fsm_select(speed: float, measured: float | None = None, current: GaitCommand | None = None) -> GaitCommand:
-    """Table 5: gait and frequency for the forward speed command |v_x| (m/s).
+def _same(cmd: GaitCommand, band) -> bool:
+    return cmd.active_gait == band.gait and abs(cmd.frequency - band.frequency) < 1e-6
 
-    Without ``measured`` this is Table 5 exactly. With the robot's mean forward speed
-    ``measured`` (m/s, SpeedWindow) and the ``current`` gait, a switch down goes no lower than
-    the band of max(|speed|, |measured|): the lower gait takes over only once the robot has
-    slowed into its band (never up on the measurement alone). Why: stepped down from 1.6-2.4
-    m/s at 1 m/s^2, the gallop still ran 1.3-1.5 m/s when the command crossed 0.85 m/s, the
-    trot 1.2 Hz (feasible to 1.2-1.3 m/s) took over and fell; see evaluation.command_steps.
-    """
-    i = _band(speed)
-    now = _band_of(current) if current is not None else None
-    if measured is not None and now is not None and i < now:
-        i = min(now, max(i, _band(measured)))
-    band = FSM_TABLE[i]
+
+def fsm_select(speed: float) -> GaitCommand:
+    """Table 5 exactly: gait and frequency for the forward speed |v_x| (m/s)."""
+    band = FSM_TABLE[_band(speed)]
     return GaitCommand.for_gait(band.gait, band.frequency)
+
+
+#: Longest a switch down to another gait waits for the robot to slow into that gait's row (s).
+#: A gallop commanded inside the trot's row can settle above it (2.4 Hz at 0.4 / 0.7 m/s ran
+#: 0.89 / 1.05 m/s), so the wait ends; the robot then runs at a settled speed, not braking.
+GUARD_MAX_HOLD_S = 2.0
+
+
+class GuardedFsm:
+    """Table 5 with a guarded switch down, over one selector's ticks.
+
+    ``select(t, speed, measured)``: tick time t (s), the forward command (m/s) and the robot's
+    mean forward speed (m/s, SpeedWindow.mean; None: unknown, then Table 5) -> GaitCommand.
+
+    A switch up, or between the rows of one gait, is Table 5's. A switch down to another gait
+    G (the top row k of G at or above the command's row) waits while the robot's |v| is at
+    or above row k's top: the current gait stays, in its row for |v|. Once |v| is below it G
+    takes over at row k's frequency; if the robot is still above it after
+    ``max_hold_s``, G takes over at its faster evaluation frequency (trot 2.4 Hz, walk
+    1.6 Hz: feasible to 2.5 and 0.9 m/s) and goes to row k's frequency once |v| is in row k.
+    Why: after a step down the gallop still ran 1.3-1.5 m/s when the command crossed 0.85 m/s,
+    and the trot 1.2 Hz (feasible to 1.3 m/s) that Table 5 switches to there fell; handed to
+    it at 1.0-1.1 m/s after a 2 s wait it still fell, at 2.4 Hz it did not (see
+    evaluation.command_steps). ``guard=False`` is Table 5 exactly. Time going back (a
+    restarted sim) starts over.
+    """
+
+    def __init__(self, guard: bool = True, max_hold_s: float = GUARD_MAX_HOLD_S):
+        self.guard = guard
+        self.max_hold_s = max_hold_s
+        self.reset()
+
+    def reset(self) -> None:
+        self.current: GaitCommand | None = None
+        #: tick time (s) since which a switch down to another gait has waited; None: not waiting
+        self.waiting_since: float | None = None
+        self._last_t: float | None = None
+
+    def select(self, t: float, speed: float, measured: float | None) -> GaitCommand:
+        if self._last_t is not None and t < self._last_t - 1e-9:
+            self.reset()
+        self._last_t = t
+        cmd, waiting = self._select(t, speed, measured)
+        if not waiting:
+            self.waiting_since = None
+        self.current = cmd
+        return cmd
+
+    def _select(self, t: float, speed: float, measured: float | None) -> tuple[GaitCommand, bool]:
+        table5 = fsm_select(speed)
+        now = _band_of(self.current) if self.current is not None else None
+        i = _band(speed)
+        if not self.guard or measured is None or now is None or i > now:
+            return table5, False
+        v = abs(measured)
+        gait = self.current.active_gait
+        if FSM_TABLE[i].gait == gait:
+            # within one gait: a faster-frequency variant stays until the robot is in the row
+            fast = i == now and not _same(self.current, FSM_TABLE[now])
+            return (self.current if fast and v >= FSM_TABLE[i].high else table5), False
+        k = max(j for j in range(i, now + 1) if FSM_TABLE[j].gait != gait)
+        g = FSM_TABLE[k].gait
+        if v < FSM_TABLE[k].high:
+            return GaitCommand.for_gait(g, FSM_TABLE[k].frequency), False
+        if self.waiting_since is None:
+            self.waiting_since = t
+        if t - self.waiting_since >= self.max_hold_s - 1e-9:
+            return GaitCommand.for_gait(g, GAITS[g].eval_frequencies[1]), False
+        hold = FSM_TABLE[min(now, max(i, _band(v)))]
+        if hold.gait == gait and _same(self.current, FSM_TABLE[now]):
+            return GaitCommand.for_gait(hold.gait, hold.frequency), True
+        return self.current, True
 
 
 class SpeedWindow:

@@ -8,8 +8,8 @@ The stack's loop in one process: the Simulator at 1 kHz, the PolicyRunner at 50 
 committed policies, the FSM (Table 5) every 10 ticks, and the soak's seeded random schedule
 (stack.soak.random_schedule: 0-2.5 m/s, the trained yaw range, held 2-10 s) on sim time. The
 forward command goes through core.selection.CommandSlew at ``--accel`` m/s^2 before both the
-FSM and the policy, as in the nodes, and the FSM's downshift waits for the measured speed
-(core.selection.fsm_select with a SpeedWindow, as the selector node does on /odom) unless
+FSM and the policy, as in the nodes, and the FSM's switches down go by the measured speed
+(core.selection.GuardedFsm on a SpeedWindow, as the selector node does on /odom) unless
 ``--no-speed-guard``. A fall (tilt over 60 deg, or the trunk under 0.15 m for
 1 s) is logged with the gait and the commands around it, and the robot is reset standing.
 Prints the falls per minute; ``--json`` writes them.
@@ -26,7 +26,7 @@ import numpy as np
 from multigait_control.core.paths import policy_dir
 from multigait_control.core.policy_file import load_policy_dir, trained_joint_dynamics
 from multigait_control.core.policy_runner import PolicyRunner
-from multigait_control.core.selection import CommandLimits, CommandSlew, SpeedWindow, fsm_select
+from multigait_control.core.selection import CommandLimits, CommandSlew, GuardedFsm, SpeedWindow, fsm_select
 from multigait_control.stack.soak import (
     FALL_HEIGHT,
     FALL_LOW_S,
@@ -49,7 +49,7 @@ def run(minutes: float, seed: int, accel: float, policies: str, guard: bool = Tr
     sched = random_schedule(minutes, seed, trained_yaw_range(policies))
     dt = sim.config.control_period
     falls, seg, low_since, gait = [], 0, None, fsm_select(0.0)
-    speeds, switches = SpeedWindow(), []
+    speeds, switches, fsm = SpeedWindow(), [], GuardedFsm(guard)
     for k in range(int(round(minutes * 60.0 / dt))):
         t = k * dt
         while seg + 1 < len(sched) and sched[seg + 1][0] <= t:
@@ -57,12 +57,13 @@ def run(minutes: float, seed: int, accel: float, policies: str, guard: bool = Tr
         command = slew.apply(np.array([sched[seg][1], 0.0, sched[seg][2]]), t)
         if k % 10 == 0:
             # the selector node sees /odom up to the previous control boundary (nodes/selector.py)
-            new = fsm_select(command[0], speeds.mean(t - dt) if guard else None, gait)
+            table5, new = fsm_select(command[0]), fsm.select(t, command[0], speeds.mean(t - dt))
             if (new.active_gait, new.frequency) != (gait.active_gait, gait.frequency):
                 switches.append({"t": round(t, 2), "from": f"{gait.active_gait} {gait.frequency:.1f} Hz",
                                  "to": f"{new.active_gait} {new.frequency:.1f} Hz",
                                  "vx_applied": round(float(command[0]), 3),
-                                 "vx_measured": _round(speeds.mean(t - dt))})
+                                 "vx_measured": _round(speeds.mean(t - dt)),
+                                 "table5": f"{table5.active_gait} {table5.frequency:.1f} Hz"})
             gait = new
         r = sim.readings()
         sim.set_target(runner.tick(r.q, r.qd, r.base_quat, r.ang_vel_b, command, gait).target)
@@ -80,6 +81,7 @@ def run(minutes: float, seed: int, accel: float, policies: str, guard: bool = Tr
             runner.reset()
             slew.reset()
             speeds, low_since = SpeedWindow(), None
+            fsm.reset()
     return {"minutes": minutes, "seed": seed, "accel": accel, "speed_guard": guard, "commands": len(sched),
             "falls": len(falls), "falls_per_minute": len(falls) / minutes, "fall_log": falls, "switches": switches}
 

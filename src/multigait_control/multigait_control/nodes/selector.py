@@ -2,9 +2,10 @@
 
 Modes (parameter ``mode``):
     fsm     Table 5 on the filtered forward speed command; with ``speed_guard`` (default) a
-            switch down waits until the robot's forward speed on /odom (the mean over 0.5 s up to
-            the previous control boundary) has slowed into the lower band
-            (core.selection.fsm_select; without /odom, Table 5 alone);
+            switch down to another gait waits (at most 2 s, then the lower gait at its faster
+            frequency) until the robot's forward speed on /odom (the mean over 0.5 s up to the
+            previous control boundary) is in the lower gait's row (core.selection.GuardedFsm;
+            without /odom, Table 5 alone);
     fixed   ``gait`` at ``frequency`` Hz (offsets and duty from Table 4; frequency <= 0: nominal);
     learned a TorchScript selector at ``<policy_dir>/selector.pt`` (a clear startup error without it).
 
@@ -42,6 +43,7 @@ from multigait_control.core.selection import (
     CommandFilter,
     CommandLimits,
     CommandSlew,
+    GuardedFsm,
     LearnedSelector,
     SpeedWindow,
     StampedCommands,
@@ -85,6 +87,7 @@ class SelectorNode:
         self.slew = CommandSlew(params["cmd_accel"])
         self.speed_guard = self.mode == "fsm" and bool(params["speed_guard"])
         self.speeds = SpeedWindow()
+        self.fsm = GuardedFsm(self.speed_guard)
         self.control_dt = PolicyConfig.control_dt
         self._last_t = 0.0
         self.expect_stamped = bool(params["stamped_commands"])
@@ -215,6 +218,7 @@ class SelectorNode:
             command = self.filter.current(time.monotonic())
         if t < self._last_t:
             self.slew.reset()  # a restarted sim: time went back
+            self.fsm.reset()
         self._last_t = t
         # the gait follows the slewed speed the policy is given, not the raw step
         command = self.slew.apply(command, t)
@@ -225,7 +229,7 @@ class SelectorNode:
             cmd = self.fixed
         elif self.mode == "fsm":
             measured = self.speeds.mean(self._guard_until(t)) if self.speed_guard else None
-            cmd = fsm_select(command[0], measured, self.current)
+            cmd = self.fsm.select(t, command[0], measured)
         else:
             # The learned selector's observation (height map, command, proprioceptive history,
             # previous theta) is defined by the selector-training issue; until a selector.pt
