@@ -27,7 +27,11 @@
 #   1.2 / 2.4 Hz against 1.72 / 1.44 (recipe 2's committed run: 1.47 / 1.58), 1.2 Hz range
 #   0.1-1.2 m/s against 0.0-0.5 (committed 0.0-1.0), RMSE at 0.375 m/s 0.115 / 0.139
 #   against 0.086 / 0.131.
-# - model.encoder_bf16: the history encoder in bfloat16 (training throughput, issue 9).
+# - model.encoder_bf16 false: the history encoder in float32. The first recipe-3 run had it in
+#   bfloat16 (throughput, issue 9; runs/ablation/trot_r3_bf16): against that run, the same seed
+#   in float32 (runs/trot, committed) has the 1.2 Hz range 0.2-1.3 m/s against 0.1-1.2, RMSE at
+#   0.375 m/s 0.092 / 0.056 against 0.115 / 0.139 and at 0.9 m/s (2.4 Hz) 0.074 against 0.150,
+#   CoT_avg 1.02 / 1.17 against 0.92 / 1.28; on a CPU without native bfloat16 it is also 5x faster.
 gait: trot
 seed: 1
 iterations: 2000
@@ -41,7 +45,7 @@ env:
     alpha: {velocity: 4.0, energy: 1.0, jointvel: 1.0}
     beta: {velocity: 5.0, energy: 0.5, jointvel: 0.0030864}
 model:
-  encoder_bf16: true
+  encoder_bf16: false
 ppo:
   entropy_coef: 0.001
 runner:
