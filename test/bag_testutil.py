@@ -200,9 +200,13 @@ def stop(proc: subprocess.Popen, sig: int = signal.SIGINT, timeout: float = 30.0
     try:
         out, err = proc.communicate(timeout=timeout)
     except subprocess.TimeoutExpired:
-        proc.kill()
-        out, err = proc.communicate()
-        raise AssertionError(f"process {proc.args} did not stop after {sig}: {err[-2000:]}") from None
+        proc.send_signal(signal.SIGUSR1)  # nodes (rosutil.run_node) print their threads' stacks
+        try:
+            out, err = proc.communicate(timeout=3.0)
+        except subprocess.TimeoutExpired:
+            proc.kill()
+            out, err = proc.communicate()
+        raise AssertionError(f"process {proc.args} did not stop after {sig}: {err[-6000:]}") from None
     # a line that wait_for_line had begun reading belongs to what follows
     return proc.returncode, out, proc.__dict__.pop("partial_line", b"").decode(errors="replace") + err
 

@@ -73,15 +73,48 @@ def _shut_down_within(rclpy, seconds: float) -> bool:
     return True
 
 
+#: Wall seconds a stopping node's teardown (destroying the node, shutting rclpy down) may take
+#: before the process exits anyway, with its threads' stacks on stderr.
+TEARDOWN_LIMIT_S = 10.0
+
+
+def _exit_if_stuck(seconds: float):
+    """Start a daemon timer that ends the process (status 1) after ``seconds`` unless cancelled.
+
+    A selector node once did not exit within 30 s of SIGINT in a test, with nothing on its
+    log; a node that does not stop must not hold up a stack's shutdown, and its stacks say where.
+    """
+    import faulthandler
+    import os
+    import sys
+    import threading
+
+    def stuck():
+        print(f"teardown did not finish within {seconds:g} s; exiting. Threads:", file=sys.stderr, flush=True)
+        faulthandler.dump_traceback(all_threads=True)
+        os._exit(1)
+
+    timer = threading.Timer(seconds, stuck)
+    timer.daemon = True
+    timer.start()
+    return timer
+
+
 def run_node(name: str, make_shell, params: dict) -> int:
     """Init rclpy, build the node's shell from its parameters, spin, and shut down cleanly.
 
     A ValueError or FileNotFoundError from the shell's constructor (bad parameter, missing
-    or incompatible file) is logged as fatal and gives exit status 2.
+    or incompatible file) is logged as fatal and gives exit status 2. SIGUSR1 prints every
+    thread's stack to stderr (a hung node, on request); a teardown that takes more than
+    TEARDOWN_LIMIT_S ends the process with status 1 and those stacks.
     """
+    import faulthandler
+    import signal
+
     import rclpy
     from rclpy.executors import ExternalShutdownException
 
+    faulthandler.register(signal.SIGUSR1, all_threads=True)
     rclpy.init()
     node = rclpy.create_node(name)
     shell = None
@@ -105,10 +138,12 @@ def run_node(name: str, make_shell, params: dict) -> int:
             raise
         node.get_logger().info(f"stopped by a signal during a callback ({type(exc).__name__}: {exc})")
     finally:
+        watchdog = _exit_if_stuck(TEARDOWN_LIMIT_S)
         if shell is not None and hasattr(shell, "stop"):
             shell.stop()
         node.destroy_node()
         rclpy.try_shutdown()
+        watchdog.cancel()
     return 0
 
 
