@@ -126,7 +126,14 @@ def run_node(name: str, make_shell, params: dict) -> int:
             return 2
         if hasattr(shell, "start"):
             shell.start()
-        rclpy.spin(node)
+        executor = rclpy.get_global_executor()
+        executor.add_node(node)
+        while rclpy.ok():
+            # A bounded wait returns to Python four times a second. Twice in clean-clone runs a
+            # node sat in rclpy.spin's unbounded wait for 30 s after SIGINT (faulthandler's stack:
+            # executors.py _wait_for_ready_callbacks, no other Python thread); back in Python,
+            # the chained KeyboardInterrupt or the shut-down context ends the loop.
+            executor.spin_once(timeout_sec=0.25)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except Exception as exc:
