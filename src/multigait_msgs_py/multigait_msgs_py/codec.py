@@ -53,6 +53,11 @@ class GaitCommand:
     def frequency(self) -> float:
         return float(1.0 / np.mean(self.theta[8:12]))
 
+    @property
+    def label(self) -> str:
+        """The active gait and frequency for logs and reports, e.g. ``trot 1.2 Hz``."""
+        return f"{self.active_gait} {self.frequency:.1f} Hz"
+
     @classmethod
     def for_gait(cls, gait: str, frequency: float | None = None) -> GaitCommand:
         """One-hot command for a Table 4 gait at ``frequency`` Hz (its nominal one by default)."""

@@ -126,14 +126,17 @@ def run_node(name: str, make_shell, params: dict) -> int:
             return 2
         if hasattr(shell, "start"):
             shell.start()
+        # rclpy.spin with a bounded wait, which returns to Python four times a second. Twice in
+        # clean-clone runs a node sat in rclpy.spin's unbounded wait for 30 s after SIGINT
+        # (faulthandler's stack: executors.py _wait_for_ready_callbacks, no other Python thread);
+        # back in Python, the chained KeyboardInterrupt or the shut-down context ends the loop.
         executor = rclpy.get_global_executor()
-        executor.add_node(node)
-        while rclpy.ok():
-            # A bounded wait returns to Python four times a second. Twice in clean-clone runs a
-            # node sat in rclpy.spin's unbounded wait for 30 s after SIGINT (faulthandler's stack:
-            # executors.py _wait_for_ready_callbacks, no other Python thread); back in Python,
-            # the chained KeyboardInterrupt or the shut-down context ends the loop.
-            executor.spin_once(timeout_sec=0.25)
+        try:
+            executor.add_node(node)
+            while executor.context.ok():
+                executor.spin_once(timeout_sec=0.25)
+        finally:
+            executor.remove_node(node)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except Exception as exc:

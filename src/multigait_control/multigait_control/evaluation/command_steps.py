@@ -57,13 +57,12 @@ def run(minutes: float, seed: int, accel: float, policies: str, guard: bool = Tr
         command = slew.apply(np.array([sched[seg][1], 0.0, sched[seg][2]]), t)
         if k % 10 == 0:
             # the selector node sees /odom up to the previous control boundary (nodes/selector.py)
-            table5, new = fsm_select(command[0]), fsm.select(t, command[0], speeds.mean(t - dt))
+            measured = speeds.mean(t - dt)
+            new = fsm.select(t, command[0], measured)
             if (new.active_gait, new.frequency) != (gait.active_gait, gait.frequency):
-                switches.append({"t": round(t, 2), "from": f"{gait.active_gait} {gait.frequency:.1f} Hz",
-                                 "to": f"{new.active_gait} {new.frequency:.1f} Hz",
-                                 "vx_applied": round(float(command[0]), 3),
-                                 "vx_measured": _round(speeds.mean(t - dt)),
-                                 "table5": f"{table5.active_gait} {table5.frequency:.1f} Hz"})
+                switches.append({"t": round(t, 2), "from": gait.label, "to": new.label,
+                                 "vx_applied": round(float(command[0]), 3), "vx_measured": _round(measured),
+                                 "table5": fsm_select(command[0]).label})
             gait = new
         r = sim.readings()
         sim.set_target(runner.tick(r.q, r.qd, r.base_quat, r.ang_vel_b, command, gait).target)
@@ -73,7 +72,7 @@ def run(minutes: float, seed: int, accel: float, policies: str, guard: bool = Tr
         tilt = tilt_deg(*r.base_quat)
         low_since = (low_since if low_since is not None else t) if r.base_pos[2] < FALL_HEIGHT else None
         if tilt > FALL_TILT_DEG or (low_since is not None and t - low_since >= FALL_LOW_S):
-            falls.append({"t": round(t, 2), "gait": f"{gait.active_gait} {gait.frequency:.1f} Hz",
+            falls.append({"t": round(t, 2), "gait": gait.label,
                           "vx_cmd": round(sched[seg][1], 3), "vx_before": round(sched[seg - 1][1], 3) if seg else None,
                           "since_change_s": round(t - sched[seg][0], 2), "vx_applied": round(float(command[0]), 3),
                           "last_switch": switches[-1] if switches else None})

@@ -240,8 +240,7 @@ class SelectorNode:
             cmd.active_gait != self.current.active_gait or abs(cmd.frequency - self.current.frequency) > 1e-6
         ):
             self.switches += 1
-            self.log.info(f"t={t:.2f} s: {self.current.active_gait} {self.current.frequency:.1f} Hz -> "
-                          f"{cmd.active_gait} {cmd.frequency:.1f} Hz (v*={command[0]:.2f} m/s, measured "
+            self.log.info(f"t={t:.2f} s: {self.current.label} -> {cmd.label} (v*={command[0]:.2f} m/s, measured "
                           f"{'-' if measured is None else f'{measured:.2f}'} m/s)")
         self.current = cmd
         self.pub.publish(gait_command_msg(cmd))

@@ -162,7 +162,7 @@ class Watcher:
                 c = gait_command_from_msg(m)
             except CodecError:
                 return
-            self.gait = f"{c.active_gait} {c.frequency:.1f} Hz"
+            self.gait = c.label
 
         def on_cmd(m):
             count("policy /joint_command")
