@@ -46,3 +46,8 @@ def test_one_minute_soak_reports_rates_memory_recorder_and_real_time(tmp_path):
     assert rec["joint_states_recorded"] > 8000 and rec["joint_states_missing"] <= rec["joint_states_recorded"] // 100
     assert rec["messages"]["/tf"] > 2000 and rec["messages"]["/cmd_vel"] > 500
     assert "falls" in r.stdout and "real-time factor" in r.stdout
+    # the sim's one-second timing reports: 50 control periods each, once the policy has started
+    late = res["late_commands"]
+    assert 40 <= late["seconds"] <= 62 and late["periods"] == pytest.approx(50 * late["seconds"], abs=50)
+    assert 0 <= late["periods_missed"] < late["periods"] // 2
+    assert all("periods_missed_3s" in f for f in res["fall_log"])

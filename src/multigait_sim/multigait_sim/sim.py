@@ -43,6 +43,12 @@ Parameters (``--ros-args -p name:=value``):
 Every state published at a control boundary (t = k * 20 ms) carries the exact sim
 time in its header; /joint_states is published last so that a node triggered by it
 finds /imu of the same instant already sent.
+
+/diagnostics (multigait_sim), once a second of sim time: in real time it carries how late the
+policy's commands came in that second (multigait_sim.timing: ``periods_missed``, control
+periods without a new /joint_command; ``commands_late``, commands applied more than one
+period after the state they answer; ``command_delay_ms_max`` and ``_mean``; totals since the
+start) and is a warning when a period was missed.
 """
 
 from __future__ import annotations
@@ -59,6 +65,7 @@ from multigait_msgs_py.rosutil import to_stamp as _stamp
 from multigait_sim.core import SimConfig, SimulationDiverged, Simulator
 from multigait_sim.dynamics import JointDynamics
 from multigait_sim.frames import FrameTree
+from multigait_sim.timing import CommandTiming
 
 HEIGHT_XS = np.linspace(-0.5, 0.7, 13)
 HEIGHT_YS = np.linspace(-0.3, 0.3, 7)
@@ -101,6 +108,8 @@ class SimNode:
         self.command_timeout = float(params["command_timeout"])
         self._last_cmd_wall: float | None = None
         self.stance_entries = 0
+        # Real time only: in lock-step every period waits for its command.
+        self.timing = CommandTiming(self.cfg.control_period) if self.mode == "realtime" else None
         qos = topics.sensor_qos()
         self.pub_js = node.create_publisher(JointState, topics.JOINT_STATES, qos)
         self.pub_imu = node.create_publisher(Imu, topics.IMU, qos)
@@ -251,6 +260,7 @@ class SimNode:
                                   f"from the joints)", throttle_duration_sec=5.0)
                     self._diagnose(0, "commands resumed: left the safe stance", {"resume_jump_rad": f"{jump:.3f}"})
                 self.sim.set_target(p[1])
+                self.timing.on_command(self.sim.time, p[0])
             elif self._command_stale() and not self.sim.in_stance:
                 self.sim.enter_stance()
                 self.stance_entries += 1
@@ -344,6 +354,8 @@ class SimNode:
                 return False
             k = self.sim.step_count
             boundary = k % self.sim.steps_per_control == 0
+            if boundary and self.timing is not None:
+                self.timing.on_boundary()
             self._publish(boundary=boundary, k=k)
         return True
 
@@ -380,7 +392,27 @@ class SimNode:
                 hm = self.sim.height_map(HEIGHT_XS, HEIGHT_YS)
                 self.pub_hm.publish(labelled_msg([("height", hm.ravel())]))
             if k % (self.sim.steps_per_control * 50) == 0:
-                self._diagnose(0, "running")
+                self._report_running()
+
+    def _report_running(self) -> None:
+        """Once a second of sim time: 'running', or in real time a warning when a control period
+        of the last second had no new command (the policy is late: the machine is loaded)."""
+        if self.timing is None:
+            self._diagnose(0, "running")
+            return
+        w, tot = self.timing.take(), self.timing.total
+        extra = {"periods_missed": w.missed, "periods": w.periods, "commands_late": w.late,
+                 "command_delay_ms_max": f"{w.delay_max_s * 1e3:.1f}",
+                 "command_delay_ms_mean": f"{w.delay_mean_s * 1e3:.1f}",
+                 "periods_missed_total": tot.missed, "commands_late_total": tot.late}
+        if w.missed:
+            why = (f"late commands: {w.missed} of {w.periods} control periods without a new /joint_command, "
+                   f"delay up to {w.delay_max_s * 1e3:.0f} ms (one period: {self.period * 1e3:.0f} ms); "
+                   f"a loaded machine? lock-step mode waits for every command")
+            self.log.warn(why, throttle_duration_sec=5.0)
+            self._diagnose(1, why, extra)
+        else:
+            self._diagnose(0, "running", extra)
 
     def _publish_imu(self, r, stamp) -> None:
         imu = self._Imu()

@@ -23,6 +23,11 @@ What it prints (and writes as JSON):
     recorder        messages per topic in the bag, and /joint_states drops: stamps missing from
                     the bag's 5 ms grid between its first and last stamp, sim restarts excepted
     real_time_factor  sim time advanced / wall time (a real-time sim that keeps up gives 1.0)
+    late_commands   from the sim's /diagnostics (multigait_sim.timing), summed over the run:
+                    control periods, those without a new /joint_command, commands applied more
+                    than one period after their state, and the seconds with a missed period;
+                    each fall also carries ``periods_missed_3s`` and ``delay_ms_max_3s``, the
+                    same figures over the 3 s of sim time before it (a late policy, or not)
 Exit status 0 when the run completed, whatever it measured; 1 if a process died.
 """
 
@@ -36,7 +41,7 @@ import sys
 import tempfile
 import threading
 import time
-from collections import defaultdict
+from collections import defaultdict, deque
 from pathlib import Path
 
 import numpy as np
@@ -47,6 +52,7 @@ from multigait_control.stack.config import StackConfig
 from multigait_control.stack.demo import default_policy_dir, start_recorder, stop_recorder
 
 WINDOW_S = 10.0
+LATE_LOOKBACK_S = 3.0
 FALL_HEIGHT, FALL_TILT_DEG, FALL_LOW_S = 0.15, 60.0, 1.0
 UP_HEIGHT, UP_TILT_DEG = 0.20, 30.0
 
@@ -112,6 +118,10 @@ class Watcher:
         self.window_start = time.monotonic()
         self.nan = defaultdict(int)
         self.rejected = 0
+        # the sim's one-second timing reports: recent ones for the falls, and the run's sums
+        self.timing_recent: deque = deque(maxlen=60)
+        self.late = {"periods": 0, "periods_missed": 0, "commands_late": 0, "seconds": 0,
+                     "seconds_with_missed_periods": 0}
         self.falls, self.down_since, self.fall_log = 0, None, []
         self.dips, self.low_since = 0, None
         self.gait = None
@@ -152,7 +162,8 @@ class Watcher:
                     self.falls += 1
                     self.down_since = time.monotonic()
                     self.fall_log.append({"sim_t": round(t, 3), "gait": self.gait, **self.command_context(),
-                                          "height": round(p.z, 3), "tilt_deg": round(tilt, 1)})
+                                          "height": round(p.z, 3), "tilt_deg": round(tilt, 1),
+                                          **self.timing_before(t)})
                 elif self.down_since is not None and p.z > UP_HEIGHT and tilt < UP_TILT_DEG:
                     self.down_since = None
 
@@ -181,9 +192,11 @@ class Watcher:
         def on_diag(m):
             for st in m.status:
                 if st.name == "multigait_sim":
-                    for kv in st.values:
-                        if kv.key == "commands_rejected":
-                            self.rejected = max(self.rejected, int(kv.value))
+                    values = {kv.key: kv.value for kv in st.values}
+                    if "commands_rejected" in values:
+                        self.rejected = max(self.rejected, int(values["commands_rejected"]))
+                    if "periods_missed" in values:
+                        self.add_timing(values)
 
         node.create_subscription(JointState, topics.JOINT_STATES, on_js, qos)
         node.create_subscription(Odometry, topics.ODOM, on_odom, qos)
@@ -192,6 +205,25 @@ class Watcher:
         node.create_subscription(Clock, topics.CLOCK, on_clock, topics.clock_qos())
         node.create_subscription(DiagnosticArray, topics.DIAGNOSTICS, on_diag, 50)
         self._spinner.start()
+
+    def add_timing(self, values: dict) -> None:
+        """One of the sim's one-second timing reports (its /diagnostics values, as strings)."""
+        missed, periods = int(values["periods_missed"]), int(values["periods"])
+        if periods == 0:
+            return  # no controller yet
+        with self.lock:
+            self.timing_recent.append((float(values["sim_time"]), missed, float(values["command_delay_ms_max"])))
+            self.late["periods"] += periods
+            self.late["periods_missed"] += missed
+            self.late["commands_late"] += int(values["commands_late"])
+            self.late["seconds"] += 1
+            self.late["seconds_with_missed_periods"] += int(missed > 0)
+
+    def timing_before(self, t: float) -> dict:
+        """Missed periods and the largest command delay in the LATE_LOOKBACK_S before sim time t."""
+        recent = [(m, d) for ts, m, d in self.timing_recent if t - LATE_LOOKBACK_S < ts <= t + 1e-6]
+        return {"periods_missed_3s": sum(m for m, _ in recent),
+                "delay_ms_max_3s": max((d for _, d in recent), default=None)}
 
     def command_context(self) -> dict:
         """The command in force, the one before it and the wall time since the change."""
@@ -256,6 +288,12 @@ def _summary_lines(res: dict) -> list[str]:
     lines = [f"soak: {res['minutes']:.1f} min, real-time factor {res['real_time_factor']:.3f}, "
              f"falls {res['falls']} (dips under 0.15 m shorter than 1 s: {res['dips']}), "
              f"NaN messages {sum(res['nan'].values())}, rejected commands {res['rejected']}"]
+    late = res.get("late_commands")
+    if late and late["periods"]:
+        after = sum(1 for f in res["fall_log"] if f.get("periods_missed_3s"))
+        lines.append(f"  late commands: {late['periods_missed']} of {late['periods']} control periods without a new "
+                     f"command, in {late['seconds_with_missed_periods']} of {late['seconds']} s; "
+                     f"{after} of {res['falls']} falls had one in the {LATE_LOOKBACK_S:g} s before")
     for stream, r in res["rates"].items():
         lines.append(f"  {stream:24s} min {r['min']:7.1f} Hz  median {r['median']:7.1f} Hz (10 s windows)")
     for name, (a, b) in res["rss_mb"].items():
@@ -322,6 +360,7 @@ def run(minutes: float, seed: int, out_dir: Path, bag: str | None, reset_after: 
         "sim_restarts": watcher.sim_restarts, "nan": dict(watcher.nan), "rejected": watcher.rejected,
         "rates": rates, "rss_mb": {n: (rss0.get(n) or 0.0, rss1.get(n) or 0.0) for n in rss1},
         "real_time_factor": watcher.clock_s / wall if wall > 0 else 0.0,
+        "late_commands": dict(watcher.late),
     }
     try:
         res["recorder"] = bag_figures(bag)
