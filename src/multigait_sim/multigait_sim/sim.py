@@ -23,7 +23,7 @@ Parameters (``--ros-args -p name:=value``):
     max_lag_s       in real time, how far (s) the sim may fall behind the wall clock
                     before it drops the debt instead of catching up
     command_timeout real time only: once commands have come, no /joint_command for this many
-                    wall seconds (default 0.06) puts the robot in the safe stance
+                    seconds of sim time (default 0.06) puts the robot in the safe stance
                     (Simulator.enter_stance: targets ramp to a crouched pose with stiffer,
                     more damped PD gains), said on the log and /diagnostics; the next command
                     leaves it.
@@ -31,7 +31,22 @@ Parameters (``--ros-args -p name:=value``):
                     topples a trotting robot (first recipe's trot at 0.6 m/s, 1.2 Hz, on the
                     core: 0 falls in 20 tries with 60 ms of hold, 2 in 20 with 100 ms, 4 in 10
                     with 250 ms). A scheduling stall that long costs only the first steps of the
-                    stance's ramp before the next command. 0 disables it.
+                    stance's ramp before the next command. 0 disables it. Sim time, not wall
+                    time: a stall of the sim's own process publishes no state for the policy to
+                    answer, and must not read as a dead policy.
+    max_command_delay_ms  real time only (default 20, one control period; 0: off): once a
+                    control period's state has waited this long (sim ms) for its /joint_command,
+                    hold the physics until
+                    the command comes (at most PAUSE_LIMIT_S of wall time; after that the policy
+                    is taken for dead and the stance timeout applies), so the robot never runs
+                    on a target older than the policies were trained with (Table 2's latency,
+                    up to 20 ms) because the machine is loaded; the real-time factor drops
+                    instead. The wall time held is reported on /diagnostics (``paused_s``).
+                    Measured (soak, 10 min beside a 2-process training): off, 2,501 of 27,080
+                    periods went without a command, the stance came 323 times and the robot
+                    fell 13 times; at 20 ms, 0 stances, 2 falls (a step the quiet machine also
+                    fell at), 14 s held (real-time factor 0.95). Set 0 to test a controller's
+                    real-time behaviour: a real robot does not wait.
     viewer          open the MuJoCo viewer (needs a display)
     height_map_rate /height_map rate in Hz (default 5)
     tf_rate         /tf rate in Hz (default 50, the control rate; must divide 1000; 0: no TF).
@@ -87,7 +102,8 @@ class SimNode:
         if self.mode not in ("realtime", "lockstep"):
             raise ValueError(f"mode must be realtime or lockstep, got {self.mode!r}")
         require(params, positive=("lockstep_resend_s", "max_lag_s"),
-                non_negative=("command_timeout", "lockstep_wait_subscribers", "latency_ms", "payload", "friction"))
+                non_negative=("command_timeout", "lockstep_wait_subscribers", "latency_ms", "payload", "friction",
+                              "max_command_delay_ms"))
         self.cfg = SimConfig(
             terrain=params["terrain"], seed=params["seed"], latency_ms=params["latency_ms"],
             motor_strength=params["motor_strength"], pd_factor=params["pd_factor"],
@@ -106,7 +122,10 @@ class SimNode:
         self.wait_subscribers = int(params["lockstep_wait_subscribers"])
         self.max_lag = params["max_lag_s"]
         self.command_timeout = float(params["command_timeout"])
-        self._last_cmd_wall: float | None = None
+        self.max_delay_s = float(params["max_command_delay_ms"]) * 1e-3
+        self._last_cmd_sim: float | None = None     # sim time of the last applied command
+        self._applied_stamp = -1.0                  # the stamp (state time) it answered
+        self._pause_began: float | None = None      # wall time a hold for a late command began
         self.stance_entries = 0
         # Real time only: in lock-step every period waits for its command.
         self.timing = CommandTiming(self.cfg.control_period) if self.mode == "realtime" else None
@@ -219,7 +238,6 @@ class SimNode:
             return
         with self._lock:
             self._pending = (stamp_to_sec(msg.header.stamp), pos)
-            self._last_cmd_wall = time.monotonic()
         self._cmd_event.set()
 
     def _reject(self, why: str) -> None:
@@ -261,14 +279,21 @@ class SimNode:
                     self._diagnose(0, "commands resumed: left the safe stance", {"resume_jump_rad": f"{jump:.3f}"})
                 self.sim.set_target(p[1])
                 self.timing.on_command(self.sim.time, p[0])
+                self._last_cmd_sim, self._applied_stamp, self._pause_began = self.sim.time, p[0], None
             elif self._command_stale() and not self.sim.in_stance:
                 self.sim.enter_stance()
                 self.stance_entries += 1
                 why = f"no /joint_command for {self.command_timeout} s: safe stance (damped, crouched)"
                 self.log.warn(f"{why} (#{self.stance_entries})", throttle_duration_sec=5.0)
                 self._diagnose(1, why)
+            if self._must_wait():
+                if self._wait_for_command():
+                    t0 = time.perf_counter() - self.sim.time
+                    continue
             if not self._advance(1):
                 t0 = time.perf_counter() - self.sim.time
+                if self._last_cmd_sim is not None:
+                    self._last_cmd_sim = self.sim.time
                 continue
             lag = t0 + self.sim.time - time.perf_counter()
             if lag > 0:
@@ -284,8 +309,33 @@ class SimNode:
                 self._viewer.sync()
 
     def _command_stale(self) -> bool:
-        last = self._last_cmd_wall
-        return self.command_timeout > 0 and last is not None and time.monotonic() - last > self.command_timeout
+        last = self._last_cmd_sim
+        return self.command_timeout > 0 and last is not None and self.sim.time - last > self.command_timeout + 1e-9
+
+    #: wall seconds the sim holds its physics for one late command (max_command_delay_ms)
+    #: before it takes the policy for dead
+    PAUSE_LIMIT_S = 0.5
+
+    def _must_wait(self) -> bool:
+        """True when the state after the last one answered has waited max_delay_s for its command."""
+        if self.max_delay_s <= 0 or self._last_cmd_sim is None or self.sim.in_stance:
+            return False
+        unanswered = self._applied_stamp + self.period
+        return self.sim.time - unanswered >= self.max_delay_s - 0.5 * self.cfg.timestep
+
+    def _wait_for_command(self) -> bool:
+        """Hold the physics until a command is pending (True) or PAUSE_LIMIT_S has passed
+        since this hold began (False: step on; the stance timeout takes over)."""
+        if self._pause_began is None:
+            self._pause_began = time.perf_counter()
+        start = time.perf_counter()
+        remaining = self._pause_began + self.PAUSE_LIMIT_S - start
+        got = remaining > 0 and self._cmd_event.wait(timeout=remaining)
+        self.timing.on_pause(time.perf_counter() - start)
+        if not got:
+            self.log.warn(f"no /joint_command for {self.PAUSE_LIMIT_S} s of wall time while holding the physics: "
+                          f"stepping on", throttle_duration_sec=5.0)
+        return bool(got) and not self._stop.is_set()
 
     #: wall seconds the lock-step start waits for its readers to acknowledge the t = 0 state
     ACK_TIMEOUT_S = 30.0
@@ -403,7 +453,7 @@ class SimNode:
         w, tot = self.timing.take(), self.timing.total
         extra = {"periods_missed": w.missed, "periods": w.periods, "commands_late": w.late,
                  "command_delay_ms_max": f"{w.delay_max_s * 1e3:.1f}",
-                 "command_delay_ms_mean": f"{w.delay_mean_s * 1e3:.1f}",
+                 "command_delay_ms_mean": f"{w.delay_mean_s * 1e3:.1f}", "paused_s": f"{w.paused_s:.3f}",
                  "periods_missed_total": tot.missed, "commands_late_total": tot.late}
         if w.missed:
             why = (f"late commands: {w.missed} of {w.periods} control periods without a new /joint_command, "
@@ -468,6 +518,8 @@ PARAMS = {
     "lockstep_wait_subscribers": 0,
     "max_lag_s": 0.02,
     "command_timeout": 0.06,
+    # one control period: Table 2's largest action latency, which the policies were trained with
+    "max_command_delay_ms": SimConfig.control_period * 1e3,
     "viewer": False,
 }
 

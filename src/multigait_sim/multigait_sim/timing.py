@@ -25,6 +25,8 @@ class TimingWindow:
         delay_max_s: the largest delay (s, sim time) from a command's stamp to the step that
             applied it; 0 when no command came.
         delay_sum_s: the sum of the delays (s), for the mean.
+        paused_s: wall time (s) the sim held its physics for a late command
+            (``max_command_delay_ms``).
     """
 
     periods: int = 0
@@ -33,6 +35,7 @@ class TimingWindow:
     late: int = 0
     delay_max_s: float = 0.0
     delay_sum_s: float = 0.0
+    paused_s: float = 0.0
 
     @property
     def delay_mean_s(self) -> float:
@@ -75,6 +78,10 @@ class CommandTiming:
             w.periods += 1
             w.missed += int(not self._got)
         self._got = False
+
+    def on_pause(self, wall_s: float) -> None:
+        for w in (self._window, self.total):
+            w.paused_s += float(wall_s)
 
     def take(self) -> TimingWindow:
         w, self._window = self._window, TimingWindow()

@@ -25,7 +25,8 @@ What it prints (and writes as JSON):
     real_time_factor  sim time advanced / wall time (a real-time sim that keeps up gives 1.0)
     late_commands   from the sim's /diagnostics (multigait_sim.timing), summed over the run:
                     control periods, those without a new /joint_command, commands applied more
-                    than one period after their state, and the seconds with a missed period;
+                    than one period after their state, the seconds with a missed period, the
+                    safe-stance entries and the wall time the sim held for late commands;
                     each fall also carries ``periods_missed_3s`` and ``delay_ms_max_3s``, the
                     same figures over the 3 s of sim time before it (a late policy, or not)
 Exit status 0 when the run completed, whatever it measured; 1 if a process died.
@@ -121,7 +122,7 @@ class Watcher:
         # the sim's one-second timing reports: recent ones for the falls, and the run's sums
         self.timing_recent: deque = deque(maxlen=60)
         self.late = {"periods": 0, "periods_missed": 0, "commands_late": 0, "seconds": 0,
-                     "seconds_with_missed_periods": 0}
+                     "seconds_with_missed_periods": 0, "paused_s": 0.0, "stance_entries": 0}
         self.falls, self.down_since, self.fall_log = 0, None, []
         self.dips, self.low_since = 0, None
         self.gait = None
@@ -197,6 +198,9 @@ class Watcher:
                         self.rejected = max(self.rejected, int(values["commands_rejected"]))
                     if "periods_missed" in values:
                         self.add_timing(values)
+                    if "safe stance" in st.message and "no /joint_command" in st.message:
+                        with self.lock:
+                            self.late["stance_entries"] += 1
 
         node.create_subscription(JointState, topics.JOINT_STATES, on_js, qos)
         node.create_subscription(Odometry, topics.ODOM, on_odom, qos)
@@ -218,6 +222,7 @@ class Watcher:
             self.late["commands_late"] += int(values["commands_late"])
             self.late["seconds"] += 1
             self.late["seconds_with_missed_periods"] += int(missed > 0)
+            self.late["paused_s"] = round(self.late["paused_s"] + float(values.get("paused_s", 0.0)), 3)
 
     def timing_before(self, t: float) -> dict:
         """Missed periods and the largest command delay in the LATE_LOOKBACK_S before sim time t."""
@@ -293,7 +298,8 @@ def _summary_lines(res: dict) -> list[str]:
         after = sum(1 for f in res["fall_log"] if f.get("periods_missed_3s"))
         lines.append(f"  late commands: {late['periods_missed']} of {late['periods']} control periods without a new "
                      f"command, in {late['seconds_with_missed_periods']} of {late['seconds']} s; "
-                     f"{after} of {res['falls']} falls had one in the {LATE_LOOKBACK_S:g} s before")
+                     f"{after} of {res['falls']} falls had one in the {LATE_LOOKBACK_S:g} s before; "
+                     f"safe stance entered {late['stance_entries']} times; physics held {late['paused_s']:.1f} s")
     for stream, r in res["rates"].items():
         lines.append(f"  {stream:24s} min {r['min']:7.1f} Hz  median {r['median']:7.1f} Hz (10 s windows)")
     for name, (a, b) in res["rss_mb"].items():
@@ -305,7 +311,8 @@ def _summary_lines(res: dict) -> list[str]:
     return lines
 
 
-def run(minutes: float, seed: int, out_dir: Path, bag: str | None, reset_after: float, policy_dir: str) -> int:
+def run(minutes: float, seed: int, out_dir: Path, bag: str | None, reset_after: float, policy_dir: str,
+        max_command_delay_ms: float | None = None) -> int:
     out_dir.mkdir(parents=True, exist_ok=True)
     keep_bag = bag is not None
     tmp = None
@@ -313,7 +320,8 @@ def run(minutes: float, seed: int, out_dir: Path, bag: str | None, reset_after: 
         tmp = tempfile.TemporaryDirectory(prefix="soak_")
         bag = os.path.join(tmp.name, "bag")
     schedule = random_schedule(minutes, seed, trained_yaw_range(policy_dir))
-    cfg = StackConfig(mode="realtime", selector="fsm", policy_dir=policy_dir, seed=seed)
+    extra = {} if max_command_delay_ms is None else {"max_command_delay_ms": max_command_delay_ms}
+    cfg = StackConfig(mode="realtime", selector="fsm", policy_dir=policy_dir, seed=seed, extra_sim_params=extra)
     stack = Stack(cfg, log_dir=str(out_dir / "logs"))
     recorder = start_recorder(bag, stack.env, out_dir / "logs")
     os.environ["ROS_DOMAIN_ID"] = stack.env["ROS_DOMAIN_ID"]
@@ -355,7 +363,7 @@ def run(minutes: float, seed: int, out_dir: Path, bag: str | None, reset_after: 
         watcher.close()
     rates = {s: {"min": float(min(v)), "median": float(np.median(v))} for s, v in watcher.windows.items() if v}
     res = {
-        "minutes": wall / 60.0, "seed": seed, "commands": len(schedule),
+        "minutes": wall / 60.0, "seed": seed, "commands": len(schedule), "max_command_delay_ms": max_command_delay_ms,
         "falls": watcher.falls, "dips": watcher.dips, "fall_log": watcher.fall_log,
         "sim_restarts": watcher.sim_restarts, "nan": dict(watcher.nan), "rejected": watcher.rejected,
         "rates": rates, "rss_mb": {n: (rss0.get(n) or 0.0, rss1.get(n) or 0.0) for n in rss1},
@@ -385,13 +393,19 @@ def main(argv=None) -> int:
     ap.add_argument("--bag", default=None, help="keep the recorded bag here (default: a temporary one, deleted)")
     ap.add_argument("--reset-after", type=float, default=5.0, help="restart the sim after the robot is down this long")
     ap.add_argument("--policy-dir", default="")
+    ap.add_argument("--max-command-delay-ms", type=float, default=None,
+                    help="the sim's max_command_delay_ms: hold the physics for a command this late "
+                         "(0: off; default: the sim's)")
     a = ap.parse_args(argv)
     if a.minutes <= 0:
         ap.error("--minutes must be > 0")
+    if a.max_command_delay_ms is not None and not a.max_command_delay_ms >= 0:
+        ap.error("--max-command-delay-ms must be >= 0")
     if a.bag and Path(a.bag).exists():
         print(f"soak: {a.bag} exists already (a bag is never overwritten)", file=sys.stderr)
         return 2
-    return run(a.minutes, a.seed, Path(a.out), a.bag, a.reset_after, a.policy_dir or default_policy_dir())
+    return run(a.minutes, a.seed, Path(a.out), a.bag, a.reset_after, a.policy_dir or default_policy_dir(),
+               a.max_command_delay_ms)
 
 
 if __name__ == "__main__":
