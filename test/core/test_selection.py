@@ -109,6 +109,18 @@ def test_command_slew_limits_the_forward_speed_step_on_the_tick_clock():
         CommandSlew(accel=float("nan"))
 
 
+def test_command_slew_started_under_a_moving_robot_slews_from_its_speed():
+    from multigait_control.core.selection import CommandSlew
+
+    slew = CommandSlew(accel=1.0)
+    cmd = np.array([0.6, 0.0, 0.0])
+    assert slew.apply(cmd, 5.0, start=0.58)[0] == pytest.approx(0.58)  # not from standing
+    assert slew.apply(cmd, 5.02, start=0.0)[0] == pytest.approx(0.6)   # start counts only at the first
+    fresh = CommandSlew(accel=1.0)
+    assert fresh.apply(cmd, 0.0, start=None)[0] == 0.0                  # unknown speed: standing
+    assert CommandSlew(accel=1.0).apply(cmd, 0.0, start=float("nan"))[0] == 0.0
+
+
 def test_command_slew_passes_a_stream_that_respects_the_limit():
     """A re-drive of recorded applied commands comes out as recorded."""
     from multigait_control.core.selection import CommandSlew

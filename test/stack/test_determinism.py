@@ -70,7 +70,8 @@ def test_a_command_profile_that_starts_late_still_drives_the_first_lockstep_tick
     profile = tmp_path / "late.yaml"
     profile.write_text("rate: 20\nsegments:\n  - hold: {speed: 0.2, duration: 1.0}\n")
     cfg = StackConfig(mode="lockstep", selector="fsm", policy_dir=str(write_policy_dir(tmp_path / "pol")),
-                      profile=str(profile), seed=2, wait_subscribers=2)  # the policy node and the probe
+                      profile=str(profile), seed=2, wait_subscribers=2,  # the policy node and the probe
+                      cmd_accel=0.0)  # the first tick's raw 0.2 m/s tells the profile's command from standing
     stack = Stack(cfg, log_dir=str(tmp_path / "logs"))
     stack.env["ROS_DOMAIN_ID"] = os.environ["ROS_DOMAIN_ID"]
     cmds = commands(cfg)

@@ -39,11 +39,12 @@ def generate_launch_description():
                  parameters=[{"mode": cfg["mode"], "terrain": cfg["terrain"], "seed": cfg["seed"],
                               "joint_state_rate": cfg["joint_state_rate"]}]),
             Node(package="multigait_control", executable="policy", name="policy", output="screen",
-                 parameters=[{"use_sim_time": True, "policy_dir": cfg["policy_dir"], "lockstep": lockstep}]),
+                 parameters=[{"use_sim_time": True, "policy_dir": cfg["policy_dir"], "lockstep": lockstep,
+                              "cmd_accel": cfg["cmd_accel"]}]),
             Node(package="multigait_control", executable="selector", name="selector", output="screen",
                  condition=UnlessCondition(PythonExpression(["'", cfg["selector"], "' == 'none'"])),
                  parameters=[{"use_sim_time": True, "mode": cfg["selector"], "gait": cfg["gait"],
                               "frequency": cfg["frequency"], "lockstep": lockstep,
-                              "policy_dir": cfg["policy_dir"]}]),
+                              "policy_dir": cfg["policy_dir"], "cmd_accel": cfg["cmd_accel"]}]),
         ]
     )

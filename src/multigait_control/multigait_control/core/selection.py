@@ -28,16 +28,16 @@ class CommandLimits:
         timeout: a command older than this (s, wall clock) is stale.
         decay: deceleration (m/s^2 and rad/s^2) towards standing once stale.
         accel: largest change of the forward speed command the nodes pass on (m/s^2, on the
-            tick clock; CommandSlew); 0 (the default) passes steps through. The policies were
-            trained with one command per episode, so a step while moving is outside what they
-            saw: on the core, under the soak's random steps (0-2.5 m/s, held 2-10 s, FSM),
-            1.0 m/s^2 took the falls from 11 to 0 in 20 minutes (two seeds). It is not the
-            default because the stack's sim-restart test (test_faults) then failed in 5 of 7
-            runs (one fall, four under 0.3 m/s a second later; 0 of 3 without it): the FSM,
-            following the slewed speed, switches walk -> trot at 0.4 m/s while the freshly
-            spawned robot accelerates; the cause is not measured yet (on the ROS-free core the
-            same start, FSM and slew run without a fall: README, "Training the trot on command
-            changes").
+            tick clock; CommandSlew); 0 passes steps through. The policies were trained with one
+            command per episode, so a step while moving is outside what they saw. Measured on the
+            core (evaluation.command_steps): under the soak's random steps (0-2.5 m/s, held 2-10 s,
+            FSM) 1.0 m/s^2 took the falls from 11 to 0 in 20 minutes (two seeds); from a walk at
+            0.05-0.35 m/s stepped to 1.3-2.5 m/s (45 steps, yaw -0.3 / 0 / 0.3 rad/s) Table 5 goes
+            straight to the gallop, and 7 of the 45 fell with raw steps, 0 at 1.0 m/s^2 (handing
+            over through the trot at 2.4 Hz instead: 7 too). It was off by default while it made
+            the stack's sim-restart test (test_faults) fail in 5 of 7 runs; with the sim holding
+            its physics for late commands (multigait_sim.sim max_command_delay_ms) that test
+            passed 12 of 13 with it. Set 0 for raw steps.
     """
 
     vx: tuple[float, float] = (SPEED_MIN, SPEED_MAX)
@@ -45,7 +45,7 @@ class CommandLimits:
     wz: tuple[float, float] = (-0.5, 0.5)
     timeout: float = 1.0
     decay: float = 1.0
-    accel: float = 0.0
+    accel: float = 1.0
 
 
 def validate_command(limits: CommandLimits, vx: float, vy: float, wz: float,
@@ -130,9 +130,13 @@ class CommandSlew:
         self._vx = 0.0
         self._t: float | None = None
 
-    def apply(self, command: np.ndarray, t: float) -> np.ndarray:
-        """The command (3,) to use at tick time ``t`` (s): ``command`` with v_x slewed."""
+    def apply(self, command: np.ndarray, t: float, start: float | None = None) -> np.ndarray:
+        """The command (3,) to use at tick time ``t`` (s): ``command`` with v_x slewed. ``start``
+        (m/s): where the first slewed value starts instead of standing, for a node that starts
+        while the robot moves (a restarted selector, from the measured speed)."""
         out = np.array(command, float)
+        if self._t is None and start is not None and np.isfinite(start):
+            self._vx = float(start)
         if self.accel > 0:
             dt = 0.0 if self._t is None else max(t - self._t, 0.0)
             step = self.accel * dt
@@ -313,6 +317,11 @@ class SpeedWindow:
     def latest(self) -> float | None:
         """Stamp of the newest sample (s), None before the first."""
         return self.samples[-1][0] if self.samples else None
+
+    @property
+    def latest_speed(self) -> float | None:
+        """The newest sample's speed (m/s), None before the first."""
+        return self.samples[-1][1] if self.samples else None
 
     def mean(self, until: float, eps: float = 1e-6) -> float | None:
         """Mean speed (m/s) over samples stamped in (until - window_s, until]; None if there are none."""

@@ -3,6 +3,7 @@
     python -m multigait_control.evaluation.command_steps --minutes 10 --seed 0 --accel 1.0  # slewed, 1 m/s^2
     python -m multigait_control.evaluation.command_steps --minutes 10 --seed 0 --accel 0    # raw steps
     python -m multigait_control.evaluation.command_steps --minutes 2 --seed 1 --no-speed-guard  # Table 5 alone
+    python -m multigait_control.evaluation.command_steps --step-ups --accel 0                # walk -> fast steps
 
 The stack's loop in one process: the Simulator at 1 kHz, the PolicyRunner at 50 Hz with the
 committed policies, the FSM (Table 5) every 10 ticks, and the soak's seeded random schedule
@@ -12,12 +13,14 @@ FSM and the policy, as in the nodes, and the FSM's switches down go by the measu
 (core.selection.GuardedFsm on a SpeedWindow, as the selector node does on /odom) unless
 ``--no-speed-guard``. A fall (tilt over 60 deg, or the trunk under 0.15 m for
 1 s) is logged with the gait and the commands around it, and the robot is reset standing.
-Prints the falls per minute; ``--json`` writes them.
+Prints the falls per minute; ``--json`` writes them. ``--step-ups`` replaces the random
+schedule with step_up_schedule: 45 steps from a walk to a gallop's speed.
 """
 
 from __future__ import annotations
 
 import argparse
+import itertools
 import json
 import sys
 
@@ -38,15 +41,28 @@ from multigait_control.stack.soak import (
 from multigait_sim.core import SimConfig, Simulator
 
 
+def step_up_schedule() -> list[tuple[float, float, float]]:
+    """[(start s, vx m/s, yaw rate rad/s)]: 3 s of walking at 0.05 / 0.2 / 0.35 m/s, then 4 s
+    stepped to 1.3 / 1.6 / 1.9 / 2.2 / 2.5 m/s with a yaw rate of -0.3 / 0 / 0.3 rad/s, each
+    combination once (45 steps, 315 s): the step Table 5 takes straight from walk to gallop."""
+    out, t = [], 0.0
+    for v0, v1, wz in itertools.product((0.05, 0.2, 0.35), (1.3, 1.6, 1.9, 2.2, 2.5), (-0.3, 0.0, 0.3)):
+        out += [(t, v0, 0.0), (t + 3.0, v1, wz)]
+        t += 7.0
+    return out
+
+
 def _round(x: float | None) -> float | None:
     return None if x is None else round(x, 3)
 
 
-def run(minutes: float, seed: int, accel: float, policies: str, guard: bool = True) -> dict:
+def run(minutes: float, seed: int, accel: float, policies: str, guard: bool = True,
+        schedule: list[tuple[float, float, float]] | None = None) -> dict:
+    """``minutes`` of sim time under ``schedule`` (default: the soak's random one for ``seed``)."""
     pols = load_policy_dir(policies)
     sim = Simulator(SimConfig(seed=seed, joint=trained_joint_dynamics(pols["trot"].metadata)))
     runner, slew = PolicyRunner(pols), CommandSlew(accel)
-    sched = random_schedule(minutes, seed, trained_yaw_range(policies))
+    sched = schedule if schedule is not None else random_schedule(minutes, seed, trained_yaw_range(policies))
     dt = sim.config.control_period
     falls, seg, low_since, gait = [], 0, None, fsm_select(0.0)
     speeds, switches, fsm = SpeedWindow(), [], GuardedFsm(guard)
@@ -92,9 +108,12 @@ def main(argv=None) -> int:
     ap.add_argument("--accel", type=float, default=CommandLimits.accel, help="forward command slew (m/s^2; 0: steps)")
     ap.add_argument("--policy-dir", default=str(policy_dir()))
     ap.add_argument("--no-speed-guard", action="store_true", help="the FSM on the command alone (Table 5)")
+    ap.add_argument("--step-ups", action="store_true", help="step_up_schedule instead of the random one (--minutes ignored)")
     ap.add_argument("--json", help="write the result here")
     a = ap.parse_args(argv)
-    res = run(a.minutes, a.seed, a.accel, a.policy_dir, guard=not a.no_speed_guard)
+    sched = step_up_schedule() if a.step_ups else None
+    minutes = sched[-1][0] / 60.0 + 4.0 / 60.0 if sched else a.minutes
+    res = run(minutes, a.seed, a.accel, a.policy_dir, guard=not a.no_speed_guard, schedule=sched)
     print(f"{res['minutes']:g} min, seed {res['seed']}, accel {res['accel']:g} m/s^2, speed guard "
           f"{'on' if res['speed_guard'] else 'off'}: {res['falls']} falls "
           f"({res['falls_per_minute']:.2f}/min) in {res['commands']} commands")

@@ -212,6 +212,11 @@ class SelectorNode:
         publisher = self.node.count_publishers(topics.CMD_VEL) + self.node.count_publishers(topics.CMD_VEL_STAMPED)
         return waited < (4 * STARTUP_WAIT_S if publisher else STARTUP_WAIT_S)
 
+    def _waiting_for_odom(self) -> bool:
+        """At start out of lock-step, with the guard: no /odom yet (at most STARTUP_WAIT_S), so the
+        first slewed command can start from the robot's speed."""
+        return self.speed_guard and self.speeds.latest is None and time.monotonic() - self.started_wall < STARTUP_WAIT_S
+
     def _tick(self, t: float) -> None:
         command = self.stamped.at(t)
         if command is None:
@@ -220,15 +225,17 @@ class SelectorNode:
             self.slew.reset()  # a restarted sim: time went back
             self.fsm.reset()
         self._last_t = t
-        # the gait follows the slewed speed the policy is given, not the raw step
-        command = self.slew.apply(command, t)
-        if self.mode != "fixed" and not self.lockstep and self.current is None and self._waiting_for_command():
+        if self.mode != "fixed" and not self.lockstep and self.current is None and (
+                self._waiting_for_command() or self._waiting_for_odom()):
             return
-        measured = None
+        measured = self.speeds.mean(self._guard_until(t)) if self.speed_guard else None
+        # The gait follows the slewed speed the policy is given, not the raw step; a selector
+        # restarted under a moving robot slews from the robot's speed, not from standing (from
+        # standing, Table 5 would switch a trotting robot to the walk).
+        command = self.slew.apply(command, t, start=measured if measured is not None else self.speeds.latest_speed)
         if self.mode == "fixed":
             cmd = self.fixed
         elif self.mode == "fsm":
-            measured = self.speeds.mean(self._guard_until(t)) if self.speed_guard else None
             cmd = self.fsm.select(t, command[0], measured)
         else:
             # The learned selector's observation (height map, command, proprioceptive history,

@@ -10,6 +10,7 @@ from __future__ import annotations
 import argparse
 from dataclasses import MISSING, dataclass, field, fields
 
+from multigait_control.core.selection import CommandLimits
 from multigait_msgs_py.gait_table import GAIT_NAMES
 
 
@@ -61,6 +62,8 @@ class StackConfig:
     joint_state_rate: float = _f(200.0, "/joint_states rate (Hz; divides 1000)", launch=True)
     policy_dir: str = _f("", "folder of walk.pt, trot.pt, gallop.pt (default: the repo's policies/)", launch=True)
     gaits: str = _f("walk,trot,gallop", "policies the policy node loads (comma list)")
+    cmd_accel: float = _f(CommandLimits.accel, "forward command slew of the policy and the selector "
+                          "(m/s^2, CommandSlew; 0: raw steps)", launch=True)
     profile: str = _f("", "command profile (name in config/profiles or YAML path)")
     domain: int | None = _f(None, "ROS_DOMAIN_ID (default: private, from this process's id)")
     wait_subscribers: int = _f(0, "lock-step: hold t=0 until /joint_states has N subscriptions (policy + recorder: 2)")
