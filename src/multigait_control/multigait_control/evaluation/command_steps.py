@@ -108,7 +108,8 @@ def main(argv=None) -> int:
     ap.add_argument("--accel", type=float, default=CommandLimits.accel, help="forward command slew (m/s^2; 0: steps)")
     ap.add_argument("--policy-dir", default=str(policy_dir()))
     ap.add_argument("--no-speed-guard", action="store_true", help="the FSM on the command alone (Table 5)")
-    ap.add_argument("--step-ups", action="store_true", help="step_up_schedule instead of the random one (--minutes ignored)")
+    ap.add_argument("--step-ups", action="store_true",
+                    help="step_up_schedule instead of the random one (--minutes ignored)")
     ap.add_argument("--json", help="write the result here")
     a = ap.parse_args(argv)
     sched = step_up_schedule() if a.step_ups else None
