@@ -38,6 +38,8 @@ class StackConfig:
         joint_state_rate: /joint_states rate (Hz).
         policy_dir: folder of walk.pt, trot.pt, gallop.pt ('' = the repo's policies/).
         gaits: the policies the policy node loads (comma list).
+        cmd_accel: the policy's and the selector's forward-command slew (m/s^2; 0: raw steps;
+            core.selection.CommandLimits.accel).
         profile: command profile name or YAML path ('' = none).
         domain: ROS_DOMAIN_ID for every process (None: from this process's id).
         wait_subscribers: lock-step only: the sim holds t = 0 until /joint_states has this
