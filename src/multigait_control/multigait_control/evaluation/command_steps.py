@@ -40,15 +40,19 @@ from multigait_control.stack.soak import (
 )
 from multigait_sim.core import SimConfig, Simulator
 
+#: step_up_schedule's phases (s): walking before each step, and the step held
+STEP_UP_WALK_S, STEP_UP_HOLD_S = 3.0, 4.0
+
 
 def step_up_schedule() -> list[tuple[float, float, float]]:
-    """[(start s, vx m/s, yaw rate rad/s)]: 3 s of walking at 0.05 / 0.2 / 0.35 m/s, then 4 s
-    stepped to 1.3 / 1.6 / 1.9 / 2.2 / 2.5 m/s with a yaw rate of -0.3 / 0 / 0.3 rad/s, each
-    combination once (45 steps, 315 s): the step Table 5 takes straight from walk to gallop."""
+    """[(start s, vx m/s, yaw rate rad/s)]: STEP_UP_WALK_S of walking at 0.05 / 0.2 / 0.35 m/s,
+    then STEP_UP_HOLD_S stepped to 1.3 / 1.6 / 1.9 / 2.2 / 2.5 m/s with a yaw rate of -0.3 / 0 /
+    0.3 rad/s, each combination once (45 steps, 315 s): the step Table 5 takes straight from walk
+    to gallop. The run lasts until the last start plus STEP_UP_HOLD_S."""
     out, t = [], 0.0
     for v0, v1, wz in itertools.product((0.05, 0.2, 0.35), (1.3, 1.6, 1.9, 2.2, 2.5), (-0.3, 0.0, 0.3)):
-        out += [(t, v0, 0.0), (t + 3.0, v1, wz)]
-        t += 7.0
+        out += [(t, v0, 0.0), (t + STEP_UP_WALK_S, v1, wz)]
+        t += STEP_UP_WALK_S + STEP_UP_HOLD_S
     return out
 
 
@@ -113,7 +117,7 @@ def main(argv=None) -> int:
     ap.add_argument("--json", help="write the result here")
     a = ap.parse_args(argv)
     sched = step_up_schedule() if a.step_ups else None
-    minutes = sched[-1][0] / 60.0 + 4.0 / 60.0 if sched else a.minutes
+    minutes = (sched[-1][0] + STEP_UP_HOLD_S) / 60.0 if sched else a.minutes
     res = run(minutes, a.seed, a.accel, a.policy_dir, guard=not a.no_speed_guard, schedule=sched)
     print(f"{res['minutes']:g} min, seed {res['seed']}, accel {res['accel']:g} m/s^2, speed guard "
           f"{'on' if res['speed_guard'] else 'off'}: {res['falls']} falls "
