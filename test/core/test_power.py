@@ -6,7 +6,7 @@ import pytest
 
 from multigait_control.core import metrics
 from multigait_control.core.policy_file import LEGACY_JOINT_DYNAMICS, trained_joint_dynamics
-from multigait_control.evaluation.feasibility import feasible_range
+from multigait_control.evaluation.feasibility import feasible_range, range_mean
 from multigait_control.evaluation.power import rise_time
 from multigait_sim.core import SimConfig, Simulator
 from multigait_sim.dynamics import JointDynamics
@@ -26,6 +26,23 @@ def test_power_terms_on_hand_made_arrays():
     np.testing.assert_allclose(p["per_joint"][0, :3], [3.0, 8.0, 1.0])
     assert p["abs"][0] == pytest.approx(metrics.joint_power(qd, tau)[0])
     assert p["net_abs"][0] == pytest.approx(6.0)  # |3 - 8 - 1|: eq. 24's |q_dot^T tau|
+
+
+def test_leg_net_separates_cancellation_within_a_leg_from_across_legs():
+    # FR: thigh +6 W, calf -4 W (net +2); FL: hip -2 W (net -2); RR, RL idle.
+    qd = np.zeros((1, 12))
+    tau = np.zeros((1, 12))
+    qd[0, [1, 2, 3]] = [2.0, -1.0, 1.0]
+    tau[0, [1, 2, 3]] = [3.0, 4.0, -2.0]
+    p = metrics.joint_power_terms(qd, tau)
+    assert p["abs"][0] == pytest.approx(12.0)
+    assert p["leg_net"][0] == pytest.approx(4.0)  # |6 - 4| + |-2|
+    assert p["net_abs"][0] == pytest.approx(0.0)  # the two legs' nets cancel too
+    b = metrics.power_breakdown(qd, tau, mass=10.0, speed=np.ones(1))
+    assert b["leg_net_w"] == 4.0
+    assert b["within_leg_share"] == pytest.approx(8.0 / 12.0, abs=1e-4)
+    assert b["across_leg_share"] == pytest.approx(4.0 / 12.0, abs=1e-4)
+    assert b["cot_net"] == 0.0
 
 
 def test_power_terms_take_per_environment_damping():
@@ -96,6 +113,12 @@ def test_feasible_range_with_the_speed_criterion():
     assert feasible_range(r, speed_ratio=0.8) == (0.3, 0.4)
     r["mean_speed"][1:3] = [0.09, 0.17]
     assert feasible_range(r, speed_ratio=0.8) == (0.0, 0.4)
+
+
+def test_range_mean_averages_inside_the_range_only():
+    r = {"command": [0.0, 0.1, 0.2, 0.3], "cot": [9.0, 2.0, 1.0, 5.0]}
+    assert range_mean(r, "cot", (0.1, 0.2)) == pytest.approx(1.5)
+    assert range_mean(r, "cot", None) is None
 
 
 def test_rise_time_uses_a_window_mean():

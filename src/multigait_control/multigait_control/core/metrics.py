@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from multigait_msgs_py.robot import GRAVITY
+from multigait_msgs_py.robot import GRAVITY, JOINTS_PER_LEG
 
 #: Floor on |v| in the CoT denominator (m/s).
 COT_SPEED_FLOOR = 0.1
@@ -53,7 +53,11 @@ def joint_power_terms(joint_vel: np.ndarray, torque: np.ndarray, damping=0.0, fr
     ``pd_damping`` (what the PD law's own derivative term -kd q_dot takes out, kd q_dot^2:
     part of the motor torque, so part of ``abs``; exact while the torque is not clipped);
     ``net_abs`` |sum_j q_dot_j tau_j| (eq. 24 as printed: one joint's negative work offsets
-    another's positive work at the same instant); and ``per_joint`` (..., 12) |q_dot_j tau_j|.
+    another's positive work at the same instant); ``leg_net`` sum over legs of |the leg's
+    summed joint power| (the joints laid out leg by leg, robot.JOINTS_PER_LEG each), so
+    ``abs - leg_net`` is the power a leg's joints spend against each other and
+    ``leg_net - net_abs`` what one leg spends against another; and ``per_joint`` (..., 12)
+    |q_dot_j tau_j|.
     ``damping``, ``frictionloss`` and ``pd_kd`` (N m s/rad, N m, N m s/rad) broadcast against
     (...,), so a batch may carry per-environment values.
     """
@@ -67,6 +71,7 @@ def joint_power_terms(joint_vel: np.ndarray, torque: np.ndarray, damping=0.0, fr
         "friction": np.asarray(frictionloss) * np.sum(np.abs(qd), axis=-1),
         "pd_damping": np.asarray(pd_kd) * np.sum(qd * qd, axis=-1),
         "net_abs": np.abs(np.sum(p, axis=-1)),
+        "leg_net": np.sum(np.abs(np.sum(p.reshape(p.shape[:-1] + (-1, len(JOINTS_PER_LEG))), axis=-1)), axis=-1),
         "per_joint": np.abs(p),
     }
 
@@ -95,11 +100,14 @@ def power_breakdown(joint_vel: np.ndarray, torque: np.ndarray, mass: float, spee
     ``friction``, ``pd_damping`` (with the PD's kd, ``pd_kd``); their shares of ``abs``;
     ``cot`` (eq. 15 over the segment, mean_cot) and
     ``cot_positive`` (positive work only), ``cot_net`` (eq. 24's |q_dot^T tau|, ``net_abs``;
-    for comparison only: the project's CoT is ``cot``); ``per_joint`` {name: mean |q_dot tau|};
+    for comparison only: the project's CoT is ``cot``); ``leg_net`` (W) and
+    ``within_leg_share`` / ``across_leg_share``: the shares of ``abs`` that a leg's joints
+    spend against each other and one leg against another at the same instant (what eq. 24's
+    |q_dot^T tau| cancels); ``per_joint`` {name: mean |q_dot tau|};
     ``jitter`` (action_jitter, nan without actions).
     """
     terms = joint_power_terms(joint_vel, torque, damping, frictionloss, pd_kd)
-    keys = ("abs", "positive", "negative", "damping", "friction", "pd_damping", "net_abs")
+    keys = ("abs", "positive", "negative", "damping", "friction", "pd_damping", "net_abs", "leg_net")
     mean = {k: float(np.mean(terms[k])) for k in keys}
     names = joint_names or tuple(f"j{i}" for i in range(terms["per_joint"].shape[-1]))
     per_joint = np.mean(terms["per_joint"].reshape(-1, len(names)), axis=0)
@@ -109,6 +117,8 @@ def power_breakdown(joint_vel: np.ndarray, torque: np.ndarray, mass: float, spee
         "damping_share": round(share(mean["damping"]), 4),
         "friction_share": round(share(mean["friction"]), 4),
         "pd_damping_share": round(share(mean["pd_damping"]), 4),
+        "within_leg_share": round(share(mean["abs"] - mean["leg_net"]), 4),
+        "across_leg_share": round(share(mean["leg_net"] - mean["net_abs"]), 4),
         "cot": round(mean_cot(terms["abs"], mass, speed), 4),
         "cot_positive": round(mean_cot(terms["positive"], mass, speed), 4),
         "cot_net": round(mean_cot(terms["net_abs"], mass, speed), 4),

@@ -84,7 +84,8 @@ def evaluate_commands(module, gait: str, frequency: float, commands: np.ndarray,
     sq_err = np.zeros(n)
     count = np.zeros(n)
     contact_err = np.zeros(n)
-    power = {k: np.zeros(n) for k in ("abs", "positive", "negative", "damping", "friction", "pd_damping")}
+    power = {k: np.zeros(n) for k in ("abs", "positive", "negative", "damping", "friction", "pd_damping",
+                                      "net_abs", "leg_net")}
     speed = np.zeros(n)
     taken = []  # per step, the (n, 12) actions, for the jitter share
     base = env.fixed_command.copy()
@@ -121,6 +122,8 @@ def evaluate_commands(module, gait: str, frequency: float, commands: np.ndarray,
         "tracking_rmse": np.sqrt(sq_err / count).tolist(),
         "contact_error": (contact_err / count).tolist(),
         "cot": (power["abs"] / count / mgv).tolist(),
+        # eq. 24 as printed, |q_dot^T tau| / (m g v): for comparison with the paper only.
+        "cot_net": (power["net_abs"] / count / mgv).tolist(),
         "mean_speed": mean_speed.tolist(),
         "speed_ratio": (mean_speed / np.maximum(commands, 1e-9)).tolist(),
         # metrics.power_breakdown's terms per command, from the batched run (W, shares, CoT).
@@ -128,10 +131,21 @@ def evaluate_commands(module, gait: str, frequency: float, commands: np.ndarray,
                    "damping_share": round(float(power["damping"][i] / max(power["abs"][i], 1e-9)), 4),
                    "friction_share": round(float(power["friction"][i] / max(power["abs"][i], 1e-9)), 4),
                    "pd_damping_share": round(float(power["pd_damping"][i] / max(power["abs"][i], 1e-9)), 4),
+                   "within_leg_share": round(float((power["abs"][i] - power["leg_net"][i])
+                                                   / max(power["abs"][i], 1e-9)), 4),
+                   "across_leg_share": round(float((power["leg_net"][i] - power["net_abs"][i])
+                                                   / max(power["abs"][i], 1e-9)), 4),
                    "cot_positive": round(float(power["positive"][i] / count[i] / mgv[i]), 4),
                    "jitter": round(metrics.action_jitter(taken[:, i], cfg.control_dt), 4)}
                   for i in range(n)],
     }
+
+
+def range_mean(result: dict, key: str, rng: tuple[float, float] | None) -> float | None:
+    """Mean of ``result[key]`` over the commands inside ``rng`` (low, high m/s); None without a range."""
+    if rng is None:
+        return None
+    return float(np.mean([x for x, v in zip(result[key], result["command"], strict=True) if rng[0] <= v <= rng[1]]))
 
 
 def feasible_range(result: dict, thresholds: dict = THRESHOLDS, speed_ratio: float | None = None
@@ -205,11 +219,11 @@ def main(argv=None) -> int:
         cot_at = {f"cot_at_{v}": r["cot"][r["command"].index(v)] for v in TABLE6_SPEEDS}
         summary[str(freq)] = {"feasible_range": rng,
                               "feasible_range_speed_ratio": feasible_range(r, speed_ratio=SPEED_RATIO),
-                              **at, **cot_at,
-                              "cot_avg": (float(np.mean([c for c, v in zip(r["cot"], r["command"], strict=True)
-                                                         if rng and rng[0] <= v <= rng[1]])) if rng else None)}
+                              **at, **cot_at, "cot_avg": range_mean(r, "cot", rng),
+                              "cot_net_avg": range_mean(r, "cot_net", rng)}
         print(f"{a.gait} {freq} Hz: feasible {rng} (with the speed criterion "
-              f"{summary[str(freq)]['feasible_range_speed_ratio']}), CoT_avg {summary[str(freq)]['cot_avg']}, "
+              f"{summary[str(freq)]['feasible_range_speed_ratio']}), CoT_avg {summary[str(freq)]['cot_avg']} "
+              f"(eq. 24 as printed: {summary[str(freq)]['cot_net_avg']}), "
               + ", ".join(f"RMSE@{v} {at[f'rmse_at_{v}']:.3f}" for v in TABLE6_SPEEDS))
     record = {"gait": a.gait, "policy": str(policy.path), "thresholds": THRESHOLDS,
               "speed_criterion": {"ratio": SPEED_RATIO, "min_command": MIN_COMMAND},
