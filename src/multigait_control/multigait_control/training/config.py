@@ -33,6 +33,11 @@ PPO_DEFAULTS = {
     "estimator_lr": 1e-3,
     "estimator_epochs": 1,
 }
+#: Optional PPO keys, absent from the defaults so that records from before them read unchanged:
+#: ``symmetry``: "none" (default), "augment" (every mini-batch also carries its left-right
+#: mirror, training.symmetry) or "mirror_loss" (the policy is penalised for disagreeing with
+#: its own mirror image, weight ``mirror_loss_coef``, default 1.0).
+SYMMETRY_MODES = ("none", "augment", "mirror_loss")
 #: Network options beyond Table 1's sizes (which ``build`` fixes).
 MODEL_DEFAULTS = {"encoder_bf16": False}
 RUNNER_DEFAULTS = {"num_steps_per_env": 24, "save_interval": 25, "collect_threads": 1, "update_threads": 1}
@@ -139,6 +144,20 @@ def make_env_config(cfg: dict):
     return EnvConfig(gait=cfg["gait"], seed=cfg.get("seed", 1), **env)
 
 
+def algorithm_config(ppo: dict) -> dict:
+    """rsl_rl's algorithm config from ours: the ``symmetry`` keys become its ``symmetry_cfg``."""
+    alg = dict(ppo)
+    mode = alg.pop("symmetry", "none")
+    coef = float(alg.pop("mirror_loss_coef", 1.0))
+    if mode not in SYMMETRY_MODES:
+        raise ValueError(f"ppo.symmetry must be one of {SYMMETRY_MODES}, got {mode!r}")
+    if mode != "none":
+        alg["symmetry_cfg"] = {"data_augmentation_func": "multigait_control.training.symmetry:data_augmentation",
+                               "use_data_augmentation": mode == "augment", "use_mirror_loss": mode == "mirror_loss",
+                               "mirror_loss_coeff": coef}
+    return alg
+
+
 def build(cfg: dict, env):
     from rsl_rl.algorithms import PPO
 
@@ -153,7 +172,7 @@ def build(cfg: dict, env):
                       "measured on an AVX2 CPU); pass --set model.encoder_bf16=false", stacklevel=2)
 
     train_cfg = {
-        "algorithm": dict(cfg["ppo"]),
+        "algorithm": algorithm_config(cfg["ppo"]),
         "actor": {
             "class_name": "multigait_control.training.model:EstimatorActor",
             "hidden_dims": [256, 128],
