@@ -128,3 +128,23 @@ def test_rise_time_uses_a_window_mean():
     # the mean over [T - 0.5, T] is 0.9 where (u^2 - 2u + 0.9) = 0, u = T - 1.5: T = 2.5 - sqrt(0.1)
     assert rise_time(t, v, 1.0, window=0.5) == pytest.approx(2.5 - np.sqrt(0.1), abs=0.002)
     assert rise_time(t, v, 2.0) == float("inf")
+
+
+def test_stride_breakdown_on_hand_made_arrays():
+    t = np.arange(2000) * 0.001
+    qd = np.zeros((2000, 12))
+    tau = np.zeros((2000, 12))
+    qd[:, [1, 2]] = [2.0, 1.0]  # FR thigh +6 W, calf -2 W: 8 W, 4 W of it against each other
+    tau[:, [1, 2]] = [3.0, -2.0]
+    qd[:, 4], tau[:, 4] = 1.0, 5.0  # FL thigh 5 W
+    contact = np.zeros((2000, 4), bool)
+    contact[:1000, 0] = True  # FR on the ground for the first half
+    z = 0.28 + 0.01 * np.sin(2 * np.pi * 2.0 * t)  # 1 cm, 2 Hz
+    s = metrics.stride_breakdown(qd, tau, contact, 10.0, z, np.full(2000, 1.0), 0.001)
+    assert s["per_leg_w"] == {"FR": 8.0, "FL": 5.0, "RR": 0.0, "RL": 0.0}
+    assert s["stance_w"] == pytest.approx(4.0) and s["swing_w"] == pytest.approx(9.0)
+    assert s["stance_within_leg_w"] == pytest.approx(2.0) and s["swing_within_leg_w"] == pytest.approx(2.0)
+    assert s["stance_share"] == 0.125
+    assert s["trunk_forward_w"] == pytest.approx(0.0, abs=1e-9)
+    # m g z swings by m g 2 pi f A sin(.): mean |.| is m g 4 f A (z_dot^2 adds a few %)
+    assert s["trunk_vertical_w"] == pytest.approx(10.0 * metrics.GRAVITY * 4 * 2.0 * 0.01, rel=0.05)

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from multigait_msgs_py.robot import GRAVITY, JOINTS_PER_LEG
+from multigait_msgs_py.robot import GRAVITY, JOINTS_PER_LEG, LEGS
 
 #: Floor on |v| in the CoT denominator (m/s).
 COT_SPEED_FLOOR = 0.1
@@ -124,4 +124,49 @@ def power_breakdown(joint_vel: np.ndarray, torque: np.ndarray, mass: float, spee
         "cot_net": round(mean_cot(terms["net_abs"], mass, speed), 4),
         "per_joint_w": {n: round(float(v), 3) for n, v in zip(names, per_joint, strict=True)},
         "jitter": round(action_jitter(actions, control_dt), 4) if actions is not None else float("nan"),
+    }
+
+
+#: Window (s) over which stride_breakdown smooths the trunk's energies before differentiating:
+#: long enough to average out a foot's contact impulse, short against a 3.2 Hz stride.
+TRUNK_ENERGY_WINDOW_S = 0.01
+
+
+def stride_breakdown(joint_vel: np.ndarray, torque: np.ndarray, contact: np.ndarray, mass: float,
+                     height: np.ndarray, speed: np.ndarray, dt: float, legs: tuple[str, ...] = LEGS) -> dict:
+    """Where in the stride the joint power goes, JSON-ready.
+
+    joint_vel, torque (T, 12) leg by leg (rad/s, N m); contact (T, 4) True while a foot is on
+    the ground; height (T,) trunk z (m); speed (T,) forward speed (m/s); dt (s) sample period;
+    mass (kg). Mean powers in W: ``per_leg_w`` {leg: sum |q_dot tau| of its joints};
+    ``stance_w`` / ``swing_w`` the legs' sum |q_dot tau| while on / off the ground, and
+    ``stance_within_leg_w`` / ``swing_within_leg_w`` the part a leg's joints spend against each
+    other there (sum |q_dot tau| - |sum q_dot tau| per leg); ``trunk_vertical_w`` and
+    ``trunk_forward_w``: mean |d/dt| of the trunk's vertical energy (m g z + m z_dot^2 / 2) and
+    forward kinetic energy (m v^2 / 2), the energy the legs put in and take back each stride
+    (the whole mass counted as the trunk's); ``stance_share`` the feet's time on the ground.
+    """
+    p = (np.asarray(joint_vel, float) * np.asarray(torque, float)).reshape(len(joint_vel), len(legs), -1)
+    on = np.asarray(contact, bool)
+    leg_abs = np.abs(p).sum(axis=2)  # (T, 4)
+    leg_within = leg_abs - np.abs(p.sum(axis=2))
+    z = np.asarray(height, float)
+    v = np.asarray(speed, float)
+    z_dot = np.gradient(z, dt)
+    w = max(int(round(TRUNK_ENERGY_WINDOW_S / dt)), 1)
+
+    def swing_of(energy: np.ndarray) -> float:
+        smooth = np.convolve(energy, np.ones(w) / w, mode="valid")
+        return float(np.mean(np.abs(np.gradient(smooth, dt)))) if len(smooth) > 2 else float("nan")
+
+    r = lambda x: round(float(x), 3)  # noqa: E731
+    return {
+        "per_leg_w": {leg: r(x) for leg, x in zip(legs, leg_abs.mean(axis=0), strict=True)},
+        "stance_w": r(np.mean(np.sum(leg_abs * on, axis=1))),
+        "swing_w": r(np.mean(np.sum(leg_abs * ~on, axis=1))),
+        "stance_within_leg_w": r(np.mean(np.sum(leg_within * on, axis=1))),
+        "swing_within_leg_w": r(np.mean(np.sum(leg_within * ~on, axis=1))),
+        "trunk_vertical_w": r(swing_of(mass * GRAVITY * z + 0.5 * mass * z_dot**2)),
+        "trunk_forward_w": r(swing_of(0.5 * mass * v**2)),
+        "stance_share": round(float(np.mean(on)), 4),
     }

@@ -44,13 +44,14 @@ def run_policy(policy, gait: str, frequency: float, speed: float, seconds: float
     The command is 0 at t = 0 and reaches ``speed`` (m/s) after ``ramp`` s (0: a step).
     Returns per-millisecond arrays ``t`` (s), ``qd`` (T, 12), ``tau`` (T, 12), ``v`` (T,)
     body-frame forward speed, ``height`` (T,) trunk z, ``tilt`` (T,) rad; per-tick
-    ``actions`` (K, 12) and ``command`` (K,); ``mass`` (kg); ``fell`` (bool).
+    ``contact`` (T, 4) feet on the ground; per-tick ``actions`` (K, 12) and ``command`` (K,);
+    ``mass`` (kg); ``fell`` (bool).
     """
     sim = Simulator(SimConfig(seed=seed, joint=joint))
     runner = PolicyRunner({gait: policy})
     cmd = GaitCommand.for_gait(gait, frequency)
     n_ticks = int(round(seconds / sim.config.control_period))
-    out = {k: [] for k in ("t", "qd", "tau", "v", "height", "tilt")}
+    out = {k: [] for k in ("t", "qd", "tau", "v", "height", "tilt", "contact")}
     actions, commands = [], []
     fell = False
     for k in range(n_ticks):
@@ -68,7 +69,7 @@ def run_policy(policy, gait: str, frequency: float, speed: float, seconds: float
             mujoco.mju_quat2Mat(up, r.base_quat)
             tilt = float(np.arccos(np.clip(up[8], -1.0, 1.0)))
             for key, val in (("t", r.time), ("qd", r.qd), ("tau", r.tau), ("v", r.lin_vel_b[0]),
-                             ("height", r.base_pos[2]), ("tilt", tilt)):
+                             ("height", r.base_pos[2]), ("tilt", tilt), ("contact", r.contact)):
                 out[key].append(val)
             fell |= r.base_pos[2] < TM.FALL_HEIGHT or -np.cos(tilt) > TM.FALL_GRAVITY_Z
     res = {k: np.asarray(v) for k, v in out.items()}
@@ -101,6 +102,8 @@ def breakdown(gait: str, frequency: float, speed: float, policy_path: str = "", 
     out = metrics.power_breakdown(run["qd"][keep], run["tau"][keep], run["mass"], run["v"][keep],
                                   joint.damping, joint.frictionloss, PDConfig().kd, run["actions"][k0:], 0.02,
                                   robot.JOINT_NAMES)
+    out["stride"] = metrics.stride_breakdown(run["qd"][keep], run["tau"][keep], run["contact"][keep], run["mass"],
+                                             run["height"][keep], run["v"][keep], float(run["t"][1] - run["t"][0]))
     return {"gait": gait, "frequency": frequency, "speed": speed, "joint": joint.to_metadata(),
             "mean_speed": round(float(np.mean(run["v"][keep])), 4),
             "tracking_rmse": round(metrics.tracking_rmse(run["v"][keep], speed), 4),
@@ -118,9 +121,20 @@ def format_breakdown(b: dict) -> str:
              f"  friction loss   {b['friction_w']:8.2f} W   ({100 * b['friction_share']:.1f} %)",
              f"  PD's kd q_dot^2 {b['pd_damping_w']:8.2f} W   ({100 * b['pd_damping_share']:.1f} % of the motor power: "
              "the PD law's own damping)",
+             f"  legs' joints against each other {b['abs_w'] - b['leg_net_w']:8.2f} W "
+             f"({100 * b['within_leg_share']:.1f} %), one leg against another "
+             f"({100 * b['across_leg_share']:.1f} %): what eq. 24 cancels",
              f"  action jitter (share above {metrics.JITTER_CUTOFF_HZ:g} Hz) {b['jitter']:.3f}",
              "  per joint (W): " + ", ".join(f"{n.removesuffix('_joint')} {w:.1f}"
                                              for n, w in b["per_joint_w"].items())]
+    st = b.get("stride")
+    if st:
+        lines += ["  per leg (W): " + ", ".join(f"{leg} {w:.1f}" for leg, w in st["per_leg_w"].items()),
+                  f"  feet on the ground {st['stance_w']:.1f} W (joints against each other "
+                  f"{st['stance_within_leg_w']:.1f}), in the air {st['swing_w']:.1f} W "
+                  f"({st['swing_within_leg_w']:.1f}); stance share {st['stance_share']:.2f}",
+                  f"  trunk energy in and out: vertical {st['trunk_vertical_w']:.1f} W, "
+                  f"forward {st['trunk_forward_w']:.1f} W"]
     return "\n".join(lines)
 
 
