@@ -114,3 +114,25 @@ def test_symmetry_config_reaches_ppo_and_an_update_runs():
         rollout(env, alg, env.get_observations(), 4, torch.get_num_threads())
         losses = alg.update()
         assert np.isfinite(losses["symmetry"]) and np.isfinite(losses["surrogate"])
+
+
+def test_mirror_symmetry_loss_equals_rsl_rls_without_the_extra_pass():
+    from rsl_rl.extensions import Symmetry
+
+    from multigait_control.training.runner import rollout
+
+    env = GaitEnv(EnvConfig(gait="trot", num_envs=16, num_models=2, nthread=1, terrain_levels=2, tile_size=4.0))
+    for mode in ("augment", "mirror_loss"):
+        cfg = load_config("trot", None, ["runner.num_steps_per_env=4", f"ppo.symmetry={mode}"])
+        alg = build(cfg, env)
+        assert isinstance(alg.symmetry, S.MirrorSymmetry)
+        rollout(env, alg, env.get_observations(), 4, torch.get_num_threads())
+        batch = next(alg.storage.mini_batch_generator(1, 1))
+        b = batch.observations.batch_size[0]
+        alg.symmetry.augment_batch(batch, b)
+        alg.actor(batch.observations, stochastic_output=True)  # PPO's forward pass
+        ours = alg.symmetry.compute_loss(alg.actor, batch, b)
+        reference = Symmetry(env, S.data_augmentation, alg.symmetry.use_data_augmentation,
+                             alg.symmetry.use_mirror_loss, 1.0).compute_loss(alg.actor, batch, b)
+        torch.testing.assert_close(ours, reference, rtol=1e-5, atol=1e-8)
+        assert ours.requires_grad == (mode == "mirror_loss")

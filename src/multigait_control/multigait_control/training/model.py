@@ -23,6 +23,8 @@ from rsl_rl.models import MLPModel
 from rsl_rl.modules import MLP
 from tensordict import TensorDict
 
+from multigait_control.training.symmetry import MirrorSymmetry
+
 LATENT_DIM = 16
 VEL_DIM = 3
 PROPRIO_DIM = 30
@@ -147,6 +149,8 @@ class EstimatorPPO(PPO):
     def __init__(self, *args, estimator_lr: float = 1e-3, estimator_epochs: int = 2,
                  estimator_kl_weight: float = 1e-3, **kwargs) -> None:
         super().__init__(*args, **kwargs)
+        if self.symmetry is not None:
+            self.symmetry = MirrorSymmetry(**kwargs["symmetry_cfg"])
         actor = self._raw_actor
         self.estimator_lr = estimator_lr
         self.estimator_epochs = estimator_epochs

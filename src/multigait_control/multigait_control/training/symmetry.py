@@ -26,6 +26,7 @@ from functools import lru_cache
 
 import numpy as np
 import torch
+from rsl_rl.extensions import Symmetry
 from tensordict import TensorDict
 
 from multigait_control.core.observation import COMMAND_DIM, PHASE_DIM, PROPRIO_DIM, ObservationConfig
@@ -122,3 +123,27 @@ def data_augmentation(env=None, obs: TensorDict | None = None, actions: torch.Te
     obs_aug = None if obs is None else torch.cat([obs, mirror_observations(obs, h)], dim=0)
     act_aug = None if actions is None else torch.cat([actions, ACTIONS(actions)], dim=0)
     return obs_aug, act_aug
+
+
+class MirrorSymmetry(Symmetry):
+    """rsl_rl's Symmetry extension without its extra actor pass over the doubled batch.
+
+    rsl_rl computes the mirror loss by running the actor again on [obs; mirror(obs)], even
+    under data augmentation, where PPO's own forward pass has just produced those action
+    means (that pass made an augmented iteration 1.8x as long as a plain one here, two runs
+    sharing two cores). This one reads them from the actor's distribution instead, and without
+    augmentation runs the actor on the mirrored half only. The loss is the same: the MSE
+    between the means on mirrored observations and the mirrored means on the originals, the
+    latter held fixed; it is detached unless ``use_mirror_loss``.
+    """
+
+    def compute_loss(self, actor, batch, original_batch_size: int) -> torch.Tensor:
+        b = original_batch_size
+        mean = actor.output_mean  # PPO's forward on this mini-batch, augmented or not
+        if self.use_data_augmentation:
+            on_mirrored = mean[b:]
+        else:
+            h = self.env.cfg.obs.history_length if self.env is not None else ObservationConfig().history_length
+            on_mirrored = actor(mirror_observations(batch.observations[:b], h))
+        loss = torch.nn.functional.mse_loss(on_mirrored, ACTIONS(mean[:b]).detach())
+        return loss if self.use_mirror_loss else loss.detach()
