@@ -3,7 +3,7 @@
 Mittal et al., "Symmetry Considerations for Learning Task Symmetric Robot Policies" (ICRA
 2024): PPO sees every transition twice, as recorded and mirrored through the trunk's sagittal
 plane (y -> -y), so the policy learns one gait for both sides. Why here: the recipe-3 trot
-does 1.8x the work with its front-left leg as with its front-right one at 0.9 and 1.5 m/s
+does 1.7-1.9x the work with its front-left leg as with its front-right one at 0.9 and 1.5 m/s
 (README, "Where the power goes within a stride").
 
 The mirror of the A1 (x forward, y left, z up; legs FR, FL, RR, RL, joints hip, thigh, calf):
@@ -12,7 +12,7 @@ The mirror of the A1 (x forward, y left, z up; legs FR, FL, RR, RL, joints hip, 
   offsets from it mirror as joints do;
 - vectors (gravity in the body frame, linear velocity, the command's v_y) flip y; axial
   vectors (angular velocity, the command's yaw rate) keep y and flip x and z;
-- the phase signal, per-leg contacts and per-leg errors swap with their legs. A mirrored trot
+- the phase signal and the per-leg contacts swap with their legs. A mirrored trot
   is a trot half a period on; a mirrored walk or gallop has the opposite footfall order, a
   gait the single-gait policy is never commanded, so the option is meant for the trot.
 
