@@ -3,7 +3,11 @@
 Environment steps per second of PPO training (collection + update), the share of wall
 time in physics (the MuJoCo rollout call), in our environment code (the rest of
 ``GaitEnv.step``) and in the PPO update (and policy inference), and raw ``mj_step``
-throughput on the same model (one thread, and the rollout on the same thread count).
+throughput on the same model (one thread, and the rollout on the same thread count); and
+the update's arithmetic: the floating-point operations its matrix products need per
+iteration (``update_flop``), the rate it ran at, and the rate a plain float32 matrix product
+of the encoder's first layer reaches on this CPU with the update's threads, so one can read
+how close the update is to what the CPU can do.
 Target: our environment code adds at most 50 % to the physics time.
 
     python -m multigait_control.training.benchmark [--gait trot] [--iterations 5] [--nthread 2]
@@ -17,6 +21,7 @@ import time
 
 import mujoco
 import torch
+import torch.nn as nn
 
 from multigait_control.training.config import build, load_config, make_env_config
 from multigait_control.training.env import GaitEnv
@@ -32,6 +37,42 @@ def raw_mj_step(model, steps: int = 5000) -> float:
     for _ in range(steps):
         mujoco.mj_step(model, d)
     return steps / (time.perf_counter() - t)
+
+
+def linear_macs(module: nn.Module) -> int:
+    """Multiply-adds of one sample through every nn.Linear in ``module``."""
+    return sum(m.in_features * m.out_features for m in module.modules() if isinstance(m, nn.Linear))
+
+
+def update_flop(alg, transitions: int) -> float:
+    """Floating-point operations of the matrix products in one ``EstimatorPPO.update`` over
+    ``transitions`` samples: PPO's epochs through actor and critic, the estimator's epochs
+    through encoder and decoder, and the two KL probes on every 6th sample (forward only).
+    A backward pass counts twice its forward (input and weight gradients); a mirrored batch
+    (``ppo.symmetry=augment``) doubles PPO's samples."""
+    actor, critic = alg._raw_actor, alg._raw_critic
+    policy = linear_macs(actor.encoder) + linear_macs(actor.mlp)
+    estimator = linear_macs(actor.encoder) + linear_macs(actor.decoder)
+    ppo_samples = transitions * alg.num_learning_epochs
+    if alg.symmetry is not None and alg.symmetry.use_data_augmentation:
+        ppo_samples *= 2
+    macs = (3 * ppo_samples * (policy + linear_macs(critic))
+            + 3 * transitions * alg.estimator_epochs * estimator
+            + 2 * (transitions // 6) * policy)
+    return 2.0 * macs
+
+
+def matmul_flops_per_s(rows: int, inner: int, cols: int, threads: int, seconds: float = 1.0) -> float:
+    """float32 rate (FLOP/s) of (rows x inner) @ (inner x cols) on ``threads`` torch threads."""
+    torch.set_num_threads(threads)
+    a, b = torch.randn(rows, inner), torch.randn(inner, cols)
+    for _ in range(3):
+        a @ b
+    n, t0 = 0, time.perf_counter()
+    while time.perf_counter() - t0 < seconds:
+        a @ b
+        n += 1
+    return 2.0 * rows * inner * cols * n / (time.perf_counter() - t0)
 
 
 def main(argv=None) -> int:
@@ -66,6 +107,8 @@ def main(argv=None) -> int:
     wall = time.perf_counter() - t0
     tm = env.timing
     env_code = tm["step_s"] - tm["physics_s"]
+    transitions = n_steps * env.num_envs
+    flop = update_flop(alg, transitions)
     res = {
         "num_envs": env.num_envs, "nthread": a.nthread, "collect_threads": collect_threads,
         "update_threads": update_threads, "num_models": env.num_models, "physics_dt": env.cfg.physics_dt,
@@ -77,6 +120,11 @@ def main(argv=None) -> int:
         "env_code_over_physics": round(env_code / tm["physics_s"], 3),
         "raw_mj_step_per_s_1thread": round(raw_mj_step(env.base_model)),
         "rollout_substeps_per_s": round(tm["steps"] * env.nsub / tm["physics_s"]),
+        "update_gflop_per_iteration": round(flop / 1e9, 1),
+        "update_gflop_per_s": round(flop * a.iterations / t_update / 1e9, 1),
+        # the encoder's 750 -> 512 layer at a PPO mini-batch: two thirds of the arithmetic
+        "matmul_gflop_per_s": round(matmul_flops_per_s(transitions // alg.num_mini_batches,
+                                                       alg._raw_actor.history_dim, 512, update_threads) / 1e9, 1),
         # emulated bfloat16 is several times slower: a result is read with the CPU it ran on
         "encoder_bf16": bool(cfg["model"]["encoder_bf16"]),
         "cpu_capability": torch.backends.cpu.get_cpu_capability(), "native_bf16": native_bf16(),
