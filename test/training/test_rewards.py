@@ -66,3 +66,17 @@ def test_reward_terms_have_one_weight_each_under_the_same_name():
         np.testing.assert_allclose(terms[k], cfg.alpha[k])
     errors["energy"] = np.array([1.0, 2.0, 3.0])
     assert np.all(np.diff(R.reward_terms(errors, cfg)["energy"]) < 0)
+
+
+def test_energy_tracking_gate_pays_the_energy_term_only_while_the_command_is_tracked():
+    import dataclasses
+
+    cfg = R.RewardConfig()
+    errors = {k: np.zeros(3) for k in R.TERMS}
+    errors["energy"] = np.array([0.04, 0.04, 1.0])  # standing: CoT near zero; trotting: CoT 1
+    errors["velocity"] = np.array([1.5, 0.0, 0.0])  # standing at a 1.5 m/s command; tracking
+    plain = R.reward_terms(errors, cfg)["energy"]
+    gated = R.reward_terms(errors, dataclasses.replace(cfg, energy_tracking_gate=True))["energy"]
+    assert plain[0] > plain[2]  # the paper's form pays standing more than trotting
+    assert gated[0] < 0.02 * cfg.alpha["energy"] and gated[0] < gated[2]
+    np.testing.assert_allclose(gated[1:], plain[1:])  # unchanged where the command is tracked

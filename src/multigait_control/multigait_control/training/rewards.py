@@ -91,6 +91,11 @@ class RewardConfig:
             swing 1/N^2, stance 1/(m/s)^2, energy 1, smooth 1/(N m)^2, jointvel 1/(rad/s)^2).
         height_target: p_z*, trunk height above the ground (m).
         yaw_weight: weight of the yaw-rate error inside the velocity term.
+        energy_tracking_gate: pay the energy term (eq. 15) only as far as the command is
+            tracked, multiplied by exp(-beta_velocity e_v^2). Off (the paper's form) by default.
+            Why: a standing robot has next to no joint power, so eq. 15's CoT is near zero and
+            its kernel pays its maximum there; at twice the energy weight the trot learned to
+            stand at fast commands (README, "Is it the energy weight?").
     """
 
     alpha: dict = field(default_factory=lambda: {
@@ -103,8 +108,12 @@ class RewardConfig:
     })
     height_target: float = 0.28
     yaw_weight: float = 0.5
+    energy_tracking_gate: bool = False
 
 
 def reward_terms(errors: dict[str, np.ndarray], config: RewardConfig) -> dict[str, np.ndarray]:
     """Kernelised reward per term, (N,) each, from the raw errors keyed by term name."""
-    return {k: kernel(errors[k], config.alpha[k], config.beta[k]) for k in TERMS}
+    terms = {k: kernel(errors[k], config.alpha[k], config.beta[k]) for k in TERMS}
+    if config.energy_tracking_gate:
+        terms["energy"] = terms["energy"] * kernel(errors["velocity"], 1.0, config.beta["velocity"])
+    return terms
