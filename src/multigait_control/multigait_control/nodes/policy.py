@@ -95,6 +95,7 @@ class PolicyNode:
         self.pending_js = None
         self.imu_by_stamp: dict[int, object] = {}
         self.js_wall = self.imu_wall = None
+        self.first_state_wall: float | None = None  # when the first /joint_states came
         self.last_tick: float | None = None
         self.pending_since: float | None = None
         self.safe = False
@@ -133,6 +134,8 @@ class PolicyNode:
             return
         self.js = msg
         self.js_wall = time.monotonic()
+        if self.first_state_wall is None:
+            self.first_state_wall = self.js_wall
         t = stamp_to_sec(msg.header.stamp)
         dt = self.config.control_dt
         if self.last_tick is not None and t < self.last_tick - 0.5:
@@ -335,8 +338,12 @@ class PolicyNode:
         now = time.monotonic()
         if self.js_wall is None or self.safe:
             return
-        stale = [n for n, w in (("/joint_states", self.js_wall), ("/imu", self.imu_wall))
-                 if w is None or now - w > self.state_timeout]
+        # A stream not seen yet is stale only once the timeout has passed since the first
+        # state: on a loaded machine /imu was matched more than one watchdog period after
+        # /joint_states, and the node went into its stance at start-up (test_faults, 1 in 13).
+        since = {n: (w if w is not None else self.first_state_wall)
+                 for n, w in (("/joint_states", self.js_wall), ("/imu", self.imu_wall))}
+        stale = [n for n, w in since.items() if now - w > self.state_timeout]
         if stale and not self.lockstep:
             self.safe = True
             self.safe_reason = f"no {' or '.join(stale)} for {self.state_timeout} s"
