@@ -74,6 +74,14 @@ def test_power_breakdown_shares_and_cot():
     assert b["per_joint_w"]["j0"] == 10.0 and np.isnan(b["jitter"])
 
 
+def test_power_shares_of_the_summed_absolute_power_and_zero_without_power():
+    mean = {"abs": 20.0, "damping": 2.0, "friction": 1.0, "pd_damping": 5.0, "leg_net": 12.0, "net_abs": 8.0}
+    s = metrics.power_shares(mean)
+    assert s == {"damping_share": 0.1, "friction_share": 0.05, "pd_damping_share": 0.25,
+                 "within_leg_share": 0.4, "across_leg_share": 0.2}
+    assert set(metrics.power_shares({k: 0.0 for k in mean}).values()) == {0.0}
+
+
 def test_joint_dynamics_defaults_are_the_papers_and_bad_values_are_refused():
     jd = JointDynamics()
     assert (jd.damping, jd.frictionloss) == (0.0, 0.0) and jd.armature > 0

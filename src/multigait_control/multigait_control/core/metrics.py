@@ -88,6 +88,22 @@ def action_jitter(actions: np.ndarray, control_dt: float, cutoff_hz: float = JIT
     return float(spec[freq > cutoff_hz].sum() / total) if total > 0 else 0.0
 
 
+def power_shares(mean: dict) -> dict:
+    """Shares of ``mean["abs"]`` (in [0, 1], rounded to 4 places) from mean powers (W) keyed as
+    joint_power_terms: ``damping_share``, ``friction_share``, ``pd_damping_share``, and
+    ``within_leg_share`` / ``across_leg_share`` (what a leg's joints, and one leg against
+    another, spend against each other at the same instant). All 0 when ``abs`` is 0."""
+    total = float(mean["abs"])
+    share = lambda x: round(float(x) / total, 4) if total > 0 else 0.0  # noqa: E731
+    return {
+        "damping_share": share(mean["damping"]),
+        "friction_share": share(mean["friction"]),
+        "pd_damping_share": share(mean["pd_damping"]),
+        "within_leg_share": share(mean["abs"] - mean["leg_net"]),
+        "across_leg_share": share(mean["leg_net"] - mean["net_abs"]),
+    }
+
+
 def power_breakdown(joint_vel: np.ndarray, torque: np.ndarray, mass: float, speed: np.ndarray,
                     damping: float = 0.0, frictionloss: float = 0.0, pd_kd: float = 0.0,
                     actions: np.ndarray | None = None,
@@ -111,14 +127,9 @@ def power_breakdown(joint_vel: np.ndarray, torque: np.ndarray, mass: float, spee
     mean = {k: float(np.mean(terms[k])) for k in keys}
     names = joint_names or tuple(f"j{i}" for i in range(terms["per_joint"].shape[-1]))
     per_joint = np.mean(terms["per_joint"].reshape(-1, len(names)), axis=0)
-    share = lambda x: x / mean["abs"] if mean["abs"] > 0 else 0.0  # noqa: E731
     return {
         **{f"{k}_w": round(v, 3) for k, v in mean.items()},
-        "damping_share": round(share(mean["damping"]), 4),
-        "friction_share": round(share(mean["friction"]), 4),
-        "pd_damping_share": round(share(mean["pd_damping"]), 4),
-        "within_leg_share": round(share(mean["abs"] - mean["leg_net"]), 4),
-        "across_leg_share": round(share(mean["leg_net"] - mean["net_abs"]), 4),
+        **power_shares(mean),
         "cot": round(mean_cot(terms["abs"], mass, speed), 4),
         "cot_positive": round(mean_cot(terms["positive"], mass, speed), 4),
         "cot_net": round(mean_cot(terms["net_abs"], mass, speed), 4),

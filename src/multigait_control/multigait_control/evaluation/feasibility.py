@@ -128,13 +128,7 @@ def evaluate_commands(module, gait: str, frequency: float, commands: np.ndarray,
         "speed_ratio": (mean_speed / np.maximum(commands, 1e-9)).tolist(),
         # metrics.power_breakdown's terms per command, from the batched run (W, shares, CoT).
         "power": [{**{f"{k}_w": round(float(v[i] / count[i]), 3) for k, v in power.items()},
-                   "damping_share": round(float(power["damping"][i] / max(power["abs"][i], 1e-9)), 4),
-                   "friction_share": round(float(power["friction"][i] / max(power["abs"][i], 1e-9)), 4),
-                   "pd_damping_share": round(float(power["pd_damping"][i] / max(power["abs"][i], 1e-9)), 4),
-                   "within_leg_share": round(float((power["abs"][i] - power["leg_net"][i])
-                                                   / max(power["abs"][i], 1e-9)), 4),
-                   "across_leg_share": round(float((power["leg_net"][i] - power["net_abs"][i])
-                                                   / max(power["abs"][i], 1e-9)), 4),
+                   **metrics.power_shares({k: v[i] for k, v in power.items()}),
                    "cot_positive": round(float(power["positive"][i] / count[i] / mgv[i]), 4),
                    "jitter": round(metrics.action_jitter(taken[:, i], cfg.control_dt), 4)}
                   for i in range(n)],

@@ -148,9 +148,11 @@ class EstimatorPPO(PPO):
 
     def __init__(self, *args, estimator_lr: float = 1e-3, estimator_epochs: int = 2,
                  estimator_kl_weight: float = 1e-3, **kwargs) -> None:
+        # Built here, not by rsl_rl (which would build its own Symmetry first): the actor is
+        # feed-forward, so rsl_rl's recurrent-policy check has nothing to refuse.
+        symmetry_cfg = kwargs.pop("symmetry_cfg", None)
         super().__init__(*args, **kwargs)
-        if self.symmetry is not None:
-            self.symmetry = MirrorSymmetry(**kwargs["symmetry_cfg"])
+        self.symmetry = MirrorSymmetry(**symmetry_cfg) if symmetry_cfg else None
         actor = self._raw_actor
         self.estimator_lr = estimator_lr
         self.estimator_epochs = estimator_epochs
