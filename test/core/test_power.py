@@ -74,6 +74,21 @@ def test_power_breakdown_shares_and_cot():
     assert b["per_joint_w"]["j0"] == 10.0 and np.isnan(b["jitter"])
 
 
+def test_rotor_power_is_the_armatures_share_of_the_motor_torque():
+    # One joint at 2 rad/s speeding up at 100 rad/s^2 with 3 N m, armature 0.01: the rotor
+    # takes 0.01 * 100 * 2 = 2 W of the 6 W; the link alone would have needed (3 - 1) * 2 = 4 W.
+    qd = np.zeros((4, 12))
+    qdd = np.zeros((4, 12))
+    tau = np.zeros((4, 12))
+    qd[:, 1], qdd[:, 1], tau[:, 1] = 2.0, [100.0, 100.0, -100.0, -100.0], 3.0
+    r = metrics.rotor_power(qd, qdd, tau, 0.01)
+    assert r["rotor"] == pytest.approx([2.0] * 4)
+    assert r["abs_link"] == pytest.approx([4.0, 4.0, 8.0, 8.0])
+    b = metrics.power_breakdown(qd, tau, mass=10.0, speed=np.ones(4), joint_acc=qdd, armature=0.01)
+    assert b["rotor_w"] == 2.0 and b["abs_link_w"] == 6.0 and b["rotor_share"] == pytest.approx(2.0 / 6.0, abs=1e-4)
+    assert "rotor_w" not in metrics.power_breakdown(qd, tau, mass=10.0, speed=np.ones(4))
+
+
 def test_power_shares_of_the_summed_absolute_power_and_zero_without_power():
     mean = {"abs": 20.0, "damping": 2.0, "friction": 1.0, "pd_damping": 5.0, "leg_net": 12.0, "net_abs": 8.0}
     s = metrics.power_shares(mean)

@@ -88,6 +88,21 @@ def action_jitter(actions: np.ndarray, control_dt: float, cutoff_hz: float = JIT
     return float(spec[freq > cutoff_hz].sum() / total) if total > 0 else 0.0
 
 
+def rotor_power(joint_vel: np.ndarray, joint_acc: np.ndarray, torque: np.ndarray, armature) -> dict:
+    """What the rotors' inertia (the joint armature, kg m^2) takes of the joint power, (...,) each (W).
+
+    joint_vel (rad/s), joint_acc (rad/s^2), torque (N m), all (..., 12). ``rotor`` is
+    sum_j armature |q_ddot_j q_dot_j|: the kinetic energy the motor puts into its own rotor and
+    takes back each time the joint speeds up and slows down (part of ``abs``: the motor torque
+    includes armature q_ddot). ``abs_link`` is sum_j |q_dot_j (tau_j - armature q_ddot_j)|: the
+    summed absolute power that the same motion would cost with massless rotors.
+    """
+    qd = np.asarray(joint_vel, float)
+    inertial = np.asarray(armature) * np.asarray(joint_acc, float)
+    return {"rotor": np.sum(np.abs(inertial * qd), axis=-1),
+            "abs_link": np.sum(np.abs(qd * (np.asarray(torque, float) - inertial)), axis=-1)}
+
+
 def power_shares(mean: dict) -> dict:
     """Shares of ``mean["abs"]`` (in [0, 1], rounded to 4 places) from mean powers (W) keyed as
     joint_power_terms: ``damping_share``, ``friction_share``, ``pd_damping_share``, and
@@ -107,7 +122,8 @@ def power_shares(mean: dict) -> dict:
 def power_breakdown(joint_vel: np.ndarray, torque: np.ndarray, mass: float, speed: np.ndarray,
                     damping: float = 0.0, frictionloss: float = 0.0, pd_kd: float = 0.0,
                     actions: np.ndarray | None = None,
-                    control_dt: float = 0.02, joint_names: tuple[str, ...] | None = None) -> dict:
+                    control_dt: float = 0.02, joint_names: tuple[str, ...] | None = None,
+                    joint_acc: np.ndarray | None = None, armature: float = 0.0) -> dict:
     """Where the joint power of a segment goes, JSON-ready.
 
     joint_vel, torque (T, 12) samples (rad/s, N m) at any fixed rate; speed (T,) forward
@@ -120,7 +136,9 @@ def power_breakdown(joint_vel: np.ndarray, torque: np.ndarray, mass: float, spee
     ``within_leg_share`` / ``across_leg_share``: the shares of ``abs`` that a leg's joints
     spend against each other and one leg against another at the same instant (what eq. 24's
     |q_dot^T tau| cancels); ``per_joint`` {name: mean |q_dot tau|};
-    ``jitter`` (action_jitter, nan without actions).
+    ``jitter`` (action_jitter, nan without actions). With ``joint_acc`` (T, 12) rad/s^2 and the
+    ``armature`` (kg m^2), also rotor_power's ``rotor_w``, its ``rotor_share`` of ``abs`` and
+    ``abs_link_w``.
     """
     terms = joint_power_terms(joint_vel, torque, damping, frictionloss, pd_kd)
     keys = ("abs", "positive", "negative", "damping", "friction", "pd_damping", "net_abs", "leg_net")
@@ -135,7 +153,14 @@ def power_breakdown(joint_vel: np.ndarray, torque: np.ndarray, mass: float, spee
         "cot_net": round(mean_cot(terms["net_abs"], mass, speed), 4),
         "per_joint_w": {n: round(float(v), 3) for n, v in zip(names, per_joint, strict=True)},
         "jitter": round(action_jitter(actions, control_dt), 4) if actions is not None else float("nan"),
+        **(_rotor_terms(joint_vel, joint_acc, torque, armature, mean["abs"]) if joint_acc is not None else {}),
     }
+
+
+def _rotor_terms(joint_vel, joint_acc, torque, armature: float, abs_w: float) -> dict:
+    rotor = {k: float(np.mean(v)) for k, v in rotor_power(joint_vel, joint_acc, torque, armature).items()}
+    return {"rotor_w": round(rotor["rotor"], 3), "rotor_share": round(rotor["rotor"] / abs_w, 4) if abs_w > 0 else 0.0,
+            "abs_link_w": round(rotor["abs_link"], 3)}
 
 
 #: Window (s) over which stride_breakdown smooths the trunk's energies before differentiating:

@@ -99,11 +99,14 @@ def breakdown(gait: str, frequency: float, speed: float, policy_path: str = "", 
     run = run_policy(policy, gait, frequency, speed, settle + duration, joint, ramp, seed)
     keep = run["t"] > settle
     k0 = int(round(settle / 0.02))
+    dt = float(run["t"][1] - run["t"][0])
+    # The acceleration over the physics step that ends at each sample: MuJoCo's velocity update.
+    qdd = np.diff(run["qd"], axis=0, prepend=run["qd"][:1]) / dt
     out = metrics.power_breakdown(run["qd"][keep], run["tau"][keep], run["mass"], run["v"][keep],
                                   joint.damping, joint.frictionloss, PDConfig().kd, run["actions"][k0:], 0.02,
-                                  robot.JOINT_NAMES)
+                                  robot.JOINT_NAMES, joint_acc=qdd[keep], armature=joint.armature)
     out["stride"] = metrics.stride_breakdown(run["qd"][keep], run["tau"][keep], run["contact"][keep], run["mass"],
-                                             run["height"][keep], run["v"][keep], float(run["t"][1] - run["t"][0]))
+                                             run["height"][keep], run["v"][keep], dt)
     return {"gait": gait, "frequency": frequency, "speed": speed, "joint": joint.to_metadata(),
             "mean_speed": round(float(np.mean(run["v"][keep])), 4),
             "tracking_rmse": round(metrics.tracking_rmse(run["v"][keep], speed), 4),
@@ -124,6 +127,8 @@ def format_breakdown(b: dict) -> str:
              f"  legs' joints against each other {b['abs_w'] - b['leg_net_w']:8.2f} W "
              f"({100 * b['within_leg_share']:.1f} %), one leg against another "
              f"({100 * b['across_leg_share']:.1f} %): what eq. 24 cancels",
+             f"  rotor inertia   {b['rotor_w']:8.2f} W   ({100 * b['rotor_share']:.1f} %: armature "
+             f"{b['joint']['armature']:g} kg m^2 sped up and slowed; with massless rotors {b['abs_link_w']:.2f} W)",
              f"  action jitter (share above {metrics.JITTER_CUTOFF_HZ:g} Hz) {b['jitter']:.3f}",
              "  per joint (W): " + ", ".join(f"{n.removesuffix('_joint')} {w:.1f}"
                                              for n, w in b["per_joint_w"].items())]
