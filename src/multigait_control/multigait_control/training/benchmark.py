@@ -44,21 +44,30 @@ def linear_macs(module: nn.Module) -> int:
     return sum(m.in_features * m.out_features for m in module.modules() if isinstance(m, nn.Linear))
 
 
+def train_macs(module: nn.Module, input_grad: bool) -> int:
+    """Multiply-adds of one sample through ``module``'s nn.Linear layers, forward and backward:
+    the forward, the weight gradient and the input gradient of each layer, except the first
+    layer's input gradient when the module's input needs none (autograd skips it)."""
+    layers = [m for m in module.modules() if isinstance(m, nn.Linear)]
+    first = layers[0].in_features * layers[0].out_features if layers and not input_grad else 0
+    return 3 * linear_macs(module) - first
+
+
 def update_flop(alg, transitions: int) -> float:
     """Floating-point operations of the matrix products in one ``EstimatorPPO.update`` over
     ``transitions`` samples: PPO's epochs through actor and critic, the estimator's epochs
     through encoder and decoder, and the two KL probes on every 6th sample (forward only).
-    A backward pass counts twice its forward (input and weight gradients); a mirrored batch
-    (``ppo.symmetry=augment``) doubles PPO's samples."""
+    Backward passes as ``train_macs``: the encoder and the critic read the (normalised)
+    observations, which need no gradient; the backbone and the decoder read the encoder's
+    output, which does. A mirrored batch (``ppo.symmetry=augment``) doubles PPO's samples."""
     actor, critic = alg._raw_actor, alg._raw_critic
-    policy = linear_macs(actor.encoder) + linear_macs(actor.mlp)
-    estimator = linear_macs(actor.encoder) + linear_macs(actor.decoder)
+    encoder = train_macs(actor.encoder, input_grad=False)
     ppo_samples = transitions * alg.num_learning_epochs
     if alg.symmetry is not None and alg.symmetry.use_data_augmentation:
         ppo_samples *= 2
-    macs = (3 * ppo_samples * (policy + linear_macs(critic))
-            + 3 * transitions * alg.estimator_epochs * estimator
-            + 2 * (transitions // 6) * policy)
+    macs = (ppo_samples * (encoder + train_macs(actor.mlp, True) + train_macs(critic, False))
+            + transitions * alg.estimator_epochs * (encoder + train_macs(actor.decoder, True))
+            + 2 * (transitions // 6) * (linear_macs(actor.encoder) + linear_macs(actor.mlp)))
     return 2.0 * macs
 
 
