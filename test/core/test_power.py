@@ -171,3 +171,27 @@ def test_stride_breakdown_on_hand_made_arrays():
     assert s["trunk_forward_w"] == pytest.approx(0.0, abs=1e-9)
     # m g z swings by m g 2 pi f A sin(.): mean |.| is m g 4 f A (z_dot^2 adds a few %)
     assert s["trunk_vertical_w"] == pytest.approx(10.0 * metrics.GRAVITY * 4 * 2.0 * 0.01, rel=0.05)
+    # leg-axis split (FR in stance half the time): length |(-2 - 3/2) 1| = 3.5 W, rotation |3 (2 + 1/2)| = 7.5 W
+    assert s["stance_leg_length_w"] == pytest.approx(1.75) and s["stance_leg_rotation_w"] == pytest.approx(3.75)
+
+
+def test_leg_axis_turns_by_half_the_knee_angle_on_the_model():
+    """stride_breakdown's leg-axis split against the model's own kinematics: the hip-to-foot
+    line of the FR leg turns by LEG_AXIS_KNEE_RATE times a knee change, and its length is
+    2 l cos(knee / 2)."""
+    sim = Simulator(SimConfig())
+    m, d = sim.model, sim.data
+    thigh = m.joint("FR_thigh_joint")
+    foot = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM, "FR_foot")
+
+    def axis(q_thigh, q_calf):
+        d.qpos[thigh.qposadr[0]], d.qpos[m.joint("FR_calf_joint").qposadr[0]] = q_thigh, q_calf
+        mujoco.mj_kinematics(m, d)
+        rel = d.geom_xpos[foot] - d.xanchor[thigh.id]
+        return np.arctan2(rel[0], -rel[2]), np.linalg.norm(rel[[0, 2]])
+
+    d.qpos[:] = m.qpos0
+    a0, r0 = axis(0.8, -1.5)
+    a1, _ = axis(0.8, -1.3)
+    assert abs(a1 - a0) == pytest.approx(metrics.LEG_AXIS_KNEE_RATE * 0.2, abs=1e-6)
+    assert r0 == pytest.approx(2 * 0.2 * np.cos(1.5 / 2), abs=1e-6)

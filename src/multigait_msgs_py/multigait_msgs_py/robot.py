@@ -23,6 +23,10 @@ IMU_SITE = "imu"
 #: Geoms whose contact with the world counts as a fall (trunk or thigh on the ground).
 FALL_GEOMS: tuple[str, ...] = ("trunk",) + tuple(f"{leg}_thigh" for leg in LEGS)
 
+#: Thigh (hip pitch joint to knee) and calf (knee to foot centre) lengths (m), as in models/a1.xml.
+THIGH_LENGTH = 0.2
+CALF_LENGTH = 0.2
+
 NUM_JOINTS = len(JOINT_NAMES)
 NUM_LEGS = len(LEGS)
 

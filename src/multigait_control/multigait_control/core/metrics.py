@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from multigait_msgs_py.robot import GRAVITY, JOINTS_PER_LEG, LEGS
+from multigait_msgs_py.robot import CALF_LENGTH, GRAVITY, JOINTS_PER_LEG, LEGS, THIGH_LENGTH
 
 #: Floor on |v| in the CoT denominator (m/s).
 COT_SPEED_FLOOR = 0.1
@@ -168,6 +168,12 @@ def _rotor_terms(joint_vel, joint_acc, torque, armature: float, abs_w: float) ->
 TRUNK_ENERGY_WINDOW_S = 0.01
 
 
+#: d(leg axis angle)/d(knee angle): the hip-to-foot line of a thigh and calf of equal length
+#: bisects the knee, so it turns by half the knee's angle (stride_breakdown's leg-axis split).
+LEG_AXIS_KNEE_RATE = 0.5
+assert THIGH_LENGTH == CALF_LENGTH, "the leg-axis split assumes a thigh and calf of equal length"
+
+
 def stride_breakdown(joint_vel: np.ndarray, torque: np.ndarray, contact: np.ndarray, mass: float,
                      height: np.ndarray, speed: np.ndarray, dt: float, legs: tuple[str, ...] = LEGS) -> dict:
     """Where in the stride the joint power goes, JSON-ready.
@@ -181,6 +187,11 @@ def stride_breakdown(joint_vel: np.ndarray, torque: np.ndarray, contact: np.ndar
     ``trunk_forward_w``: mean |d/dt| of the trunk's vertical energy (m g z + m z_dot^2 / 2) and
     forward kinetic energy (m v^2 / 2), the energy the legs put in and take back each stride
     (the whole mass counted as the trunk's); ``stance_share`` the feet's time on the ground.
+    ``stance_leg_length_w`` / ``stance_leg_rotation_w``: the stance legs' sagittal (thigh and
+    calf) power in leg-axis coordinates, |(tau_calf - tau_thigh / 2) q_dot_calf| changing the
+    hip-to-foot distance (the leg pushing or giving along its length, like a spring) and
+    |tau_thigh (q_dot_thigh + q_dot_calf / 2)| turning the hip-to-foot line about the hip; their
+    sum is the thigh and calf's power written in those coordinates (LEG_AXIS_KNEE_RATE).
     """
     p = (np.asarray(joint_vel, float) * np.asarray(torque, float)).reshape(len(joint_vel), len(legs), -1)
     on = np.asarray(contact, bool)
@@ -195,6 +206,11 @@ def stride_breakdown(joint_vel: np.ndarray, torque: np.ndarray, contact: np.ndar
         smooth = np.convolve(energy, np.ones(w) / w, mode="valid")
         return float(np.mean(np.abs(np.gradient(smooth, dt)))) if len(smooth) > 2 else float("nan")
 
+    qd3 = np.asarray(joint_vel, float).reshape(p.shape)
+    tau3 = np.asarray(torque, float).reshape(p.shape)
+    thigh, calf = JOINTS_PER_LEG.index("thigh"), JOINTS_PER_LEG.index("calf")
+    leg_length = np.abs((tau3[..., calf] - LEG_AXIS_KNEE_RATE * tau3[..., thigh]) * qd3[..., calf])
+    leg_rotation = np.abs(tau3[..., thigh] * (qd3[..., thigh] + LEG_AXIS_KNEE_RATE * qd3[..., calf]))
     r = lambda x: round(float(x), 3)  # noqa: E731
     return {
         "per_leg_w": {leg: r(x) for leg, x in zip(legs, leg_abs.mean(axis=0), strict=True)},
@@ -204,5 +220,7 @@ def stride_breakdown(joint_vel: np.ndarray, torque: np.ndarray, contact: np.ndar
         "swing_within_leg_w": r(np.mean(np.sum(leg_within * ~on, axis=1))),
         "trunk_vertical_w": r(swing_of(mass * GRAVITY * z + 0.5 * mass * z_dot**2)),
         "trunk_forward_w": r(swing_of(0.5 * mass * v**2)),
+        "stance_leg_length_w": r(np.mean(np.sum(leg_length * on, axis=1))),
+        "stance_leg_rotation_w": r(np.mean(np.sum(leg_rotation * on, axis=1))),
         "stance_share": round(float(np.mean(on)), 4),
     }

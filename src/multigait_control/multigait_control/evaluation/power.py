@@ -138,6 +138,8 @@ def format_breakdown(b: dict) -> str:
                   f"  feet on the ground {st['stance_w']:.1f} W (joints against each other "
                   f"{st['stance_within_leg_w']:.1f}), in the air {st['swing_w']:.1f} W "
                   f"({st['swing_within_leg_w']:.1f}); stance share {st['stance_share']:.2f}",
+                  f"  stance legs' thigh and calf along the leg axis: changing its length "
+                  f"{st['stance_leg_length_w']:.1f} W, turning it about the hip {st['stance_leg_rotation_w']:.1f} W",
                   f"  trunk energy in and out: vertical {st['trunk_vertical_w']:.1f} W, "
                   f"forward {st['trunk_forward_w']:.1f} W"]
     return "\n".join(lines)
