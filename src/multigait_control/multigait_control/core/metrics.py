@@ -193,7 +193,9 @@ def stride_breakdown(joint_vel: np.ndarray, torque: np.ndarray, contact: np.ndar
     |tau_thigh (q_dot_thigh + q_dot_calf / 2)| turning the hip-to-foot line about the hip; their
     sum is the thigh and calf's power written in those coordinates (LEG_AXIS_KNEE_RATE).
     """
-    p = (np.asarray(joint_vel, float) * np.asarray(torque, float)).reshape(len(joint_vel), len(legs), -1)
+    qd3 = np.asarray(joint_vel, float).reshape(len(joint_vel), len(legs), -1)  # (T, 4, joints per leg)
+    tau3 = np.asarray(torque, float).reshape(qd3.shape)
+    p = qd3 * tau3
     on = np.asarray(contact, bool)
     leg_abs = np.abs(p).sum(axis=2)  # (T, 4)
     leg_within = leg_abs - np.abs(p.sum(axis=2))
@@ -206,8 +208,6 @@ def stride_breakdown(joint_vel: np.ndarray, torque: np.ndarray, contact: np.ndar
         smooth = np.convolve(energy, np.ones(w) / w, mode="valid")
         return float(np.mean(np.abs(np.gradient(smooth, dt)))) if len(smooth) > 2 else float("nan")
 
-    qd3 = np.asarray(joint_vel, float).reshape(p.shape)
-    tau3 = np.asarray(torque, float).reshape(p.shape)
     thigh, calf = JOINTS_PER_LEG.index("thigh"), JOINTS_PER_LEG.index("calf")
     leg_length = np.abs((tau3[..., calf] - LEG_AXIS_KNEE_RATE * tau3[..., thigh]) * qd3[..., calf])
     leg_rotation = np.abs(tau3[..., thigh] * (qd3[..., thigh] + LEG_AXIS_KNEE_RATE * qd3[..., calf]))
