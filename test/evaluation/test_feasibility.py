@@ -12,6 +12,7 @@ def test_evaluation_runs_and_measures(tmp_path):
     cmds = np.array([0.0, 0.5, 1.0])
     r = evaluate_commands(p.module, "trot", 1.2, cmds, duration=2.0, nthread=1)
     assert r["command"] == [0.0, 0.5, 1.0]
+    assert r["physics_substeps"] == 4
     for key in ("failure_rate", "tracking_rmse", "contact_error", "cot"):
         assert len(r[key]) == 3 and np.all(np.isfinite(r[key])), key
     # An untrained policy stands roughly still: its tracking error grows with the command.
@@ -52,3 +53,22 @@ def test_robot_off_the_flat_ground_falls():
         _, _, _, extras = env.step(torch.zeros(2, 12))
         fell |= extras["eval"]["fell"]
     assert not fell[0] and fell[1]
+
+
+def test_physics_dt_must_divide_the_policy_period(capsys):
+    import pytest
+
+    from multigait_control.evaluation.feasibility import main
+
+    with pytest.raises(SystemExit) as e:
+        main(["trot", "--physics-dt", "0.003"])
+    assert e.value.code == 2
+    assert "must divide the 20 ms policy period" in capsys.readouterr().err
+
+
+def test_evaluation_at_1khz_steps_the_physics_at_1ms(tmp_path):
+    """The paper's PD runs at 1 kHz: the sweep can evaluate a policy on that step too."""
+    p = load_policy(write_policy(tmp_path / "trot.pt", "trot"), gait="trot")
+    r = evaluate_commands(p.module, "trot", 1.2, np.array([0.0]), duration=1.5, nthread=1, physics_dt=0.001)
+    assert r["physics_substeps"] == 20
+    assert np.all(np.isfinite(r["cot"])) and r["failure_rate"] == [0.0]

@@ -118,6 +118,7 @@ def evaluate_commands(module, gait: str, frequency: float, commands: np.ndarray,
     taken = np.asarray(taken)  # (steps, n, 12)
     return {
         "command": commands.tolist(),
+        "physics_substeps": env.nsub,  # per 20 ms policy step: the PD rate is 50 Hz times this
         "failure_rate": (falls / duration).tolist(),
         "tracking_rmse": np.sqrt(sq_err / count).tolist(),
         "contact_error": (contact_err / count).tolist(),
@@ -195,7 +196,11 @@ def main(argv=None) -> int:
     ap.add_argument("--duration", type=float, default=40.0)
     ap.add_argument("--out", default=str(REPO / "results"))
     ap.add_argument("--nthread", type=int, default=2)
+    ap.add_argument("--physics-dt", type=float, default=0.005,
+                    help="physics and PD step (s): 0.005 as in training, 0.001 for the paper's 1 kHz PD")
     a = ap.parse_args(argv)
+    if not 0.0 < a.physics_dt <= 0.02 or abs(0.02 / a.physics_dt - round(0.02 / a.physics_dt)) > 1e-9:
+        ap.error(f"--physics-dt {a.physics_dt} must divide the 20 ms policy period")
     policy = load_policy(a.policy or REPO / "policies" / f"{a.gait}.pt", gait=a.gait)
     lo, hi = SWEEPS[a.gait]
     # Section 4.2.1's three RMSE commands are always in the sweep.
@@ -206,7 +211,8 @@ def main(argv=None) -> int:
     t0 = time.time()
     joint = trained_joint_dynamics(policy.metadata)
     for freq in GAITS[a.gait].eval_frequencies:
-        r = evaluate_commands(policy.module, a.gait, freq, commands, a.duration, nthread=a.nthread, joint=joint)
+        r = evaluate_commands(policy.module, a.gait, freq, commands, a.duration, nthread=a.nthread, joint=joint,
+                              physics_dt=a.physics_dt)
         results[str(freq)] = r
         rng = feasible_range(r)
         at = {f"rmse_at_{v}": r["tracking_rmse"][r["command"].index(v)] for v in TABLE6_SPEEDS}
@@ -221,7 +227,7 @@ def main(argv=None) -> int:
               + ", ".join(f"RMSE@{v} {at[f'rmse_at_{v}']:.3f}" for v in TABLE6_SPEEDS))
     record = {"gait": a.gait, "policy": str(policy.path), "thresholds": THRESHOLDS,
               "speed_criterion": {"ratio": SPEED_RATIO, "min_command": MIN_COMMAND},
-              "joint_dynamics": joint.to_metadata(), "duration_s": a.duration,
+              "joint_dynamics": joint.to_metadata(), "physics_dt": a.physics_dt, "duration_s": a.duration,
               "command_noise": 0.1, "summary": summary, "results": results, "wall_time_s": round(time.time() - t0, 1),
               "training": {k: policy.metadata.get("training", {}).get(k) for k in ("steps", "iterations", "commits")}}
     (out / f"feasibility_{a.gait}.json").write_text(json.dumps(record, indent=1))
