@@ -1,6 +1,7 @@
 """The batched feasibility evaluation, on an untrained policy for a few seconds."""
 
 import numpy as np
+import pytest
 
 from multigait_control.core.policy_file import load_policy
 from multigait_control.evaluation.feasibility import evaluate_commands, feasible_range, flat_ground_size
@@ -19,6 +20,7 @@ def test_evaluation_runs_and_measures(tmp_path):
     assert r["tracking_rmse"][2] > r["tracking_rmse"][0] + 0.5
     # Standing on four feet against a trot schedule: about half the contacts are wrong.
     assert 0.3 < np.mean(r["contact_error"]) < 0.7
+    assert np.mean(r["contact_error_per_leg"], axis=1) == pytest.approx(r["contact_error"], abs=1e-4)
 
 
 def test_feasible_range_is_longest_passing_run():
@@ -56,8 +58,6 @@ def test_robot_off_the_flat_ground_falls():
 
 
 def test_physics_dt_must_divide_the_policy_period(capsys):
-    import pytest
-
     from multigait_control.evaluation.feasibility import main
 
     with pytest.raises(SystemExit) as e:

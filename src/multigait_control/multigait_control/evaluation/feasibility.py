@@ -83,7 +83,7 @@ def evaluate_commands(module, gait: str, frequency: float, commands: np.ndarray,
     falls = np.zeros(n)
     sq_err = np.zeros(n)
     count = np.zeros(n)
-    contact_err = np.zeros(n)
+    contact_err = np.zeros((n, 4))  # per leg (FR, FL, RR, RL)
     power = {k: np.zeros(n) for k in ("abs", "positive", "negative", "damping", "friction", "pd_damping",
                                       "net_abs", "leg_net")}
     speed = np.zeros(n)
@@ -107,7 +107,7 @@ def evaluate_commands(module, gait: str, frequency: float, commands: np.ndarray,
             ok = ~ev["fell"]
             sq_err += ok * (ev["lin_vel_b"][:, 0] - base[:, 0]) ** 2
             count += ok
-            contact_err += ok * np.mean(np.abs(ev["contact"].astype(float) - (1.0 - ev["swing"])), axis=1)
+            contact_err += ok[:, None] * np.abs(ev["contact"].astype(float) - (1.0 - ev["swing"]))
             for key in power:
                 power[key] += ok * ev["power_terms"][key]
             speed += ok * ev["lin_vel_b"][:, 0]
@@ -121,7 +121,9 @@ def evaluate_commands(module, gait: str, frequency: float, commands: np.ndarray,
         "physics_substeps": env.nsub,  # per 20 ms policy step: the PD rate is 50 Hz times this
         "failure_rate": (falls / duration).tolist(),
         "tracking_rmse": np.sqrt(sq_err / count).tolist(),
-        "contact_error": (contact_err / count).tolist(),
+        "contact_error": (contact_err.mean(axis=1) / count).tolist(),
+        # the same per leg: which leg is off its schedule (core.gait_fidelity splits it further)
+        "contact_error_per_leg": np.round(contact_err / count[:, None], 4).tolist(),
         "cot": (power["abs"] / count / mgv).tolist(),
         # eq. 24 as printed, |q_dot^T tau| / (m g v): for comparison with the paper only.
         "cot_net": (power["net_abs"] / count / mgv).tolist(),

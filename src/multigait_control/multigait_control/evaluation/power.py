@@ -24,7 +24,7 @@ import json
 import mujoco
 import numpy as np
 
-from multigait_control.core import metrics
+from multigait_control.core import gait_fidelity, metrics
 from multigait_control.core.paths import policy_file
 from multigait_control.core.policy_file import load_policy, trained_joint_dynamics
 from multigait_control.core.policy_runner import PolicyRunner
@@ -44,15 +44,15 @@ def run_policy(policy, gait: str, frequency: float, speed: float, seconds: float
     The command is 0 at t = 0 and reaches ``speed`` (m/s) after ``ramp`` s (0: a step).
     Returns per-millisecond arrays ``t`` (s), ``qd`` (T, 12), ``tau`` (T, 12), ``v`` (T,)
     body-frame forward speed, ``height`` (T,) trunk z, ``tilt`` (T,) rad; per-tick
-    ``contact`` (T, 4) feet on the ground; per-tick ``actions`` (K, 12) and ``command`` (K,);
-    ``mass`` (kg); ``fell`` (bool).
+    ``contact`` (T, 4) feet on the ground, ``q`` (T, 12) rad; per-tick ``actions`` (K, 12),
+    ``command`` (K,) and ``swing`` (K, 4) the schedule's swing indicator; ``mass`` (kg); ``fell`` (bool).
     """
     sim = Simulator(SimConfig(seed=seed, joint=joint))
     runner = PolicyRunner({gait: policy})
     cmd = GaitCommand.for_gait(gait, frequency)
     n_ticks = int(round(seconds / sim.config.control_period))
-    out = {k: [] for k in ("t", "qd", "tau", "v", "height", "tilt", "contact")}
-    actions, commands = [], []
+    out = {k: [] for k in ("t", "q", "qd", "tau", "v", "height", "tilt", "contact")}
+    actions, commands, swing = [], [], []
     fell = False
     for k in range(n_ticks):
         t = k * sim.config.control_period
@@ -62,18 +62,20 @@ def run_policy(policy, gait: str, frequency: float, speed: float, seconds: float
         sim.set_target(res.target)
         actions.append(res.action)
         commands.append(v_cmd)
+        swing.append(np.asarray(res.swing, float).reshape(-1) > 0.5)
         for _ in range(sim.steps_per_control):
             sim.step()
             r = sim.readings()
             up = np.empty(9)
             mujoco.mju_quat2Mat(up, r.base_quat)
             tilt = float(np.arccos(np.clip(up[8], -1.0, 1.0)))
-            for key, val in (("t", r.time), ("qd", r.qd), ("tau", r.tau), ("v", r.lin_vel_b[0]),
+            for key, val in (("t", r.time), ("q", r.q), ("qd", r.qd), ("tau", r.tau), ("v", r.lin_vel_b[0]),
                              ("height", r.base_pos[2]), ("tilt", tilt), ("contact", r.contact)):
                 out[key].append(val)
             fell |= r.base_pos[2] < TM.FALL_HEIGHT or -np.cos(tilt) > TM.FALL_GRAVITY_Z
     res = {k: np.asarray(v) for k, v in out.items()}
-    res.update(actions=np.asarray(actions), command=np.asarray(commands), mass=sim.mass, fell=bool(fell))
+    res.update(actions=np.asarray(actions), command=np.asarray(commands), swing=np.asarray(swing),
+               mass=sim.mass, fell=bool(fell))
     return res
 
 
@@ -107,6 +109,11 @@ def breakdown(gait: str, frequency: float, speed: float, policy_path: str = "", 
                                   robot.JOINT_NAMES, joint_acc=qdd[keep], armature=joint.armature)
     out["stride"] = metrics.stride_breakdown(run["qd"][keep], run["tau"][keep], run["contact"][keep], run["mass"],
                                              run["height"][keep], run["v"][keep], dt)
+    per_tick = len(run["t"]) // max(len(run["swing"]), 1)
+    swing = np.repeat(run["swing"], per_tick, axis=0)[: len(run["t"])]
+    out["schedule"] = gait_fidelity.leg_schedule(run["contact"][keep], swing[keep], dt, frequency)
+    out["joint_limit_share"] = dict(zip(robot.JOINT_NAMES, np.round(gait_fidelity.joint_limit_share(
+        run["q"][keep], robot.JOINT_LOWER, robot.JOINT_UPPER), 4).tolist(), strict=True))
     return {"gait": gait, "frequency": frequency, "speed": speed, "joint": joint.to_metadata(),
             "mean_speed": round(float(np.mean(run["v"][keep])), 4),
             "tracking_rmse": round(metrics.tracking_rmse(run["v"][keep], speed), 4),
@@ -142,6 +149,19 @@ def format_breakdown(b: dict) -> str:
                   f"{st['stance_leg_length_w']:.1f} W, turning it about the hip {st['stance_leg_rotation_w']:.1f} W",
                   f"  trunk energy in and out: vertical {st['trunk_vertical_w']:.1f} W, "
                   f"forward {st['trunk_forward_w']:.1f} W"]
+    sc = b.get("schedule")
+    if sc:
+        lines.append("  per leg, against the contact schedule (" + ", ".join(robot.LEGS) + "):")
+        for key, label in (("contact_error", "contact error"), ("ground_share", "on the ground"),
+                           ("scheduled_ground_share", "scheduled on the ground"),
+                           ("touchdowns_per_stride", "landings per stride"),
+                           ("touchdown_lag", "landing lag (periods, - early)")):
+            lines.append(f"    {label:31s} " + " ".join(f"{x:+6.2f}" if key == "touchdown_lag" else f"{x:6.2f}"
+                                                      for x in sc[key]))
+    near = {n.removesuffix("_joint"): s for n, s in b.get("joint_limit_share", {}).items() if s > 0}
+    if near:
+        lines.append("  time within 0.05 rad of a joint limit: "
+                     + ", ".join(f"{n} {100 * s:.0f} %" for n, s in near.items()))
     return "\n".join(lines)
 
 

@@ -1,0 +1,88 @@
+"""How closely each leg keeps the commanded contact schedule: the per-leg view behind the
+feasibility map's mean contact error (section 4.3.1, threshold 0.3).
+
+The mean contact error says that a gait is off its schedule, not how: a leg that takes an
+extra step in its stance, a pair of legs that land together where the schedule staggers
+them, or a whole gait that lands early all read the same. The functions here split it per
+leg. ROS-free and training-free: evaluation, bag analysis and tests call them alike.
+
+Shapes: T samples at a fixed step ``dt`` (s), 4 legs (FR, FL, RR, RL).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+#: Contact changes shorter than this (s) are merged into the run around them: a foot that
+#: grazes the ground for a few physics steps, or bounces off it on landing, has not taken a step.
+MIN_RUN_S = 0.02
+
+
+def debounce(contact: np.ndarray, min_samples: int) -> np.ndarray:
+    """contact (T, 4) bool with every run of fewer than ``min_samples`` samples that lies
+    between two other runs given its neighbours' value; (T, 4) bool."""
+    out = np.asarray(contact, bool).copy()
+    if min_samples <= 1:
+        return out
+    for leg in range(out.shape[1]):
+        c = out[:, leg]
+        edges = np.flatnonzero(np.diff(c.astype(np.int8))) + 1
+        starts = np.concatenate([[0], edges])
+        ends = np.concatenate([edges, [len(c)]])
+        # Interior runs only: the first and last may be cut by the window, not short.
+        for s, e in zip(starts[1:-1], ends[1:-1], strict=True):
+            if e - s < min_samples:
+                c[s:e] = c[s - 1]
+    return out
+
+
+def _rising(x: np.ndarray) -> np.ndarray:
+    """Indices where a bool series turns on."""
+    return np.flatnonzero(np.diff(x.astype(np.int8)) == 1) + 1
+
+
+def leg_schedule(contact: np.ndarray, swing: np.ndarray, dt: float, frequency: float,
+                 min_run_s: float = MIN_RUN_S) -> dict:
+    """Per leg, how the feet kept the schedule; dict of (4,) lists.
+
+    contact (T, 4): foot on the ground; swing (T, 4): the schedule's swing indicator C_i
+    (eq. 19; 1 = the foot should be in the air); dt (s); frequency (Hz, gait period 1/f).
+
+    - ``contact_error``: mean |contact - (1 - C_i)| (eq.: the paper's Fig. 8, per leg; raw contacts).
+    - ``ground_share`` / ``scheduled_ground_share``: share of time on the ground, measured and commanded.
+    - ``touchdowns_per_stride``: landings per gait period (1 when the leg steps once a stride).
+    - ``touchdown_lag``: mean signed time from each scheduled landing to the landing nearest
+      it, in gait periods in [-0.5, 0.5) (negative: early); extra steps do not enter it; nan
+      without a landing.
+    Landings are counted after ``debounce`` with ``min_run_s``.
+    """
+    contact = np.asarray(contact, bool)
+    stance = ~np.asarray(swing, bool)
+    if contact.shape != stance.shape or contact.ndim != 2:
+        raise ValueError(f"contact {contact.shape} and swing {stance.shape} must be the same (T, legs) shape")
+    if dt <= 0 or frequency <= 0:
+        raise ValueError(f"dt ({dt}) and frequency ({frequency}) must be positive")
+    clean = debounce(contact, int(round(min_run_s / dt)))
+    strides = contact.shape[0] * dt * frequency
+    out = {"contact_error": np.mean(contact != stance, axis=0).tolist(),
+           "ground_share": np.mean(contact, axis=0).tolist(),
+           "scheduled_ground_share": np.mean(stance, axis=0).tolist(),
+           "touchdowns_per_stride": [], "touchdown_lag": []}
+    for leg in range(contact.shape[1]):
+        landed = _rising(clean[:, leg])
+        planned = _rising(stance[:, leg])
+        out["touchdowns_per_stride"].append(len(landed) / strides if strides > 0 else float("nan"))
+        if len(landed) == 0 or len(planned) == 0:
+            out["touchdown_lag"].append(float("nan"))
+            continue
+        nearest = landed[np.argmin(np.abs(planned[:, None] - landed[None, :]), axis=1)]
+        lag = (nearest - planned) * dt * frequency
+        out["touchdown_lag"].append(float(np.mean(np.mod(lag + 0.5, 1.0) - 0.5)))
+    return out
+
+
+def joint_limit_share(q: np.ndarray, lower: np.ndarray, upper: np.ndarray, margin: float = 0.05) -> list[float]:
+    """Share of samples (T,) that each joint of q (T, J) spends within ``margin`` rad of a limit; (J,)."""
+    q = np.asarray(q, float)
+    near = (q <= np.asarray(lower) + margin) | (q >= np.asarray(upper) - margin)
+    return np.mean(near, axis=0).tolist()

@@ -1,0 +1,96 @@
+"""Per-leg schedule fidelity on hand-made contact traces."""
+
+import numpy as np
+import pytest
+
+from multigait_control.core.gait_fidelity import debounce, joint_limit_share, leg_schedule
+
+DT = 0.001
+F = 2.0  # Hz: a 500-sample period
+
+
+def schedule(periods: int, stance_from: float = 0.0, stance_share: float = 0.5) -> np.ndarray:
+    """(T,) swing indicator for one leg: stance from ``stance_from`` of each period on."""
+    t = np.arange(int(periods / F / DT)) * DT * F
+    return ~(np.mod(t - stance_from, 1.0) < stance_share)
+
+
+def legs(*cols: np.ndarray) -> np.ndarray:
+    return np.stack(cols, axis=1)
+
+
+def test_a_leg_on_schedule_scores_zero_error_one_step_and_no_lag():
+    sw = schedule(4, stance_from=0.25)
+    r = leg_schedule(legs(~sw), legs(sw), DT, F)
+    assert r["contact_error"] == [0.0]
+    assert r["touchdowns_per_stride"][0] == pytest.approx(1.0)
+    assert r["touchdown_lag"] == [0.0]
+    assert r["ground_share"][0] == pytest.approx(0.5)
+
+
+def test_an_extra_step_in_stance_counts_as_a_second_landing():
+    sw = schedule(4, stance_from=0.25)
+    c = ~sw
+    for k in range(4):  # lift off for 60 ms in the middle of each stance
+        mid = int((k + 0.5) / F / DT)
+        c[mid:mid + 60] = False
+    r = leg_schedule(legs(c), legs(sw), DT, F)
+    assert r["touchdowns_per_stride"][0] == pytest.approx(2.0)
+    assert r["contact_error"][0] == pytest.approx(240 / 2000)
+    assert r["touchdown_lag"] == [0.0]  # the scheduled landings were on time
+
+
+def test_an_early_leg_has_a_negative_lag_in_periods():
+    sw = schedule(6, stance_from=0.3)
+    c = ~schedule(6, stance_from=0.2)  # lands a tenth of a period early, every stride
+    r = leg_schedule(legs(c), legs(sw), DT, F)
+    assert r["touchdown_lag"][0] == pytest.approx(-0.1, abs=1e-3)
+    assert r["contact_error"][0] == pytest.approx(0.2, abs=1e-3)
+
+
+def test_lag_wraps_at_half_a_period():
+    sw = schedule(6, stance_from=0.1)
+    c = ~schedule(6, stance_from=0.7)  # 0.6 late is 0.4 early
+    r = leg_schedule(legs(c), legs(sw), DT, F)
+    assert r["touchdown_lag"][0] == pytest.approx(-0.4, abs=1e-3)
+
+
+def test_a_bounce_on_landing_is_not_a_step():
+    sw = schedule(4, stance_from=0.25)
+    c = ~sw
+    for k in range(4):
+        land = int((k + 0.25) / F / DT)
+        c[land + 5:land + 9] = False  # 4 ms in the air just after touchdown
+    assert leg_schedule(legs(c), legs(sw), DT, F)["touchdowns_per_stride"][0] == pytest.approx(1.0)
+    assert leg_schedule(legs(c), legs(sw), DT, F, min_run_s=0.0)["touchdowns_per_stride"][0] == pytest.approx(2.0)
+
+
+def test_a_leg_that_never_lands_has_no_lag():
+    sw = schedule(2)
+    r = leg_schedule(legs(np.zeros_like(sw)), legs(sw), DT, F)
+    assert r["touchdowns_per_stride"] == [0.0] and np.isnan(r["touchdown_lag"][0])
+
+
+def test_legs_are_reported_separately():
+    sw = schedule(4, stance_from=0.25)
+    good, shifted = ~sw, ~schedule(4, stance_from=0.35)
+    r = leg_schedule(legs(good, shifted), legs(sw, sw), DT, F)
+    assert r["touchdown_lag"][0] == 0.0 and r["touchdown_lag"][1] == pytest.approx(0.1, abs=1e-3)
+
+
+def test_debounce_keeps_the_window_edges_and_long_runs():
+    c = np.array([0, 1, 1, 1, 0, 1, 1, 1, 1, 0, 0, 0, 1], bool)[:, None]
+    assert debounce(c, 2)[:, 0].tolist() == [0, 1, 1, 1, 1, 1, 1, 1, 1, 0, 0, 0, 1]
+
+
+def test_bad_shapes_and_steps_are_refused():
+    with pytest.raises(ValueError, match="same"):
+        leg_schedule(np.zeros((10, 4), bool), np.zeros((10, 3), bool), DT, F)
+    with pytest.raises(ValueError, match="positive"):
+        leg_schedule(np.zeros((10, 4), bool), np.zeros((10, 4), bool), 0.0, F)
+
+
+def test_joint_limit_share():
+    q = np.array([[0.0, 1.0], [0.98, 1.0], [-0.97, 0.5]])
+    share = joint_limit_share(q, np.array([-1.0, 0.0]), np.array([1.0, 1.0]), margin=0.05)
+    assert share == pytest.approx([2 / 3, 2 / 3])

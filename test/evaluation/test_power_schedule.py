@@ -1,0 +1,22 @@
+"""evaluation.power's per-leg schedule report, on an untrained policy for two seconds."""
+
+import numpy as np
+import pytest
+
+from multigait_control.evaluation.power import breakdown, format_breakdown
+from multigait_control.testing.untrained import write_policy
+
+
+@pytest.mark.parametrize("gait, stance", [("trot", 0.5), ("walk", 0.75)])
+def test_schedule_is_the_gaits_and_a_standing_robot_misses_its_swings(tmp_path, gait, stance):
+    path = write_policy(tmp_path / f"{gait}.pt", gait)
+    b = breakdown(gait, 2.0, 0.0, str(path), settle=0.5, duration=2.0)
+    sc = b["schedule"]
+    # Four whole periods at 2 Hz: each leg is scheduled on the ground for its gait's stance share,
+    # to the 50 Hz tick that samples the schedule (one tick is 0.04 of a 0.5 s period).
+    assert sc["scheduled_ground_share"] == pytest.approx([stance] * 4, abs=0.045)
+    # An untrained policy mostly stands on all four feet, so it is wrong about where it should swing.
+    assert np.mean(sc["ground_share"]) > 0.8
+    assert np.mean(sc["contact_error"]) == pytest.approx(1 - stance, abs=0.2)
+    assert set(b["joint_limit_share"]) >= {"FR_calf_joint", "RL_hip_joint"}
+    assert "landings per stride" in format_breakdown(b)
