@@ -16,6 +16,7 @@ little reason to save energy, whatever its weight.
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import shutil
 import tempfile
@@ -88,27 +89,36 @@ def build_parser() -> argparse.ArgumentParser:
     return ap
 
 
-def main(argv: list[str] | None = None) -> int:
+@contextlib.contextmanager
+def load_run(gait: str, run_dir: Path):
+    """Yield (Runner, record) with a run's checkpoint loaded into its training environment at
+    the checkpoint's iteration (curriculum levels and stages as trained), one thread; the run
+    directory is only read: the runner works in a temporary copy."""
     from multigait_control.training.config import load_config
     from multigait_control.training.runner import Runner
 
-    a = build_parser().parse_args(argv)
-    if a.steps <= a.warmup:
-        raise SystemExit(f"--steps ({a.steps}) must exceed --warmup ({a.warmup})")
-    run_dir = Path(a.run_dir or REPO / "runs" / a.gait)
     if not (run_dir / "latest.pt").exists():
         raise SystemExit(f"no checkpoint {run_dir / 'latest.pt'}")
     record = json.loads((run_dir / "record.json").read_text())
     torch.set_num_threads(1)
-    with tempfile.TemporaryDirectory() as tmp:  # the runner saves nothing here, but never into the run
+    with tempfile.TemporaryDirectory() as tmp:
         for f in ("latest.pt", "record.json"):
             shutil.copy(run_dir / f, Path(tmp) / f)
-        cfg = load_config(a.gait, None, [], iteration=record["iterations"])
+        cfg = load_config(gait, None, [], iteration=record["iterations"])
         cfg.update({k: v for k, v in record["config"].items() if k != "stages"})
         cfg["stages"] = []
         cfg["env"] = {**cfg["env"], "nthread": 1}
-        runner = Runner(cfg, Path(tmp), a.gait, 1, 1)
+        runner = Runner(cfg, Path(tmp), gait, 1, 1)
         runner.load()
+        yield runner, record
+
+
+def main(argv: list[str] | None = None) -> int:
+    a = build_parser().parse_args(argv)
+    if a.steps <= a.warmup:
+        raise SystemExit(f"--steps ({a.steps}) must exceed --warmup ({a.warmup})")
+    run_dir = Path(a.run_dir or REPO / "runs" / a.gait)
+    with load_run(a.gait, run_dir) as (runner, record):
         alpha, beta = runner.env_cfg.reward.alpha["energy"], runner.env_cfg.reward.beta["energy"]
         peak = kernel_slope(np.array([1.0 / np.sqrt(2.0 * beta)]), alpha, beta)[0]
         report = {"gait": a.gait, "run_dir": str(run_dir), "iteration": record["iterations"], "alpha": alpha,

@@ -576,7 +576,7 @@ class GaitEnv:
         extras["eval"] = {
             "lin_vel_b": m["lin_vel_b"], "fell": fell, "contact": m["foot_force"][:, -1] > 1.0, "swing": m["swing"],
             "power": power["abs"], "power_terms": power, "mass": m["mass"], "joint_vel": m["qvel"][:, self.ids.dof_adr],
-            "action": a,
+            "action": a, "errors": m["errors"],
         }
         for k in ("abs", "positive", "negative", "damping", "friction", "pd_damping"):
             extras["log"][f"/power/{k}"] = float(np.mean(power[k]))

@@ -1,0 +1,98 @@
+"""Where each reward kernel sits in training: per term, the errors the policy produces and how
+much gradient the kernel gives there.
+
+Every term is F(x) = alpha exp(-beta x^2) (eq. 18). Its slope |dF/dx| = 2 alpha beta x
+exp(-beta x^2) is steepest at x* = 1/sqrt(2 beta) and falls off on both sides. Beyond about
+3 x* the kernel pays nearly nothing whatever the error (under 6 % of its steepest slope): the
+term is saturated, and PPO sees no reason to reduce the error there. Far below x* the term
+is already at its maximum. Loads a run's checkpoint into its training environment (as
+``evaluation.training_power``) and steps it with the sampled actions PPO trains on and the
+deterministic ones an evaluation runs.
+
+    python -m multigait_control.evaluation.reward_kernels gallop [--run-dir runs/gallop] [--steps 200]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+
+import numpy as np
+import torch
+
+from multigait_control.core.paths import REPO
+from multigait_control.evaluation.training_power import load_run
+from multigait_control.training.rewards import TERMS
+from multigait_msgs_py.gait_table import GAIT_NAMES
+
+#: x / x* beyond which a kernel counts as saturated: its slope there is under 3 e^-4 = 5.5 % of the steepest.
+SATURATED = 3.0
+
+
+def relative_slope(x: np.ndarray, beta: float) -> np.ndarray:
+    """|dF/dx| at x over its maximum (at x* = 1/sqrt(2 beta)): (x / x*) exp(1/2 - beta x^2); alpha cancels."""
+    x_star = 1.0 / np.sqrt(2.0 * beta)
+    return (np.abs(x) / x_star) * np.exp(0.5 - beta * np.square(x))
+
+
+def term_report(errors: np.ndarray, alpha: float, beta: float) -> dict:
+    """One term's summary over the errors x (flat array, the term's units)."""
+    x_star = 1.0 / np.sqrt(2.0 * beta)
+    rel = relative_slope(errors, beta)
+    return {"alpha": alpha, "beta": beta, "x_star": float(x_star),
+            "x_p10": float(np.percentile(errors, 10)), "x_p50": float(np.median(errors)),
+            "x_p90": float(np.percentile(errors, 90)),
+            "reward_mean": float(np.mean(alpha * np.exp(-beta * np.square(errors)))),
+            "relative_slope_mean": float(np.mean(rel)),
+            "saturated_share": float(np.mean(errors > SATURATED * x_star))}
+
+
+def collect(runner, steps: int, warmup: int, stochastic: bool) -> dict[str, np.ndarray]:
+    """Per term, the raw errors of every env and step after ``warmup``; flat arrays."""
+    env, alg = runner.env, runner.alg
+    policy = alg.get_policy()
+    rec: dict[str, list[np.ndarray]] = {k: [] for k in TERMS}
+    obs = env.get_observations()
+    with torch.inference_mode():
+        for t in range(steps):
+            obs, _, _, extras = env.step(alg.act(obs) if stochastic else policy(obs))
+            if t >= warmup:
+                for k in TERMS:
+                    rec[k].append(np.asarray(extras["eval"]["errors"][k], float).copy())
+    return {k: np.concatenate(v) for k, v in rec.items()}
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("gait", choices=GAIT_NAMES)
+    ap.add_argument("--run-dir", help="run with latest.pt and record.json (default: runs/<gait>)")
+    ap.add_argument("--steps", type=int, default=200, help="control steps per mode (20 ms each)")
+    ap.add_argument("--warmup", type=int, default=50, help="steps left out at the start of each mode")
+    ap.add_argument("--json", help="write the report here")
+    a = ap.parse_args(argv)
+    if a.steps <= a.warmup:
+        ap.error(f"--steps ({a.steps}) must exceed --warmup ({a.warmup})")
+    run_dir = Path(a.run_dir or REPO / "runs" / a.gait)
+    with load_run(a.gait, run_dir) as (runner, record):
+        rw = runner.env_cfg.reward
+        report = {"gait": a.gait, "run_dir": str(run_dir), "iteration": record["iterations"]}
+        for mode in ("stochastic", "deterministic"):
+            data = collect(runner, a.steps, a.warmup, mode == "stochastic")
+            report[mode] = {k: term_report(data[k], rw.alpha[k], rw.beta[k]) for k in TERMS}
+    print(f"{a.gait} at iteration {report['iteration']} ({run_dir}): errors x in each term's units, "
+          f"x* = 1/sqrt(2 beta) where the kernel is steepest; saturated: x > {SATURATED:g} x*")
+    for mode in ("stochastic", "deterministic"):
+        print(f"  {mode}")
+        for k, r in report[mode].items():
+            print(f"    {k:12s} alpha {r['alpha']:5.2f} reward {r['reward_mean']:5.3f}  x p10/50/90 "
+                  f"{r['x_p10']:8.3f} {r['x_p50']:8.3f} {r['x_p90']:8.3f}  x* {r['x_star']:8.3f}  "
+                  f"slope {100 * r['relative_slope_mean']:3.0f} % of steepest  "
+                  f"saturated {100 * r['saturated_share']:3.0f} %")
+    if a.json:
+        Path(a.json).write_text(json.dumps(report, indent=1))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
