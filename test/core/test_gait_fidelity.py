@@ -68,7 +68,7 @@ def test_a_bounce_on_landing_is_not_a_step():
 def test_a_leg_that_never_lands_has_no_lag():
     sw = schedule(2)
     r = leg_schedule(legs(np.zeros_like(sw)), legs(sw), DT, F)
-    assert r["touchdowns_per_stride"] == [0.0] and np.isnan(r["touchdown_lag"][0])
+    assert r["touchdowns_per_stride"] == [0.0] and r["touchdown_lag"] == [None]
 
 
 def test_legs_are_reported_separately():

@@ -17,6 +17,9 @@ import numpy as np
 #: grazes the ground for a few physics steps, or bounces off it on landing, has not taken a step.
 MIN_RUN_S = 0.02
 
+#: A joint counts as at its limit within this distance of it (rad).
+LIMIT_MARGIN = 0.05
+
 
 def debounce(contact: np.ndarray, min_samples: int) -> np.ndarray:
     """contact (T, 4) bool with every run of fewer than ``min_samples`` samples that lies
@@ -52,8 +55,8 @@ def leg_schedule(contact: np.ndarray, swing: np.ndarray, dt: float, frequency: f
     - ``ground_share`` / ``scheduled_ground_share``: share of time on the ground, measured and commanded.
     - ``touchdowns_per_stride``: landings per gait period (1 when the leg steps once a stride).
     - ``touchdown_lag``: mean signed time from each scheduled landing to the landing nearest
-      it, in gait periods in [-0.5, 0.5) (negative: early); extra steps do not enter it; nan
-      without a landing.
+      it, in gait periods in [-0.5, 0.5) (negative: early); extra steps do not enter it; None
+      without a landing (so the dict stays valid JSON).
     Landings are counted after ``debounce`` with ``min_run_s``.
     """
     contact = np.asarray(contact, bool)
@@ -73,7 +76,7 @@ def leg_schedule(contact: np.ndarray, swing: np.ndarray, dt: float, frequency: f
         planned = _rising(stance[:, leg])
         out["touchdowns_per_stride"].append(len(landed) / strides if strides > 0 else float("nan"))
         if len(landed) == 0 or len(planned) == 0:
-            out["touchdown_lag"].append(float("nan"))
+            out["touchdown_lag"].append(None)
             continue
         nearest = landed[np.argmin(np.abs(planned[:, None] - landed[None, :]), axis=1)]
         lag = (nearest - planned) * dt * frequency
@@ -81,7 +84,8 @@ def leg_schedule(contact: np.ndarray, swing: np.ndarray, dt: float, frequency: f
     return out
 
 
-def joint_limit_share(q: np.ndarray, lower: np.ndarray, upper: np.ndarray, margin: float = 0.05) -> list[float]:
+def joint_limit_share(q: np.ndarray, lower: np.ndarray, upper: np.ndarray,
+                      margin: float = LIMIT_MARGIN) -> list[float]:
     """Share of samples (T,) that each joint of q (T, J) spends within ``margin`` rad of a limit; (J,)."""
     q = np.asarray(q, float)
     near = (q <= np.asarray(lower) + margin) | (q >= np.asarray(upper) - margin)

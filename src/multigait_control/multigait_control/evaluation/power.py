@@ -42,10 +42,11 @@ def run_policy(policy, gait: str, frequency: float, speed: float, seconds: float
     """Run ``policy`` (a LoadedPolicy) on the 1 kHz Simulator for ``seconds`` s of sim time.
 
     The command is 0 at t = 0 and reaches ``speed`` (m/s) after ``ramp`` s (0: a step).
-    Returns per-millisecond arrays ``t`` (s), ``qd`` (T, 12), ``tau`` (T, 12), ``v`` (T,)
-    body-frame forward speed, ``height`` (T,) trunk z, ``tilt`` (T,) rad; per-tick
-    ``contact`` (T, 4) feet on the ground, ``q`` (T, 12) rad; per-tick ``actions`` (K, 12),
-    ``command`` (K,) and ``swing`` (K, 4) the schedule's swing indicator; ``mass`` (kg); ``fell`` (bool).
+    Returns per physics step (1 ms) ``t`` (s), ``q`` (T, 12) rad, ``qd`` (T, 12), ``tau``
+    (T, 12), ``v`` (T,) body-frame forward speed, ``height`` (T,) trunk z, ``tilt`` (T,) rad,
+    ``contact`` (T, 4) feet on the ground; per policy tick (20 ms) ``actions`` (K, 12),
+    ``command`` (K,) and ``swing`` (K, 4) the schedule's swing indicator (eq. 19); ``mass``
+    (kg); ``fell`` (bool).
     """
     sim = Simulator(SimConfig(seed=seed, joint=joint))
     runner = PolicyRunner({gait: policy})
@@ -156,11 +157,11 @@ def format_breakdown(b: dict) -> str:
                            ("scheduled_ground_share", "scheduled on the ground"),
                            ("touchdowns_per_stride", "landings per stride"),
                            ("touchdown_lag", "landing lag (periods, - early)")):
-            lines.append(f"    {label:31s} " + " ".join(f"{x:+6.2f}" if key == "touchdown_lag" else f"{x:6.2f}"
-                                                      for x in sc[key]))
+            lines.append(f"    {label:31s} " + " ".join(
+                "     -" if x is None else f"{x:+6.2f}" if key == "touchdown_lag" else f"{x:6.2f}" for x in sc[key]))
     near = {n.removesuffix("_joint"): s for n, s in b.get("joint_limit_share", {}).items() if s > 0}
     if near:
-        lines.append("  time within 0.05 rad of a joint limit: "
+        lines.append(f"  time within {gait_fidelity.LIMIT_MARGIN:g} rad of a joint limit: "
                      + ", ".join(f"{n} {100 * s:.0f} %" for n, s in near.items()))
     return "\n".join(lines)
 
