@@ -55,6 +55,17 @@ def test_lag_wraps_at_half_a_period():
     assert r["touchdown_lag"][0] == pytest.approx(-0.4, abs=1e-3)
 
 
+def test_a_leg_half_a_period_out_of_step_reads_half_a_period_whatever_its_jitter():
+    sw = schedule(8, stance_from=0.0)
+    c = np.zeros_like(sw)
+    for k in range(8):  # lands 0.49 or 0.51 of a period after its scheduled landing, alternately
+        start = int((k + (0.49 if k % 2 else 0.51)) / F / DT)
+        c[start:start + 250] = True
+    r = leg_schedule(legs(c), legs(sw), DT, F)
+    assert abs(r["touchdown_lag"][0]) == pytest.approx(0.5, abs=0.02)
+    assert r["contact_error"][0] > 0.9
+
+
 def test_a_bounce_on_landing_is_not_a_step():
     sw = schedule(4, stance_from=0.25)
     c = ~sw
@@ -81,6 +92,9 @@ def test_legs_are_reported_separately():
 def test_debounce_keeps_the_window_edges_and_long_runs():
     c = np.array([0, 1, 1, 1, 0, 1, 1, 1, 1, 0, 0, 0, 1], bool)[:, None]
     assert debounce(c, 2)[:, 0].tolist() == [0, 1, 1, 1, 1, 1, 1, 1, 1, 0, 0, 0, 1]
+    # a run of exactly min_samples stays
+    c = np.array([1, 1, 1, 0, 0, 1, 1, 1], bool)[:, None]
+    assert debounce(c, 2)[:, 0].tolist() == c[:, 0].tolist()
 
 
 def test_bad_shapes_and_steps_are_refused():

@@ -63,7 +63,18 @@ def test_physics_dt_must_divide_the_policy_period(capsys):
     with pytest.raises(SystemExit) as e:
         main(["trot", "--physics-dt", "0.003"])
     assert e.value.code == 2
-    assert "must divide the 20 ms policy period" in capsys.readouterr().err
+    assert "must divide control_dt" in capsys.readouterr().err
+
+
+def test_the_environment_refuses_a_step_that_does_not_divide_the_policy_period():
+    from multigait_control.training.env import EnvConfig, GaitEnv, substeps
+
+    assert substeps(0.005, 0.02) == 4 and substeps(0.001, 0.02) == 20
+    for bad in (0.003, 0.0, -0.005, 0.03):
+        with pytest.raises(ValueError, match="must divide"):
+            substeps(bad, 0.02)
+    with pytest.raises(ValueError, match="must divide"):
+        GaitEnv(EnvConfig(num_envs=1, nthread=1, physics_dt=0.003, curriculum=False))
 
 
 def test_evaluation_at_1khz_steps_the_physics_at_1ms(tmp_path):

@@ -3,8 +3,13 @@
 import numpy as np
 import pytest
 
-from multigait_control.evaluation.power import breakdown, format_breakdown
+from multigait_control.core.phase import PhaseGenerator
+from multigait_control.core.policy_file import load_policy
+from multigait_control.evaluation.power import breakdown, format_breakdown, run_policy
 from multigait_control.testing.untrained import write_policy
+from multigait_msgs_py.codec import GaitCommand
+from multigait_sim.core import SimConfig
+from multigait_sim.dynamics import JointDynamics
 
 
 @pytest.mark.parametrize("gait, stance", [("trot", 0.5), ("walk", 0.75)])
@@ -20,3 +25,17 @@ def test_schedule_is_the_gaits_and_a_standing_robot_misses_its_swings(tmp_path, 
     assert np.mean(sc["contact_error"]) == pytest.approx(1 - stance, abs=0.2)
     assert set(b["joint_limit_share"]) >= {"FR_calf_joint", "RL_hip_joint"}
     assert "landings per stride" in format_breakdown(b)
+
+
+def test_run_records_the_schedule_each_tick_saw(tmp_path):
+    """The recorded swing indicator is the phase generator's, tick by tick from the first, so a
+    physics sample i belongs to tick i // steps_per_control."""
+    policy = load_policy(write_policy(tmp_path / "gallop.pt", "gallop"), gait="gallop")
+    run = run_policy(policy, "gallop", 2.5, 0.0, 1.0, JointDynamics())
+    ref = PhaseGenerator(1, GaitCommand.for_gait("gallop", 2.5).theta)
+    expected = []
+    for _ in range(len(run["swing"])):
+        expected.append(np.asarray(ref.swing()).reshape(-1) > 0.5)
+        ref.step(SimConfig().control_period)
+    assert np.array_equal(run["swing"], np.array(expected))
+    assert len(run["t"]) == len(run["swing"]) * run["steps_per_control"] == 1000

@@ -30,3 +30,10 @@ def test_term_report_counts_the_saturated_share():
     assert r["x_p50"] == 0.0 and 20.0 <= r["x_p90"] <= 180.0
     assert r["reward_mean"] == pytest.approx(0.6 + 0.3 * np.exp(-beta * 400) + 0.1 * np.exp(-beta * 180**2))
     assert 0.0 < r["relative_slope_mean"] < 1.0
+
+
+def test_a_gated_term_reports_what_was_paid():
+    errors = np.full(10, 0.5)
+    paid = np.full(10, 0.2)  # e.g. the energy kernel times the tracking gate
+    assert term_report(errors, 1.0, 0.5, paid)["reward_mean"] == pytest.approx(0.2)
+    assert term_report(errors, 1.0, 0.5)["reward_mean"] == pytest.approx(np.exp(-0.125))

@@ -23,7 +23,8 @@ LIMIT_MARGIN = 0.05
 
 def debounce(contact: np.ndarray, min_samples: int) -> np.ndarray:
     """contact (T, 4) bool with every run of fewer than ``min_samples`` samples that lies
-    between two other runs given its neighbours' value; (T, 4) bool."""
+    between two other runs set to the value before it (so merged into the run before, which
+    may itself have been merged); runs of ``min_samples`` or more stay; (T, 4) bool."""
     out = np.asarray(contact, bool).copy()
     if min_samples <= 1:
         return out
@@ -53,10 +54,13 @@ def leg_schedule(contact: np.ndarray, swing: np.ndarray, dt: float, frequency: f
 
     - ``contact_error``: mean |contact - (1 - C_i)| (eq.: the paper's Fig. 8, per leg; raw contacts).
     - ``ground_share`` / ``scheduled_ground_share``: share of time on the ground, measured and commanded.
-    - ``touchdowns_per_stride``: landings per gait period (1 when the leg steps once a stride).
-    - ``touchdown_lag``: mean signed time from each scheduled landing to the landing nearest
-      it, in gait periods in [-0.5, 0.5) (negative: early); extra steps do not enter it; None
-      without a landing (so the dict stays valid JSON).
+    - ``touchdowns_per_stride``: landings per gait period (1 when the leg steps once a stride);
+      a foot already down at the first sample has not landed in the window, so a window of n
+      periods may count one landing fewer (at most 1/n low).
+    - ``touchdown_lag``: circular mean of the signed time from each scheduled landing to the
+      landing nearest it, in gait periods in [-0.5, 0.5) (negative: early), so a leg half a
+      period out of step reads about +-0.5 whatever its jitter; extra steps do not enter it;
+      None without a landing (so the dict stays valid JSON).
     Landings are counted after ``debounce`` with ``min_run_s``.
     """
     contact = np.asarray(contact, bool)
@@ -80,7 +84,8 @@ def leg_schedule(contact: np.ndarray, swing: np.ndarray, dt: float, frequency: f
             continue
         nearest = landed[np.argmin(np.abs(planned[:, None] - landed[None, :]), axis=1)]
         lag = (nearest - planned) * dt * frequency
-        out["touchdown_lag"].append(float(np.mean(np.mod(lag + 0.5, 1.0) - 0.5)))
+        mean = np.angle(np.mean(np.exp(2j * np.pi * lag))) / (2 * np.pi)  # in (-0.5, 0.5]
+        out["touchdown_lag"].append(float(np.mod(mean + 0.5, 1.0) - 0.5))
     return out
 
 

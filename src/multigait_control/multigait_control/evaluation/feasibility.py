@@ -33,7 +33,7 @@ import torch
 from multigait_control.core import metrics
 from multigait_control.core.paths import REPO
 from multigait_control.core.policy_file import load_policy, trained_joint_dynamics
-from multigait_control.training.env import EnvConfig, GaitEnv
+from multigait_control.training.env import EnvConfig, GaitEnv, substeps
 from multigait_msgs_py.gait_table import GAITS
 from multigait_sim.dynamics import JointDynamics
 
@@ -57,7 +57,8 @@ def flat_ground_size(commands: np.ndarray, duration: float, margin: float = 5.0)
 
 def evaluate_commands(module, gait: str, frequency: float, commands: np.ndarray, duration: float = 40.0,
                       command_noise: float = 0.1, seed: int = 0, nthread: int = 2,
-                      physics_dt: float = 0.005, settle: float = 1.0, joint: JointDynamics = JointDynamics()) -> dict:
+                      physics_dt: float = EnvConfig.physics_dt, settle: float = 1.0,
+                      joint: JointDynamics = JointDynamics()) -> dict:
     """Run each command as one environment; returns per-command metric arrays.
 
     ``joint``: the passive joint dynamics of the model (give the policy's trained ones,
@@ -118,7 +119,7 @@ def evaluate_commands(module, gait: str, frequency: float, commands: np.ndarray,
     taken = np.asarray(taken)  # (steps, n, 12)
     return {
         "command": commands.tolist(),
-        "physics_substeps": env.nsub,  # per 20 ms policy step: the PD rate is 50 Hz times this
+        "physics_substeps": env.nsub,  # per policy step: the PD runs this many times per control_dt
         "failure_rate": (falls / duration).tolist(),
         "tracking_rmse": np.sqrt(sq_err / count).tolist(),
         "contact_error": (contact_err.mean(axis=1) / count).tolist(),
@@ -198,11 +199,14 @@ def main(argv=None) -> int:
     ap.add_argument("--duration", type=float, default=40.0)
     ap.add_argument("--out", default=str(REPO / "results"))
     ap.add_argument("--nthread", type=int, default=2)
-    ap.add_argument("--physics-dt", type=float, default=0.005,
-                    help="physics and PD step (s): 0.005 as in training, 0.001 for the paper's 1 kHz PD")
+    ap.add_argument("--physics-dt", type=float, default=EnvConfig.physics_dt,
+                    help=f"physics and PD step (s): {EnvConfig.physics_dt} as in training, 0.001 for the "
+                         "paper's 1 kHz PD; must divide the policy period")
     a = ap.parse_args(argv)
-    if not 0.0 < a.physics_dt <= 0.02 or abs(0.02 / a.physics_dt - round(0.02 / a.physics_dt)) > 1e-9:
-        ap.error(f"--physics-dt {a.physics_dt} must divide the 20 ms policy period")
+    try:  # GaitEnv would refuse it too; say so before the policy loads
+        substeps(a.physics_dt, EnvConfig.control_dt)
+    except ValueError as exc:
+        ap.error(str(exc))
     policy = load_policy(a.policy or REPO / "policies" / f"{a.gait}.pt", gait=a.gait)
     lo, hi = SWEEPS[a.gait]
     # Section 4.2.1's three RMSE commands are always in the sweep.

@@ -45,8 +45,9 @@ def run_policy(policy, gait: str, frequency: float, speed: float, seconds: float
     Returns per physics step (1 ms) ``t`` (s), ``q`` (T, 12) rad, ``qd`` (T, 12), ``tau``
     (T, 12), ``v`` (T,) body-frame forward speed, ``height`` (T,) trunk z, ``tilt`` (T,) rad,
     ``contact`` (T, 4) feet on the ground; per policy tick (20 ms) ``actions`` (K, 12),
-    ``command`` (K,) and ``swing`` (K, 4) the schedule's swing indicator (eq. 19); ``mass``
-    (kg); ``fell`` (bool).
+    ``command`` (K,) and ``swing`` (K, 4) bool, the schedule's swing indicator (eq. 19);
+    ``steps_per_control`` (physics steps per tick: sample i belongs to tick i //
+    steps_per_control); ``mass`` (kg); ``fell`` (bool). ``qd`` in rad/s, ``tau`` in N m.
     """
     sim = Simulator(SimConfig(seed=seed, joint=joint))
     runner = PolicyRunner({gait: policy})
@@ -76,7 +77,7 @@ def run_policy(policy, gait: str, frequency: float, speed: float, seconds: float
             fell |= r.base_pos[2] < TM.FALL_HEIGHT or -np.cos(tilt) > TM.FALL_GRAVITY_Z
     res = {k: np.asarray(v) for k, v in out.items()}
     res.update(actions=np.asarray(actions), command=np.asarray(commands), swing=np.asarray(swing),
-               mass=sim.mass, fell=bool(fell))
+               steps_per_control=sim.steps_per_control, mass=sim.mass, fell=bool(fell))
     return res
 
 
@@ -96,22 +97,25 @@ def rise_time(t: np.ndarray, v: np.ndarray, target: float, share: float = 0.9, w
 def breakdown(gait: str, frequency: float, speed: float, policy_path: str = "", joint: JointDynamics | None = None,
               settle: float = 3.0, duration: float = 10.0, ramp: float = 0.0, seed: int = 0) -> dict:
     """metrics.power_breakdown of one run after ``settle`` s, with the step response; JSON-ready.
-    ``joint`` None: the dynamics the policy was trained on (core.policy_file.trained_joint_dynamics)."""
+    ``joint`` None: the dynamics the policy was trained on (core.policy_file.trained_joint_dynamics).
+    Also ``stride`` (metrics.stride_breakdown), ``schedule`` (core.gait_fidelity.leg_schedule: per
+    leg, (4,) lists) and ``joint_limit_share`` (per joint name, share of samples near a limit)."""
     policy = load_policy(policy_path or policy_file(gait), gait=gait)
     joint = joint or trained_joint_dynamics(policy.metadata)
     run = run_policy(policy, gait, frequency, speed, settle + duration, joint, ramp, seed)
-    keep = run["t"] > settle
-    k0 = int(round(settle / 0.02))
+    period = SimConfig().control_period
+    k0 = int(round(settle / period))
+    # By index, not by time: the summed sim time is not exactly k0 * 20 ms at the tick boundary.
+    keep = np.arange(len(run["t"])) >= k0 * run["steps_per_control"]
     dt = float(run["t"][1] - run["t"][0])
     # The acceleration over the physics step that ends at each sample: MuJoCo's velocity update.
     qdd = np.diff(run["qd"], axis=0, prepend=run["qd"][:1]) / dt
     out = metrics.power_breakdown(run["qd"][keep], run["tau"][keep], run["mass"], run["v"][keep],
-                                  joint.damping, joint.frictionloss, PDConfig().kd, run["actions"][k0:], 0.02,
+                                  joint.damping, joint.frictionloss, PDConfig().kd, run["actions"][k0:], period,
                                   robot.JOINT_NAMES, joint_acc=qdd[keep], armature=joint.armature)
     out["stride"] = metrics.stride_breakdown(run["qd"][keep], run["tau"][keep], run["contact"][keep], run["mass"],
                                              run["height"][keep], run["v"][keep], dt)
-    per_tick = len(run["t"]) // max(len(run["swing"]), 1)
-    swing = np.repeat(run["swing"], per_tick, axis=0)[: len(run["t"])]
+    swing = np.repeat(run["swing"], run["steps_per_control"], axis=0)
     out["schedule"] = gait_fidelity.leg_schedule(run["contact"][keep], swing[keep], dt, frequency)
     out["joint_limit_share"] = dict(zip(robot.JOINT_NAMES, np.round(gait_fidelity.joint_limit_share(
         run["q"][keep], robot.JOINT_LOWER, robot.JOINT_UPPER), 4).tolist(), strict=True))

@@ -23,7 +23,7 @@ import torch
 
 from multigait_control.core.paths import REPO
 from multigait_control.evaluation.training_power import load_run
-from multigait_control.training.rewards import TERMS
+from multigait_control.training.rewards import TERMS, kernel, reward_terms
 from multigait_msgs_py.gait_table import GAIT_NAMES
 
 #: x / x* beyond which a kernel counts as saturated: its slope there is under 3 e^-4 = 5.5 % of the steepest.
@@ -31,19 +31,23 @@ SATURATED = 3.0
 
 
 def relative_slope(x: np.ndarray, beta: float) -> np.ndarray:
-    """|dF/dx| at x over its maximum (at x* = 1/sqrt(2 beta)): (x / x*) exp(1/2 - beta x^2); alpha cancels."""
+    """|dF/dx| at x over its maximum (at x* = 1/sqrt(2 beta)): (|x| / x*) exp(1/2 - beta x^2); alpha cancels."""
     x_star = 1.0 / np.sqrt(2.0 * beta)
     return (np.abs(x) / x_star) * np.exp(0.5 - beta * np.square(x))
 
 
-def term_report(errors: np.ndarray, alpha: float, beta: float) -> dict:
-    """One term's summary over the errors x (flat array, the term's units)."""
+def term_report(errors: np.ndarray, alpha: float, beta: float, reward: np.ndarray | None = None) -> dict:
+    """One term's summary over the errors x (flat array, the term's units); ``reward`` the
+    term's reward for the same samples where it is not the bare kernel (the gated energy
+    term), else alpha exp(-beta x^2)."""
     x_star = 1.0 / np.sqrt(2.0 * beta)
     rel = relative_slope(errors, beta)
+    if reward is None:
+        reward = kernel(errors, alpha, beta)
     return {"alpha": alpha, "beta": beta, "x_star": float(x_star),
             "x_p10": float(np.percentile(errors, 10)), "x_p50": float(np.median(errors)),
             "x_p90": float(np.percentile(errors, 90)),
-            "reward_mean": float(np.mean(alpha * np.exp(-beta * np.square(errors)))),
+            "reward_mean": float(np.mean(reward)),
             "relative_slope_mean": float(np.mean(rel)),
             "saturated_share": float(np.mean(errors > SATURATED * x_star))}
 
@@ -79,7 +83,10 @@ def main(argv: list[str] | None = None) -> int:
         report = {"gait": a.gait, "run_dir": str(run_dir), "iteration": record["iterations"]}
         for mode in ("stochastic", "deterministic"):
             data = collect(runner, a.steps, a.warmup, mode == "stochastic")
-            report[mode] = {k: term_report(data[k], rw.alpha[k], rw.beta[k]) for k in TERMS}
+            paid = reward_terms(data, rw)  # as GaitEnv pays them, the energy gate included
+            report[mode] = {k: term_report(data[k], rw.alpha[k], rw.beta[k], paid[k]) for k in TERMS}
+            # The slope columns are the bare kernel's; a gated energy term is paid less (reward_mean).
+            report[mode]["energy"]["tracking_gate"] = rw.energy_tracking_gate
     print(f"{a.gait} at iteration {report['iteration']} ({run_dir}): errors x in each term's units, "
           f"x* = 1/sqrt(2 beta) where the kernel is steepest; saturated: x > {SATURATED:g} x*")
     for mode in ("stochastic", "deterministic"):

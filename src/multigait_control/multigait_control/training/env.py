@@ -47,6 +47,17 @@ from multigait_sim.model import RobotIds, load_spec
 from multigait_sim.pd import PDConfig, apply_pd_gains, delayed_targets
 
 
+def substeps(physics_dt: float, control_dt: float) -> int:
+    """Physics steps per policy step; ValueError unless ``physics_dt`` (s) divides ``control_dt`` (s).
+
+    Why refuse: a rounded count would run the policy at nsub * physics_dt, not at control_dt.
+    """
+    n = int(round(control_dt / physics_dt)) if physics_dt > 0 else 0
+    if n < 1 or abs(n * physics_dt - control_dt) > 1e-9:
+        raise ValueError(f"physics_dt {physics_dt} s must divide control_dt {control_dt} s")
+    return n
+
+
 @dataclass(frozen=True)
 class EnvConfig:
     """Training environment settings (units in each field's comment).
@@ -162,7 +173,7 @@ class GaitEnv:
         self.device = device
         self.num_envs = n = cfg.num_envs
         self.num_actions = robot.NUM_JOINTS
-        self.nsub = int(round(cfg.control_dt / cfg.physics_dt))
+        self.nsub = substeps(cfg.physics_dt, cfg.control_dt)
         self.max_episode_length = int(round(cfg.episode_length_s / cfg.control_dt))
         self.rng = np.random.default_rng(cfg.seed)
         self.gait = GAITS[cfg.gait]
