@@ -37,3 +37,13 @@ def test_a_gated_term_reports_what_was_paid():
     paid = np.full(10, 0.2)  # e.g. the energy kernel times the tracking gate
     assert term_report(errors, 1.0, 0.5, paid)["reward_mean"] == pytest.approx(0.2)
     assert term_report(errors, 1.0, 0.5)["reward_mean"] == pytest.approx(np.exp(-0.125))
+
+
+@pytest.mark.parametrize("module", ["reward_kernels", "training_power"])
+def test_fewer_steps_than_warmup_are_refused_before_the_run_loads(module, capsys):
+    import importlib
+
+    main = importlib.import_module(f"multigait_control.evaluation.{module}").main
+    with pytest.raises(SystemExit) as e:
+        main(["trot", "--run-dir", "/nonexistent", "--steps", "10", "--warmup", "50"])
+    assert e.value.code == 2 and "must exceed --warmup" in capsys.readouterr().err

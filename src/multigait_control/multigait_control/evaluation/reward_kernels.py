@@ -14,17 +14,13 @@ deterministic ones an evaluation runs.
 
 from __future__ import annotations
 
-import argparse
 import json
 from pathlib import Path
 
 import numpy as np
-import torch
 
-from multigait_control.core.paths import REPO
-from multigait_control.evaluation.training_power import load_run
+from multigait_control.evaluation.training_power import kernel_slope, load_run, parse_run_args, stepped
 from multigait_control.training.rewards import TERMS, kernel, reward_terms
-from multigait_msgs_py.gait_table import GAIT_NAMES
 
 #: x / x* beyond which a kernel counts as saturated: its slope there is under 3 e^-4 = 5.5 % of the steepest.
 SATURATED = 3.0
@@ -33,7 +29,7 @@ SATURATED = 3.0
 def relative_slope(x: np.ndarray, beta: float) -> np.ndarray:
     """|dF/dx| at x over its maximum (at x* = 1/sqrt(2 beta)): (|x| / x*) exp(1/2 - beta x^2); alpha cancels."""
     x_star = 1.0 / np.sqrt(2.0 * beta)
-    return (np.abs(x) / x_star) * np.exp(0.5 - beta * np.square(x))
+    return kernel_slope(np.abs(x), 1.0, beta) / kernel_slope(x_star, 1.0, beta)
 
 
 def term_report(errors: np.ndarray, alpha: float, beta: float, reward: np.ndarray | None = None) -> dict:
@@ -54,30 +50,15 @@ def term_report(errors: np.ndarray, alpha: float, beta: float, reward: np.ndarra
 
 def collect(runner, steps: int, warmup: int, stochastic: bool) -> dict[str, np.ndarray]:
     """Per term, the raw errors of every env and step after ``warmup``; flat arrays."""
-    env, alg = runner.env, runner.alg
-    policy = alg.get_policy()
     rec: dict[str, list[np.ndarray]] = {k: [] for k in TERMS}
-    obs = env.get_observations()
-    with torch.inference_mode():
-        for t in range(steps):
-            obs, _, _, extras = env.step(alg.act(obs) if stochastic else policy(obs))
-            if t >= warmup:
-                for k in TERMS:
-                    rec[k].append(np.asarray(extras["eval"]["errors"][k], float).copy())
+    for _, e in stepped(runner, steps, warmup, stochastic):
+        for k in TERMS:
+            rec[k].append(np.asarray(e["errors"][k], float).copy())
     return {k: np.concatenate(v) for k, v in rec.items()}
 
 
 def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("gait", choices=GAIT_NAMES)
-    ap.add_argument("--run-dir", help="run with latest.pt and record.json (default: runs/<gait>)")
-    ap.add_argument("--steps", type=int, default=200, help="control steps per mode (20 ms each)")
-    ap.add_argument("--warmup", type=int, default=50, help="steps left out at the start of each mode")
-    ap.add_argument("--json", help="write the report here")
-    a = ap.parse_args(argv)
-    if a.steps <= a.warmup:
-        ap.error(f"--steps ({a.steps}) must exceed --warmup ({a.warmup})")
-    run_dir = Path(a.run_dir or REPO / "runs" / a.gait)
+    a, run_dir = parse_run_args(argv, __doc__)
     with load_run(a.gait, run_dir) as (runner, record):
         rw = runner.env_cfg.reward
         report = {"gait": a.gait, "run_dir": str(run_dir), "iteration": record["iterations"]}

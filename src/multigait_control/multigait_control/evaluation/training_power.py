@@ -38,25 +38,31 @@ def kernel_slope(cot: np.ndarray, alpha: float, beta: float) -> np.ndarray:
     return 2.0 * alpha * beta * cot * np.exp(-beta * np.square(cot))
 
 
-def collect(runner, steps: int, warmup: int, stochastic: bool) -> dict[str, np.ndarray]:
-    """Per env and step after ``warmup``: command and measured speed (m/s), joint power and
-    kd q_dot^2 (W), per-step CoT; flat arrays of (steps - warmup) * num_envs."""
+def stepped(runner, steps: int, warmup: int, stochastic: bool):
+    """Step the run's environment ``steps`` times with its policy (sampled actions when
+    ``stochastic``, else deterministic) and yield (env, extras["eval"]) after each step past
+    ``warmup``."""
     env, alg = runner.env, runner.alg
     policy = alg.get_policy()
-    rec: dict[str, list[np.ndarray]] = {"vx_cmd": [], "vx": [], "power": [], "pd_damping": [], "cot": []}
     obs = env.get_observations()
     with torch.inference_mode():
         for t in range(steps):
             obs, _, _, extras = env.step(alg.act(obs) if stochastic else policy(obs))
-            if t < warmup:
-                continue
-            e = extras["eval"]
-            speed = np.linalg.norm(e["lin_vel_b"][:, :2], axis=1)
-            rec["vx_cmd"].append(env.command[:, 0].copy())
-            rec["vx"].append(e["lin_vel_b"][:, 0].copy())
-            rec["power"].append(e["power"])
-            rec["pd_damping"].append(e["power_terms"]["pd_damping"])
-            rec["cot"].append(metrics.cost_of_transport(e["power"], e["mass"], speed))
+            if t >= warmup:
+                yield env, extras["eval"]
+
+
+def collect(runner, steps: int, warmup: int, stochastic: bool) -> dict[str, np.ndarray]:
+    """Per env and step after ``warmup``: command and measured speed (m/s), joint power and
+    kd q_dot^2 (W), per-step CoT; flat arrays of (steps - warmup) * num_envs."""
+    rec: dict[str, list[np.ndarray]] = {"vx_cmd": [], "vx": [], "power": [], "pd_damping": [], "cot": []}
+    for env, e in stepped(runner, steps, warmup, stochastic):
+        speed = np.linalg.norm(e["lin_vel_b"][:, :2], axis=1)
+        rec["vx_cmd"].append(env.command[:, 0].copy())
+        rec["vx"].append(e["lin_vel_b"][:, 0].copy())
+        rec["power"].append(e["power"])
+        rec["pd_damping"].append(e["power_terms"]["pd_damping"])
+        rec["cot"].append(metrics.cost_of_transport(e["power"], e["mass"], speed))
     return {k: np.concatenate(v) for k, v in rec.items()}
 
 
@@ -79,14 +85,25 @@ def summarise(data: dict[str, np.ndarray], alpha: float, beta: float) -> dict:
     return out
 
 
-def build_parser() -> argparse.ArgumentParser:
-    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+def build_parser(description: str = __doc__) -> argparse.ArgumentParser:
+    """The command line of a report over a run in its training environment (this module's and
+    evaluation.reward_kernels')."""
+    ap = argparse.ArgumentParser(description=description, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("gait", choices=GAIT_NAMES)
     ap.add_argument("--run-dir", help="run with latest.pt and record.json (default: runs/<gait>)")
     ap.add_argument("--steps", type=int, default=200, help="control steps per mode (20 ms each)")
     ap.add_argument("--warmup", type=int, default=50, help="steps left out at the start of each mode")
-    ap.add_argument("--json", help="write the summary here")
+    ap.add_argument("--json", help="write the report here")
     return ap
+
+
+def parse_run_args(argv: list[str] | None, description: str = __doc__) -> tuple[argparse.Namespace, Path]:
+    """build_parser's arguments, checked, and the run directory they name."""
+    ap = build_parser(description)
+    a = ap.parse_args(argv)
+    if a.steps <= a.warmup:
+        ap.error(f"--steps ({a.steps}) must exceed --warmup ({a.warmup})")
+    return a, Path(a.run_dir or REPO / "runs" / a.gait)
 
 
 @contextlib.contextmanager
@@ -114,10 +131,7 @@ def load_run(gait: str, run_dir: Path):
 
 
 def main(argv: list[str] | None = None) -> int:
-    a = build_parser().parse_args(argv)
-    if a.steps <= a.warmup:
-        raise SystemExit(f"--steps ({a.steps}) must exceed --warmup ({a.warmup})")
-    run_dir = Path(a.run_dir or REPO / "runs" / a.gait)
+    a, run_dir = parse_run_args(argv)
     with load_run(a.gait, run_dir) as (runner, record):
         alpha, beta = runner.env_cfg.reward.alpha["energy"], runner.env_cfg.reward.beta["energy"]
         peak = kernel_slope(np.array([1.0 / np.sqrt(2.0 * beta)]), alpha, beta)[0]
