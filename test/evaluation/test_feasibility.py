@@ -67,7 +67,9 @@ def test_physics_dt_must_divide_the_policy_period(capsys):
 
 
 def test_the_environment_refuses_a_step_that_does_not_divide_the_policy_period():
-    from multigait_control.training.env import EnvConfig, GaitEnv, substeps
+    from multigait_control.training.env import EnvConfig, GaitEnv
+    from multigait_sim.core import SimConfig, Simulator
+    from multigait_sim.pd import substeps
 
     assert substeps(0.005, 0.02) == 4 and substeps(0.001, 0.02) == 20
     for bad in (0.003, 0.0, -0.005, 0.03):
@@ -75,6 +77,8 @@ def test_the_environment_refuses_a_step_that_does_not_divide_the_policy_period()
             substeps(bad, 0.02)
     with pytest.raises(ValueError, match="must divide"):
         GaitEnv(EnvConfig(num_envs=1, nthread=1, physics_dt=0.003, curriculum=False))
+    with pytest.raises(ValueError, match="must divide"):  # the 1 kHz core takes its count from the same rule
+        Simulator(SimConfig(timestep=0.003))
 
 
 def test_evaluation_at_1khz_steps_the_physics_at_1ms(tmp_path):

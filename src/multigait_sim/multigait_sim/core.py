@@ -22,7 +22,7 @@ from multigait_msgs_py import robot
 from multigait_sim import terrain as T
 from multigait_sim.dynamics import JointDynamics, apply_joint_dynamics
 from multigait_sim.model import RobotIds, load_spec
-from multigait_sim.pd import PDConfig, apply_pd_gains, delayed_targets
+from multigait_sim.pd import PDConfig, apply_pd_gains, delayed_targets, substeps
 
 _BADQPOS = int(mujoco.mjtWarning.mjWARN_BADQPOS)
 _BADQVEL = int(mujoco.mjtWarning.mjWARN_BADQVEL)
@@ -159,7 +159,7 @@ class Simulator:
         m.body_mass[self.ids.trunk_body] += config.payload
         self.mass = float(np.sum(m.body_mass))
         self.data = mujoco.MjData(m)
-        self.steps_per_control = int(round(config.control_period / config.timestep))
+        self.steps_per_control = substeps(config.timestep, config.control_period)
         self.delay_steps = int(round(config.latency_ms * 1e-3 / config.timestep))
         self.rng = np.random.default_rng(config.seed)
         self._sensor = {name: slice(a, a + d) for name, (a, d) in self.ids.sensor_adr.items()}

@@ -60,6 +60,17 @@ def pd_torque(
     return np.clip(tau, -TORQUE_LIMIT, TORQUE_LIMIT)
 
 
+def substeps(physics_dt: float, control_dt: float) -> int:
+    """Physics (and PD) steps per policy step; ValueError unless ``physics_dt`` (s) divides
+    ``control_dt`` (s). Why refuse: a rounded count would run the policy at n * physics_dt, not
+    at control_dt. The Simulator and the training environment both take their count from here.
+    """
+    n = int(round(control_dt / physics_dt)) if physics_dt > 0 else 0
+    if n < 1 or abs(n * physics_dt - control_dt) > 1e-9:
+        raise ValueError(f"physics_dt {physics_dt} s must divide control_dt {control_dt} s")
+    return n
+
+
 def delayed_targets(
     previous: np.ndarray, new: np.ndarray, delay_steps: np.ndarray | int, n_substeps: int
 ) -> np.ndarray:

@@ -33,9 +33,10 @@ import torch
 from multigait_control.core import metrics
 from multigait_control.core.paths import REPO
 from multigait_control.core.policy_file import load_policy, trained_joint_dynamics
-from multigait_control.training.env import EnvConfig, GaitEnv, substeps
+from multigait_control.training.env import EnvConfig, GaitEnv
 from multigait_msgs_py.gait_table import GAITS
 from multigait_sim.dynamics import JointDynamics
+from multigait_sim.pd import substeps
 
 THRESHOLDS = {"failure_rate": 0.05, "tracking_rmse": 0.3, "contact_error": 0.3}
 #: The fourth criterion (ours, not the paper's): at commands of at least MIN_COMMAND m/s the

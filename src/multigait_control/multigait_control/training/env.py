@@ -44,18 +44,7 @@ from multigait_msgs_py.gait_table import GAITS
 from multigait_sim import terrain as T
 from multigait_sim.dynamics import JointDynamics, apply_joint_dynamics
 from multigait_sim.model import RobotIds, load_spec
-from multigait_sim.pd import PDConfig, apply_pd_gains, delayed_targets
-
-
-def substeps(physics_dt: float, control_dt: float) -> int:
-    """Physics steps per policy step; ValueError unless ``physics_dt`` (s) divides ``control_dt`` (s).
-
-    Why refuse: a rounded count would run the policy at nsub * physics_dt, not at control_dt.
-    """
-    n = int(round(control_dt / physics_dt)) if physics_dt > 0 else 0
-    if n < 1 or abs(n * physics_dt - control_dt) > 1e-9:
-        raise ValueError(f"physics_dt {physics_dt} s must divide control_dt {control_dt} s")
-    return n
+from multigait_sim.pd import PDConfig, apply_pd_gains, delayed_targets, substeps
 
 
 @dataclass(frozen=True)
