@@ -3,7 +3,14 @@
 import numpy as np
 import pytest
 
-from multigait_control.core.gait_fidelity import debounce, joint_limit_share, leg_schedule
+from multigait_control.core.gait_fidelity import (
+    debounce,
+    heading_frame,
+    joint_limit_share,
+    leg_schedule,
+    phase_profile,
+    stride_geometry,
+)
 
 DT = 0.001
 F = 2.0  # Hz: a 500-sample period
@@ -108,3 +115,57 @@ def test_joint_limit_share():
     q = np.array([[0.0, 1.0], [0.98, 1.0], [-0.97, 0.5]])
     share = joint_limit_share(q, np.array([-1.0, 0.0]), np.array([1.0, 1.0]), margin=0.05)
     assert share == pytest.approx([2 / 3, 2 / 3])
+
+
+def test_heading_frame_turns_by_yaw_only():
+    base = np.array([[1.0, 2.0, 0.3]])
+    foot = np.array([[[1.0, 3.0, 0.0]]])  # 1 m to the world's +y of the trunk
+    out = heading_frame(foot, base, np.array([np.pi / 2]))  # trunk facing +y
+    assert out[0, 0] == pytest.approx([1.0, 0.0, -0.3])
+
+
+def planted_foot_trace(periods: int, speed: float, stance_share: float, lift: float):
+    """One leg, steady gait at 2 Hz: planted in stance (moves back at ``speed`` m/s relative to the
+    trunk), swung forward in the air on a half-sine of height ``lift``; (T, 1, 3), (T, 1)."""
+    t = np.arange(int(periods / F / DT)) * DT
+    u = np.mod(t * F, 1.0)
+    stance = u < stance_share
+    ts, tw = stance_share / F, (1 - stance_share) / F
+    sweep = speed * ts
+    x = np.where(stance, sweep / 2 - speed * u / F,
+                 -sweep / 2 + sweep * (u - stance_share) / (1 - stance_share))
+    z = np.where(stance, -0.3, -0.3 + lift * np.sin(np.pi * (u - stance_share) / (1 - stance_share)))
+    foot = np.stack([x, np.zeros_like(x), z], axis=1)[:, None, :]
+    return foot, stance[:, None], sweep, ts, tw
+
+
+def test_stride_geometry_of_a_steady_step():
+    foot, contact, sweep, ts, tw = planted_foot_trace(4, 0.8, 0.6, 0.08)
+    g = stride_geometry(foot, contact, DT)
+    assert g["stance_sweep"][0] == pytest.approx(sweep, abs=0.002)
+    assert g["touchdown_x"][0] == pytest.approx(sweep / 2, abs=0.001)
+    assert g["liftoff_x"][0] == pytest.approx(-sweep / 2, abs=0.002)
+    assert g["stance_s"][0] == pytest.approx(ts, abs=DT)
+    assert g["swing_s"][0] == pytest.approx(tw, abs=DT)
+    assert g["swing_reach"][0] == pytest.approx(sweep, abs=0.003)
+    assert g["swing_height"][0] == pytest.approx(0.08, abs=0.001)
+
+
+def test_stride_geometry_of_a_foot_that_never_lifts_is_none():
+    foot = np.zeros((1000, 1, 3))
+    g = stride_geometry(foot, np.ones((1000, 1), bool), DT)
+    assert g["stance_sweep"] == [None] and g["swing_height"] == [None]
+    with pytest.raises(ValueError):
+        stride_geometry(np.zeros((10, 2, 3)), np.ones((10, 1), bool), DT)
+
+
+def test_phase_profile_bins_by_the_clock():
+    clock = np.mod(np.arange(2000) * DT * F, 1.0)
+    prof = phase_profile(clock, {"up": clock < 0.5, "pair": np.stack([clock, 2 * clock], 1)}, bins=4)
+    assert prof["phase"] == [0.125, 0.375, 0.625, 0.875]
+    assert prof["up"] == [1.0, 1.0, 0.0, 0.0]
+    assert prof["pair"][1] == pytest.approx([0.375, 0.75], abs=0.003)  # bin means of 1 ms samples
+    empty = phase_profile(np.zeros(3), {"x": np.ones(3)}, bins=2)
+    assert empty["x"] == [1.0, None]
+    with pytest.raises(ValueError):
+        phase_profile(np.zeros(3), {"x": np.ones(4)})

@@ -39,3 +39,19 @@ def test_run_records_the_schedule_each_tick_saw(tmp_path):
         ref.step(SimConfig().control_period)
     assert np.array_equal(run["swing"], np.array(expected))
     assert len(run["t"]) == len(run["swing"]) * run["steps_per_control"] == 1000
+
+
+def test_run_records_feet_in_the_heading_frame_and_the_gait_clock(tmp_path):
+    policy = load_policy(write_policy(tmp_path / "trot.pt", "trot"), gait="trot")
+    run = run_policy(policy, "trot", 2.0, 0.0, 1.0, JointDynamics())
+    foot = run["foot"]
+    assert foot.shape == (1000, 4, 3)
+    # Standing: the feet are about a trunk height below the trunk origin, the front ones ahead.
+    assert np.all(foot[-1, :, 2] < -0.15)
+    assert np.all(foot[-1, :2, 0] > 0.1) and np.all(foot[-1, 2:, 0] < -0.1)
+    # The clock starts at 0 and advances 20 ms x 2 Hz per tick.
+    assert run["clock"][:3] == pytest.approx([0.0, 0.04, 0.08])
+    assert abs(run["pitch"][-1]) < 0.2
+    b = breakdown("trot", 2.0, 0.0, str(tmp_path / "trot.pt"), settle=0.5, duration=1.0)
+    assert len(b["phase_profile"]["phase"]) == 20
+    assert len(b["geometry"]["touchdown_x"]) == 4

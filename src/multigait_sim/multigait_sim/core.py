@@ -300,6 +300,10 @@ class Simulator:
             contact=force > 1.0,
         )
 
+    def foot_positions(self) -> np.ndarray:
+        """World positions (4, 3) m of the foot centres, FR, FL, RR, RL."""
+        return self.data.geom_xpos[self.ids.foot_geoms].copy()
+
     def height_map(self, xs: np.ndarray, ys: np.ndarray) -> np.ndarray:
         """Ground height (m) under body-frame grid offsets xs (nx,), ys (ny,), relative to the trunk, (ny, nx)."""
         d = self.data

@@ -95,3 +95,85 @@ def joint_limit_share(q: np.ndarray, lower: np.ndarray, upper: np.ndarray,
     q = np.asarray(q, float)
     near = (q <= np.asarray(lower) + margin) | (q >= np.asarray(upper) - margin)
     return np.mean(near, axis=0).tolist()
+
+
+def heading_frame(points: np.ndarray, base_pos: np.ndarray, yaw: np.ndarray) -> np.ndarray:
+    """World points (T, L, 3) m as offsets from the trunk origin base_pos (T, 3), turned by
+    -yaw (T,) rad about z: x forward along the trunk's heading, y left, z up (not pitched
+    with the trunk, so a foot planted on the ground moves backwards at the ground speed)."""
+    rel = np.asarray(points, float) - np.asarray(base_pos, float)[:, None, :]
+    c, s = np.cos(yaw)[:, None], np.sin(yaw)[:, None]
+    out = rel.copy()
+    out[..., 0] = c * rel[..., 0] + s * rel[..., 1]
+    out[..., 1] = -s * rel[..., 0] + c * rel[..., 1]
+    return out
+
+
+def _runs(c: np.ndarray, value: bool) -> list[tuple[int, int]]:
+    """[start, end) of the complete runs of ``value`` in a bool series (runs cut by the window left out)."""
+    edges = np.flatnonzero(np.diff(c.astype(np.int8))) + 1
+    starts = np.concatenate([[0], edges])
+    ends = np.concatenate([edges, [len(c)]])
+    return [(int(s), int(e)) for s, e in zip(starts[1:-1], ends[1:-1], strict=True) if bool(c[s]) == value]
+
+
+def stride_geometry(foot: np.ndarray, contact: np.ndarray, dt: float, min_run_s: float = MIN_RUN_S) -> dict:
+    """Where each foot lands and lifts off, and how far and high it travels; dict of (4,) lists.
+
+    foot (T, 4, 3): foot positions in the heading frame (``heading_frame``; m, x forward of
+    the trunk origin, z up from it); contact (T, 4) bool; dt (s). Over the complete stances
+    and swings after ``debounce`` with ``min_run_s``, per leg (None where a leg has none):
+
+    - ``touchdown_x`` / ``liftoff_x``: mean foot x at the first / last sample of a stance (m);
+    - ``stance_sweep``: mean of touchdown x - liftoff x over each stance (m): how far the
+      trunk moves over a planted foot, forward speed times stance time;
+    - ``stance_s`` / ``swing_s``: mean stance / swing duration (s);
+    - ``swing_reach``: mean liftoff-to-touchdown change of x (m, relative to the trunk);
+    - ``swing_height``: mean of the highest foot z in a swing above its lift-off z (m).
+    """
+    foot = np.asarray(foot, float)
+    contact = np.asarray(contact, bool)
+    if foot.ndim != 3 or foot.shape[2] != 3 or foot.shape[:2] != contact.shape:
+        raise ValueError(f"foot {foot.shape} must be (T, legs, 3) for contact {contact.shape}")
+    if dt <= 0:
+        raise ValueError(f"dt ({dt}) must be positive")
+    clean = debounce(contact, int(round(min_run_s / dt)))
+    keys = ("touchdown_x", "liftoff_x", "stance_sweep", "stance_s", "swing_s", "swing_reach", "swing_height")
+    out = {k: [] for k in keys}
+
+    def mean(xs):
+        return float(np.mean(xs)) if len(xs) else None
+
+    for leg in range(contact.shape[1]):
+        x, z = foot[:, leg, 0], foot[:, leg, 2]
+        stances, swings = _runs(clean[:, leg], True), _runs(clean[:, leg], False)
+        out["touchdown_x"].append(mean([x[s] for s, _ in stances]))
+        out["liftoff_x"].append(mean([x[e - 1] for _, e in stances]))
+        out["stance_sweep"].append(mean([x[s] - x[e - 1] for s, e in stances]))
+        out["stance_s"].append(mean([(e - s) * dt for s, e in stances]))
+        out["swing_s"].append(mean([(e - s) * dt for s, e in swings]))
+        # A swing runs from the sample after lift-off to the one before landing.
+        out["swing_reach"].append(mean([x[e] - x[s - 1] for s, e in swings]))
+        out["swing_height"].append(mean([z[s:e].max() - z[s - 1] for s, e in swings]))
+    return out
+
+
+def phase_profile(clock: np.ndarray, signals: dict, bins: int = 20) -> dict:
+    """Stride-averaged signals: each (T,) or (T, k) series averaged over the samples whose
+    gait clock (T,) in [0, 1) falls in each of ``bins`` equal bins; returns ``phase`` (bins,)
+    bin centres and, per name, a (bins,) or (bins, k) list (None in a bin without samples)."""
+    clock = np.mod(np.asarray(clock, float), 1.0)
+    if bins < 1:
+        raise ValueError(f"bins ({bins}) must be at least 1")
+    idx = np.minimum((clock * bins).astype(int), bins - 1)
+    out = {"phase": ((np.arange(bins) + 0.5) / bins).tolist()}
+    for name, val in signals.items():
+        val = np.asarray(val, float)
+        if val.shape[0] != clock.shape[0]:
+            raise ValueError(f"{name}: {val.shape[0]} samples for {clock.shape[0]} clock samples")
+        rows = []
+        for b in range(bins):
+            sel = val[idx == b]
+            rows.append(np.mean(sel, axis=0).tolist() if len(sel) else None)
+        out[name] = rows
+    return out

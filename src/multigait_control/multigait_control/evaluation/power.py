@@ -44,8 +44,11 @@ def run_policy(policy, gait: str, frequency: float, speed: float, seconds: float
     The command is 0 at t = 0 and reaches ``speed`` (m/s) after ``ramp`` s (0: a step).
     Returns per physics step (1 ms) ``t`` (s), ``q`` (T, 12) rad, ``qd`` (T, 12), ``tau``
     (T, 12), ``v`` (T,) body-frame forward speed, ``height`` (T,) trunk z, ``tilt`` (T,) rad,
-    ``contact`` (T, 4) feet on the ground; per policy tick (20 ms) ``actions`` (K, 12),
-    ``command`` (K,) and ``swing`` (K, 4) bool, the schedule's swing indicator (eq. 19);
+    ``contact`` (T, 4) feet on the ground, ``pitch`` (T,) rad (nose down positive, MuJoCo's
+    y axis), ``foot`` (T, 4, 3) m in the heading frame (core.gait_fidelity.heading_frame);
+    per policy tick (20 ms) ``actions`` (K, 12), ``command`` (K,), ``swing`` (K, 4) bool, the
+    schedule's swing indicator (eq. 19), and ``clock`` (K,) the gait clock in [0, 1) (the
+    phase generator's, before the leg offsets) that the tick's phase was computed from;
     ``steps_per_control`` (physics steps per tick: sample i belongs to tick i //
     steps_per_control); ``mass`` (kg); ``fell`` (bool). ``qd`` in rad/s, ``tau`` in N m.
     """
@@ -53,13 +56,14 @@ def run_policy(policy, gait: str, frequency: float, speed: float, seconds: float
     runner = PolicyRunner({gait: policy})
     cmd = GaitCommand.for_gait(gait, frequency)
     n_ticks = int(round(seconds / sim.config.control_period))
-    out = {k: [] for k in ("t", "q", "qd", "tau", "v", "height", "tilt", "contact")}
-    actions, commands, swing = [], [], []
+    out = {k: [] for k in ("t", "q", "qd", "tau", "v", "height", "tilt", "pitch", "contact", "foot")}
+    actions, commands, swing, clock = [], [], [], []
     fell = False
     for k in range(n_ticks):
         t = k * sim.config.control_period
         v_cmd = speed if ramp <= 0 else speed * min(t / ramp, 1.0)
         r = sim.readings()
+        clock.append(float(runner.phase.clock[0, 0]) if runner.phase is not None else 0.0)
         res = runner.tick(r.q, r.qd, r.base_quat, r.ang_vel_b, np.array([v_cmd, 0.0, 0.0]), cmd)
         sim.set_target(res.target)
         actions.append(res.action)
@@ -71,12 +75,18 @@ def run_policy(policy, gait: str, frequency: float, speed: float, seconds: float
             up = np.empty(9)
             mujoco.mju_quat2Mat(up, r.base_quat)
             tilt = float(np.arccos(np.clip(up[8], -1.0, 1.0)))
+            # Rotation matrix rows: up[6] is -sin(pitch) for a z-y-x (yaw, pitch, roll) trunk.
+            pitch = float(np.arcsin(np.clip(-up[6], -1.0, 1.0)))
+            yaw = np.array([np.arctan2(up[3], up[0])])
+            foot = gait_fidelity.heading_frame(sim.foot_positions()[None], r.base_pos[None], yaw)[0]
             for key, val in (("t", r.time), ("q", r.q), ("qd", r.qd), ("tau", r.tau), ("v", r.lin_vel_b[0]),
-                             ("height", r.base_pos[2]), ("tilt", tilt), ("contact", r.contact)):
+                             ("height", r.base_pos[2]), ("tilt", tilt), ("pitch", pitch), ("contact", r.contact),
+                             ("foot", foot)):
                 out[key].append(val)
             fell |= r.base_pos[2] < TM.FALL_HEIGHT or -np.cos(tilt) > TM.FALL_GRAVITY_Z
     res = {k: np.asarray(v) for k, v in out.items()}
     res.update(actions=np.asarray(actions), command=np.asarray(commands), swing=np.asarray(swing),
+               clock=np.asarray(clock),
                steps_per_control=sim.steps_per_control, mass=sim.mass, fell=bool(fell))
     return res
 
@@ -94,12 +104,20 @@ def rise_time(t: np.ndarray, v: np.ndarray, target: float, share: float = 0.9, w
     return float(t[hit[0] + w - 1]) if len(hit) else float("inf")
 
 
+#: Bins of the stride-averaged profile (``phase_profile``): 5 % of a stride each.
+PROFILE_BINS = 20
+
+
 def breakdown(gait: str, frequency: float, speed: float, policy_path: str = "", joint: JointDynamics | None = None,
               settle: float = 3.0, duration: float = 10.0, ramp: float = 0.0, seed: int = 0) -> dict:
     """metrics.power_breakdown of one run after ``settle`` s, with the step response; JSON-ready.
     ``joint`` None: the dynamics the policy was trained on (core.policy_file.trained_joint_dynamics).
     Also ``stride`` (metrics.stride_breakdown), ``schedule`` (core.gait_fidelity.leg_schedule: per
-    leg, (4,) lists) and ``joint_limit_share`` (per joint name, share of samples near a limit)."""
+    leg, (4,) lists), ``geometry`` (core.gait_fidelity.stride_geometry: per leg, (4,) lists),
+    ``phase_profile`` (core.gait_fidelity.phase_profile over the gait clock of contact,
+    scheduled contact, trunk height (m) and pitch (rad), forward speed (m/s) and foot z
+    (m, from the trunk origin)) and ``joint_limit_share`` (per joint name, share of samples
+    near a limit)."""
     policy = load_policy(policy_path or policy_file(gait), gait=gait)
     joint = joint or trained_joint_dynamics(policy.metadata)
     run = run_policy(policy, gait, frequency, speed, settle + duration, joint, ramp, seed)
@@ -117,6 +135,14 @@ def breakdown(gait: str, frequency: float, speed: float, policy_path: str = "", 
                                              run["height"][keep], run["v"][keep], dt)
     swing = np.repeat(run["swing"], run["steps_per_control"], axis=0)
     out["schedule"] = gait_fidelity.leg_schedule(run["contact"][keep], swing[keep], dt, frequency)
+    out["geometry"] = gait_fidelity.stride_geometry(run["foot"][keep], run["contact"][keep], dt)
+    # Each physics sample's gait clock: its tick's, advanced by the time into the tick.
+    clock = np.repeat(run["clock"], run["steps_per_control"])
+    clock = clock + (np.arange(len(clock)) % run["steps_per_control"] + 1) * dt * frequency
+    out["phase_profile"] = gait_fidelity.phase_profile(clock[keep], {
+        "contact": run["contact"][keep], "scheduled_contact": ~swing[keep], "height": run["height"][keep],
+        "pitch": run["pitch"][keep], "speed": run["v"][keep], "foot_z": run["foot"][keep][..., 2]},
+        bins=PROFILE_BINS)
     out["joint_limit_share"] = dict(zip(robot.JOINT_NAMES, np.round(gait_fidelity.joint_limit_share(
         run["q"][keep], robot.JOINT_LOWER, robot.JOINT_UPPER), 4).tolist(), strict=True))
     return {"gait": gait, "frequency": frequency, "speed": speed, "joint": joint.to_metadata(),
@@ -163,10 +189,34 @@ def format_breakdown(b: dict) -> str:
                            ("touchdown_lag", "landing lag (periods, - early)")):
             lines.append(f"    {label:31s} " + " ".join(
                 "     -" if x is None else f"{x:+6.2f}" if key == "touchdown_lag" else f"{x:6.2f}" for x in sc[key]))
+    g = b.get("geometry")
+    if g:
+        lines.append("  per leg, where the feet go (heading frame, from the trunk origin; m, s):")
+        for key, label in (("touchdown_x", "x at landing"), ("liftoff_x", "x at lift-off"),
+                           ("stance_sweep", "stance sweep"), ("stance_s", "stance time"),
+                           ("swing_s", "swing time"), ("swing_reach", "swing reach"),
+                           ("swing_height", "swing height")):
+            lines.append(f"    {label:31s} " + " ".join("     -" if x is None else f"{x:+6.3f}" for x in g[key]))
     near = {n.removesuffix("_joint"): s for n, s in b.get("joint_limit_share", {}).items() if s > 0}
     if near:
         lines.append(f"  time within {gait_fidelity.LIMIT_MARGIN:g} rad of a joint limit: "
                      + ", ".join(f"{n} {100 * s:.0f} %" for n, s in near.items()))
+    return "\n".join(lines)
+
+
+def format_profile(b: dict) -> str:
+    """The stride-averaged profile as a table: per bin the measured and scheduled contacts
+    (legs in robot.LEGS order, '#' down, '.' up, by majority), trunk height (cm), pitch (deg)
+    and forward speed (m/s)."""
+    p = b["phase_profile"]
+    lines = ["  phase  contact  scheduled  height(cm)  pitch(deg)  speed"]
+    for i, ph in enumerate(p["phase"]):
+        if p["contact"][i] is None:
+            continue
+        feet = "".join("#" if c >= 0.5 else "." for c in p["contact"][i])
+        plan = "".join("#" if c >= 0.5 else "." for c in p["scheduled_contact"][i])
+        lines.append(f"  {ph:5.3f}  {feet:>7s}  {plan:>9s}  {100 * p['height'][i]:10.1f}  "
+                     f"{np.degrees(p['pitch'][i]):10.1f}  {p['speed'][i]:5.2f}")
     return "\n".join(lines)
 
 
@@ -183,6 +233,7 @@ def main(argv=None) -> int:
     ap.add_argument("--frictionloss", type=float, help="joint friction loss (N m); default: as --damping")
     ap.add_argument("--armature", type=float, help="joint armature (kg m^2); default: as --damping")
     ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--profile", action="store_true", help="also print the stride-averaged profile")
     ap.add_argument("--json", default="", help="also write the breakdown here")
     a = ap.parse_args(argv)
     joint = None
@@ -196,6 +247,8 @@ def main(argv=None) -> int:
             ap.error(str(exc))
     b = breakdown(a.gait, a.frequency, a.speed, a.policy, joint, a.settle, a.duration, a.ramp, a.seed)
     print(format_breakdown(b))
+    if a.profile:
+        print(format_profile(b))
     if a.json:
         with open(a.json, "w") as f:
             json.dump(b, f, indent=1)
