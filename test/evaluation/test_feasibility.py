@@ -2,6 +2,7 @@
 
 import numpy as np
 import pytest
+import torch
 
 from multigait_control.core.policy_file import load_policy
 from multigait_control.evaluation.feasibility import evaluate_commands, feasible_range, flat_ground_size
@@ -87,3 +88,28 @@ def test_evaluation_at_1khz_steps_the_physics_at_1ms(tmp_path):
     r = evaluate_commands(p.module, "trot", 1.2, np.array([0.0]), duration=1.5, nthread=1, physics_dt=0.001)
     assert r["physics_substeps"] == 20
     assert np.all(np.isfinite(r["cot"])) and r["failure_rate"] == [0.0]
+
+
+class Recorder(torch.nn.Module):
+    """A policy that stands (zero actions) and keeps every observation it is given."""
+
+    def __init__(self):
+        super().__init__()
+        self.seen = []
+
+    def forward(self, x):
+        self.seen.append(x.clone())
+        return torch.zeros(x.shape[0], 12)
+
+
+@pytest.mark.parametrize("noise", [True, False])
+def test_the_sweep_can_give_the_policy_exact_observations(noise):
+    """Without observation noise the policy sees what the stack's simulator gives: a robot spawned
+    level reads gravity straight down in its first observation; with it, the training noise."""
+    rec = Recorder()
+    evaluate_commands(rec, "trot", 1.2, np.array([0.0, 0.5]), duration=1.2, nthread=1, obs_noise=noise)
+    gravity = rec.seen[0][:, 0:3].numpy()
+    if noise:
+        assert np.abs(gravity - [0.0, 0.0, -1.0]).max() > 1e-3
+    else:
+        assert gravity == pytest.approx(np.tile([0.0, 0.0, -1.0], (2, 1)), abs=1e-6)

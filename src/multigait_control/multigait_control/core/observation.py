@@ -16,7 +16,7 @@ s_{t-1}, ..., s_{t-h} (newest first) that the estimator encodes (eq. 2).
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -53,6 +53,10 @@ class ObservationConfig:
     noise_ang_vel: float = 0.2
     noise_joint_pos: float = 0.01
     noise_joint_vel: float = 1.5
+
+    def noiseless(self) -> ObservationConfig:
+        """The same scales without noise: what a policy sees from exact readings (the simulator's)."""
+        return replace(self, noise_gravity=0.0, noise_ang_vel=0.0, noise_joint_pos=0.0, noise_joint_vel=0.0)
 
     def layout(self) -> list[tuple[str, int]]:
         """(segment name, size) in the order the actor observation concatenates them."""

@@ -31,6 +31,7 @@ import numpy as np
 import torch
 
 from multigait_control.core import metrics
+from multigait_control.core.observation import ObservationConfig
 from multigait_control.core.paths import REPO
 from multigait_control.core.policy_file import load_policy, trained_joint_dynamics
 from multigait_control.training.env import EnvConfig, GaitEnv
@@ -59,11 +60,13 @@ def flat_ground_size(commands: np.ndarray, duration: float, margin: float = 5.0)
 def evaluate_commands(module, gait: str, frequency: float, commands: np.ndarray, duration: float = 40.0,
                       command_noise: float = 0.1, seed: int = 0, nthread: int = 2,
                       physics_dt: float = EnvConfig.physics_dt, settle: float = 1.0,
-                      joint: JointDynamics = JointDynamics()) -> dict:
+                      joint: JointDynamics = JointDynamics(), obs_noise: bool = True) -> dict:
     """Run each command as one environment; returns per-command metric arrays.
 
     ``joint``: the passive joint dynamics of the model (give the policy's trained ones,
-    core.policy_file.trained_joint_dynamics).
+    core.policy_file.trained_joint_dynamics). ``obs_noise``: the policy's observations carry
+    the training noise (core.observation.ObservationConfig); False: exact readings, as the
+    simulator's sensors give the ROS stack.
 
     Errors, contacts and CoT are taken after the first ``settle`` seconds.
     """
@@ -73,6 +76,7 @@ def evaluate_commands(module, gait: str, frequency: float, commands: np.ndarray,
     cfg = EnvConfig(gait=gait, num_envs=n, num_models=1, nthread=nthread, randomize=False, curriculum=False,
                     projectile_rate=0.0, episode_length_s=duration + 1.0, zero_command_prob=0.0, seed=seed,
                     physics_dt=physics_dt, init_noise=0.0, joint=joint,
+                    obs=ObservationConfig() if obs_noise else ObservationConfig().noiseless(),
                     flat_size=max(60.0, flat_ground_size(commands, duration + 1.0)))
     env = GaitEnv(cfg)
     env.fixed_command = np.stack([commands, np.zeros(n), np.zeros(n)], axis=1)
@@ -203,6 +207,8 @@ def main(argv=None) -> int:
     ap.add_argument("--physics-dt", type=float, default=EnvConfig.physics_dt,
                     help=f"physics and PD step (s): {EnvConfig.physics_dt} as in training, 0.001 for the "
                          "paper's 1 kHz PD; must divide the policy period")
+    ap.add_argument("--no-obs-noise", action="store_true",
+                    help="exact observations, as the ROS stack's simulator gives (default: the training noise)")
     a = ap.parse_args(argv)
     try:  # GaitEnv would refuse it too; say so before the policy loads
         substeps(a.physics_dt, EnvConfig.control_dt)
@@ -219,7 +225,7 @@ def main(argv=None) -> int:
     joint = trained_joint_dynamics(policy.metadata)
     for freq in GAITS[a.gait].eval_frequencies:
         r = evaluate_commands(policy.module, a.gait, freq, commands, a.duration, nthread=a.nthread, joint=joint,
-                              physics_dt=a.physics_dt)
+                              physics_dt=a.physics_dt, obs_noise=not a.no_obs_noise)
         results[str(freq)] = r
         rng = feasible_range(r)
         at = {f"rmse_at_{v}": r["tracking_rmse"][r["command"].index(v)] for v in TABLE6_SPEEDS}
@@ -234,7 +240,8 @@ def main(argv=None) -> int:
               + ", ".join(f"RMSE@{v} {at[f'rmse_at_{v}']:.3f}" for v in TABLE6_SPEEDS))
     record = {"gait": a.gait, "policy": str(policy.path), "thresholds": THRESHOLDS,
               "speed_criterion": {"ratio": SPEED_RATIO, "min_command": MIN_COMMAND},
-              "joint_dynamics": joint.to_metadata(), "physics_dt": a.physics_dt, "duration_s": a.duration,
+              "joint_dynamics": joint.to_metadata(), "physics_dt": a.physics_dt, "obs_noise": not a.no_obs_noise,
+              "duration_s": a.duration,
               "command_noise": 0.1, "summary": summary, "results": results, "wall_time_s": round(time.time() - t0, 1),
               "training": {k: policy.metadata.get("training", {}).get(k) for k in ("steps", "iterations", "commits")}}
     (out / f"feasibility_{a.gait}.json").write_text(json.dumps(record, indent=1))
