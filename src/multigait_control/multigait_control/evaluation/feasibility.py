@@ -2,7 +2,8 @@
 
 For each of the gait's two Table 6 frequencies, every forward command of the sweep runs
 as one environment of the batched training environment (flat ground, no randomisation,
-no projectiles, observation noise as trained) for ``duration`` s, with Gaussian noise of
+no projectiles, observation noise as trained unless ``--no-obs-noise``: exact readings, as
+the ROS stack's simulator gives them) for ``duration`` s, with Gaussian noise of
 ``command_noise`` m/s added to the command at every control step (the policy sees the
 noisy command; errors are measured against the noiseless one). A fall counts as a
 failure and the robot restarts in place with the same command. The flat ground is
