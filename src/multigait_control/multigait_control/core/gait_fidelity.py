@@ -30,14 +30,20 @@ def debounce(contact: np.ndarray, min_samples: int) -> np.ndarray:
         return out
     for leg in range(out.shape[1]):
         c = out[:, leg]
-        edges = np.flatnonzero(np.diff(c.astype(np.int8))) + 1
-        starts = np.concatenate([[0], edges])
-        ends = np.concatenate([edges, [len(c)]])
         # Interior runs only: the first and last may be cut by the window, not short.
-        for s, e in zip(starts[1:-1], ends[1:-1], strict=True):
+        for s, e in _interior_runs(c):
             if e - s < min_samples:
                 c[s:e] = c[s - 1]
     return out
+
+
+def _interior_runs(c: np.ndarray) -> list[tuple[int, int]]:
+    """[start, end) of every run of equal values in a bool series but the first and the last
+    (which the window may cut), in order; computed before any change to ``c``."""
+    edges = np.flatnonzero(np.diff(c.astype(np.int8))) + 1
+    starts = np.concatenate([[0], edges])
+    ends = np.concatenate([edges, [len(c)]])
+    return [(int(s), int(e)) for s, e in zip(starts[1:-1], ends[1:-1], strict=True)]
 
 
 def _rising(x: np.ndarray) -> np.ndarray:
@@ -111,10 +117,7 @@ def heading_frame(points: np.ndarray, base_pos: np.ndarray, yaw: np.ndarray) -> 
 
 def _runs(c: np.ndarray, value: bool) -> list[tuple[int, int]]:
     """[start, end) of the complete runs of ``value`` in a bool series (runs cut by the window left out)."""
-    edges = np.flatnonzero(np.diff(c.astype(np.int8))) + 1
-    starts = np.concatenate([[0], edges])
-    ends = np.concatenate([edges, [len(c)]])
-    return [(int(s), int(e)) for s, e in zip(starts[1:-1], ends[1:-1], strict=True) if bool(c[s]) == value]
+    return [(s, e) for s, e in _interior_runs(c) if bool(c[s]) == value]
 
 
 def stride_geometry(foot: np.ndarray, contact: np.ndarray, dt: float, min_run_s: float = MIN_RUN_S) -> dict:

@@ -56,7 +56,7 @@ def run_policy(policy, gait: str, frequency: float, speed: float, seconds: float
     runner = PolicyRunner({gait: policy})
     cmd = GaitCommand.for_gait(gait, frequency)
     n_ticks = int(round(seconds / sim.config.control_period))
-    out = {k: [] for k in ("t", "q", "qd", "tau", "v", "height", "tilt", "pitch", "contact", "foot")}
+    out = {k: [] for k in ("t", "q", "qd", "tau", "v", "height", "tilt", "pitch", "contact", "foot", "base", "yaw")}
     actions, commands, swing, clock = [], [], [], []
     fell = False
     for k in range(n_ticks):
@@ -77,14 +77,14 @@ def run_policy(policy, gait: str, frequency: float, speed: float, seconds: float
             tilt = float(np.arccos(np.clip(up[8], -1.0, 1.0)))
             # Rotation matrix rows: up[6] is -sin(pitch) for a z-y-x (yaw, pitch, roll) trunk.
             pitch = float(np.arcsin(np.clip(-up[6], -1.0, 1.0)))
-            yaw = np.array([np.arctan2(up[3], up[0])])
-            foot = gait_fidelity.heading_frame(sim.foot_positions()[None], r.base_pos[None], yaw)[0]
             for key, val in (("t", r.time), ("q", r.q), ("qd", r.qd), ("tau", r.tau), ("v", r.lin_vel_b[0]),
                              ("height", r.base_pos[2]), ("tilt", tilt), ("pitch", pitch), ("contact", r.contact),
-                             ("foot", foot)):
+                             ("foot", sim.foot_positions()), ("base", r.base_pos), ("yaw", np.arctan2(up[3], up[0]))):
                 out[key].append(val)
             fell |= r.base_pos[2] < TM.FALL_HEIGHT or -np.cos(tilt) > TM.FALL_GRAVITY_Z
     res = {k: np.asarray(v) for k, v in out.items()}
+    # World foot positions to the heading frame in one pass, not per physics step.
+    res["foot"] = gait_fidelity.heading_frame(res["foot"], res.pop("base"), res.pop("yaw"))
     res.update(actions=np.asarray(actions), command=np.asarray(commands), swing=np.asarray(swing),
                clock=np.asarray(clock),
                steps_per_control=sim.steps_per_control, mass=sim.mass, fell=bool(fell))
