@@ -55,3 +55,20 @@ def test_run_records_feet_in_the_heading_frame_and_the_gait_clock(tmp_path):
     b = breakdown("trot", 2.0, 0.0, str(tmp_path / "trot.pt"), settle=0.5, duration=1.0)
     assert len(b["phase_profile"]["phase"]) == 20
     assert len(b["geometry"]["touchdown_x"]) == 4
+
+
+def test_support_adds_up_to_the_weight_of_a_standing_robot(tmp_path):
+    """Standing still, the four feet carry the robot's weight between them and the trunk neither
+    rises nor sinks, bin by bin; the profile prints each foot's force."""
+    from multigait_control.evaluation.power import format_profile
+
+    b = breakdown("trot", 2.0, 0.0, str(write_policy(tmp_path / "trot.pt", "trot")), settle=1.0, duration=1.0)
+    sup = b["support"]
+    assert sum(sup["weight_share"]) == pytest.approx(1.0, abs=0.05)
+    assert all(0.1 < s < 0.4 for s in sup["weight_share"])
+    assert all(p >= m > 0 for p, m in zip(sup["peak_force_n"], sup["mean_force_n"], strict=True))
+    prof = b["phase_profile"]
+    assert np.abs(np.array(prof["vertical_speed"])).max() < 0.05
+    assert np.array(prof["foot_force"]).shape == (20, 4)
+    table = format_profile(b)
+    assert "force FR/FL/RR/RL" in table and len(table.splitlines()) == 21

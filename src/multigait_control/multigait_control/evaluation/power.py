@@ -44,8 +44,9 @@ def run_policy(policy, gait: str, frequency: float, speed: float, seconds: float
     The command is 0 at t = 0 and reaches ``speed`` (m/s) after ``ramp`` s (0: a step).
     Returns per physics step (1 ms) ``t`` (s), ``q`` (T, 12) rad, ``qd`` (T, 12), ``tau``
     (T, 12), ``v`` (T,) body-frame forward speed, ``height`` (T,) trunk z, ``tilt`` (T,) rad,
-    ``contact`` (T, 4) feet on the ground, ``pitch`` (T,) rad (nose down positive, MuJoCo's
-    y axis), ``foot`` (T, 4, 3) m in the heading frame (core.gait_fidelity.heading_frame);
+    ``contact`` (T, 4) feet on the ground, ``foot_force`` (T, 4) N their normal forces,
+    ``pitch`` (T,) rad (nose down positive, MuJoCo's y axis), ``foot`` (T, 4, 3) m in the
+    heading frame (core.gait_fidelity.heading_frame);
     per policy tick (20 ms) ``actions`` (K, 12), ``command`` (K,), ``swing`` (K, 4) bool, the
     schedule's swing indicator (eq. 19), and ``clock`` (K,) the gait clock in [0, 1) (the
     phase generator's, before the leg offsets) that the tick's phase was computed from;
@@ -56,7 +57,8 @@ def run_policy(policy, gait: str, frequency: float, speed: float, seconds: float
     runner = PolicyRunner({gait: policy})
     cmd = GaitCommand.for_gait(gait, frequency)
     n_ticks = int(round(seconds / sim.config.control_period))
-    out = {k: [] for k in ("t", "q", "qd", "tau", "v", "height", "tilt", "pitch", "contact", "foot", "base", "yaw")}
+    out = {k: [] for k in ("t", "q", "qd", "tau", "v", "height", "tilt", "pitch", "contact", "foot_force", "foot",
+                           "base", "yaw")}
     actions, commands, swing, clock = [], [], [], []
     fell = False
     for k in range(n_ticks):
@@ -79,6 +81,7 @@ def run_policy(policy, gait: str, frequency: float, speed: float, seconds: float
             pitch = float(np.arcsin(np.clip(-up[6], -1.0, 1.0)))
             for key, val in (("t", r.time), ("q", r.q), ("qd", r.qd), ("tau", r.tau), ("v", r.lin_vel_b[0]),
                              ("height", r.base_pos[2]), ("tilt", tilt), ("pitch", pitch), ("contact", r.contact),
+                             ("foot_force", r.foot_force),
                              ("foot", sim.foot_positions()), ("base", r.base_pos), ("yaw", np.arctan2(up[3], up[0]))):
                 out[key].append(val)
             fell |= r.base_pos[2] < TM.FALL_HEIGHT or -np.cos(tilt) > TM.FALL_GRAVITY_Z
@@ -115,8 +118,10 @@ def breakdown(gait: str, frequency: float, speed: float, policy_path: str = "", 
     Also ``stride`` (metrics.stride_breakdown), ``schedule`` (core.gait_fidelity.leg_schedule: per
     leg, (4,) lists), ``geometry`` (core.gait_fidelity.stride_geometry: per leg, (4,) lists),
     ``phase_profile`` (core.gait_fidelity.phase_profile over the gait clock of contact,
-    scheduled contact, trunk height (m) and pitch (rad), forward speed (m/s) and foot z
-    (m, from the trunk origin)) and ``joint_limit_share`` (per joint name, share of samples
+    scheduled contact, trunk height (m), vertical speed (m/s) and pitch (rad), forward speed
+    (m/s), foot z (m, from the trunk origin) and the feet's normal forces (N)), ``support``
+    (per leg, (4,) lists: mean and peak normal force, N, and the share of the robot's weight
+    the leg carries over the run) and ``joint_limit_share`` (per joint name, share of samples
     near a limit)."""
     policy = load_policy(policy_path or policy_file(gait), gait=gait)
     joint = joint or trained_joint_dynamics(policy.metadata)
@@ -139,10 +144,16 @@ def breakdown(gait: str, frequency: float, speed: float, policy_path: str = "", 
     # Each physics sample's gait clock: its tick's, advanced by the time into the tick.
     clock = np.repeat(run["clock"], run["steps_per_control"])
     clock = clock + (np.arange(len(clock)) % run["steps_per_control"] + 1) * dt * frequency
+    vz = np.gradient(run["height"], dt)
     out["phase_profile"] = gait_fidelity.phase_profile(clock[keep], {
         "contact": run["contact"][keep], "scheduled_contact": ~swing[keep], "height": run["height"][keep],
-        "pitch": run["pitch"][keep], "speed": run["v"][keep], "foot_z": run["foot"][keep][..., 2]},
+        "vertical_speed": vz[keep], "pitch": run["pitch"][keep], "speed": run["v"][keep],
+        "foot_z": run["foot"][keep][..., 2], "foot_force": run["foot_force"][keep]},
         bins=PROFILE_BINS)
+    force = run["foot_force"][keep]
+    out["support"] = {"mean_force_n": np.round(force.mean(axis=0), 2).tolist(),
+                      "peak_force_n": np.round(force.max(axis=0), 1).tolist(),
+                      "weight_share": np.round(force.mean(axis=0) / (run["mass"] * 9.81), 4).tolist()}
     out["joint_limit_share"] = dict(zip(robot.JOINT_NAMES, np.round(gait_fidelity.joint_limit_share(
         run["q"][keep], robot.JOINT_LOWER, robot.JOINT_UPPER), 4).tolist(), strict=True))
     return {"gait": gait, "frequency": frequency, "speed": speed, "joint": joint.to_metadata(),
@@ -197,6 +208,12 @@ def format_breakdown(b: dict) -> str:
                            ("swing_s", "swing time"), ("swing_reach", "swing reach"),
                            ("swing_height", "swing height")):
             lines.append(f"    {label:31s} " + " ".join("     -" if x is None else f"{x:+6.3f}" for x in g[key]))
+    sup = b.get("support")
+    if sup:
+        lines.append("  per leg, what it carries: mean normal force (N) "
+                     + " ".join(f"{x:6.1f}" for x in sup["mean_force_n"]) + ", share of the weight "
+                     + " ".join(f"{x:.2f}" for x in sup["weight_share"]) + ", peak (N) "
+                     + " ".join(f"{x:.0f}" for x in sup["peak_force_n"]))
     near = {n.removesuffix("_joint"): s for n, s in b.get("joint_limit_share", {}).items() if s > 0}
     if near:
         lines.append(f"  time within {gait_fidelity.LIMIT_MARGIN:g} rad of a joint limit: "
@@ -206,17 +223,22 @@ def format_breakdown(b: dict) -> str:
 
 def format_profile(b: dict) -> str:
     """The stride-averaged profile as a table: per bin the measured and scheduled contacts
-    (legs in robot.LEGS order, '#' down, '.' up, by majority), trunk height (cm), pitch (deg)
-    and forward speed (m/s)."""
+    (legs in robot.LEGS order, '#' down, '.' up, by majority), trunk height (cm), its
+    vertical speed (m/s), pitch (deg), forward speed (m/s) and each foot's normal force (N)."""
     p = b["phase_profile"]
-    lines = ["  phase  contact  scheduled  height(cm)  pitch(deg)  speed"]
+    lines = ["  phase  contact  scheduled  height(cm)  vz(m/s)  pitch(deg)  speed   force FR/FL/RR/RL (N)"]
     for i, ph in enumerate(p["phase"]):
         if p["contact"][i] is None:
             continue
         feet = "".join("#" if c >= 0.5 else "." for c in p["contact"][i])
         plan = "".join("#" if c >= 0.5 else "." for c in p["scheduled_contact"][i])
-        lines.append(f"  {ph:5.3f}  {feet:>7s}  {plan:>9s}  {100 * p['height'][i]:10.1f}  "
-                     f"{np.degrees(p['pitch'][i]):10.1f}  {p['speed'][i]:5.2f}")
+        line = f"  {ph:5.3f}  {feet:>7s}  {plan:>9s}  {100 * p['height'][i]:10.1f}  "
+        # Profiles written before these keys existed print without them.
+        line += f"{p['vertical_speed'][i]:+7.2f}  " if "vertical_speed" in p else "         "
+        line += f"{np.degrees(p['pitch'][i]):10.1f}  {p['speed'][i]:5.2f}"
+        if "foot_force" in p:
+            line += "   " + " ".join(f"{f:5.0f}" for f in p["foot_force"][i])
+        lines.append(line)
     return "\n".join(lines)
 
 
