@@ -140,6 +140,36 @@ def test_non_finite_policy_output_holds_the_measured_joints(tmp_path):
     np.testing.assert_allclose(res.target, expected, atol=1e-12)
 
 
+def test_targets_lie_within_the_policys_trained_margin(tmp_path):
+    """A policy trained with free targets gets them past the joint limits; one trained with
+    clipped targets (every file without a margin in its metadata) gets them clipped, and so does
+    any blend with it."""
+    import torch
+
+    pols = load_policy_dir(write_policy_dir(tmp_path))
+    for p in pols.values():
+        p.module = lambda x: torch.full((1, 12), 8.0)  # asks 2 rad past the default pose
+    pols["trot"].metadata["pd"]["target_margin"] = 2.5
+    del pols["walk"].metadata["pd"]
+    runner = PolicyRunner(pols)
+    args = (robot.DEFAULT_JOINT_POS, np.zeros(12), np.array([1.0, 0, 0, 0]), np.zeros(3), np.array([0.5, 0, 0]))
+    from multigait_msgs_py.gait_table import GAITS
+
+    def settled(cmd):
+        runner.reset()
+        for _ in range(40):  # past the start ramp
+            r = runner.tick(*args, cmd)
+        return r.target
+
+    np.testing.assert_allclose(settled(GaitCommand.for_gait("trot")),
+                               np.minimum(robot.DEFAULT_JOINT_POS + 2.0, robot.JOINT_UPPER + 2.5))
+    assert np.any(settled(GaitCommand.for_gait("trot")) > robot.JOINT_UPPER)
+    clipped = np.minimum(robot.DEFAULT_JOINT_POS + 2.0, robot.JOINT_UPPER)
+    np.testing.assert_allclose(settled(GaitCommand.for_gait("walk")), clipped)
+    blend = GaitCommand(np.array([0.5, 0.5, 0.0]), GAITS["trot"].theta())
+    np.testing.assert_allclose(settled(blend), clipped)
+
+
 def test_hold_pose_clips_to_the_joint_limits():
     q = robot.JOINT_UPPER + 0.5
     np.testing.assert_array_equal(hold_pose(q), robot.JOINT_UPPER)
@@ -150,6 +180,6 @@ def test_metadata_records_training_provenance(tmp_path):
     p = load_policy(write_policy(tmp_path / "gallop.pt", "gallop"))
     assert p.metadata["gait"] == "gallop"
     assert p.metadata["gait_params"]["duty_cycle"] == 0.75
-    assert p.metadata["pd"] == {"kp": 20.0, "kd": 0.5}
+    assert p.metadata["pd"] == {"kp": 20.0, "kd": 0.5, "target_margin": 0.0}
     assert p.metadata["obs_dim"] == PolicyConfig().obs.obs_dim
     json.dumps(p.metadata)

@@ -102,12 +102,14 @@ class Recorder(torch.nn.Module):
         return torch.zeros(x.shape[0], 12)
 
 
-@pytest.mark.parametrize("noise", [True, False])
+@pytest.mark.parametrize("noise", [True, False, None])
 def test_the_sweep_can_give_the_policy_exact_observations(noise):
     """Without observation noise the policy sees what the stack's simulator gives: a robot spawned
-    level reads gravity straight down in its first observation; with it, the training noise."""
+    level reads gravity straight down in its first observation; with it, the training noise. The
+    default (None here) is exact readings, which sim2sim's comparison with the stack relies on."""
     rec = Recorder()
-    evaluate_commands(rec, "trot", 1.2, np.array([0.0, 0.5]), duration=1.2, nthread=1, obs_noise=noise)
+    kw = {} if noise is None else {"obs_noise": noise}
+    evaluate_commands(rec, "trot", 1.2, np.array([0.0, 0.5]), duration=1.2, nthread=1, **kw)
     gravity = rec.seen[0][:, 0:3].numpy()
     if noise:
         assert np.abs(gravity - [0.0, 0.0, -1.0]).max() > 1e-3

@@ -108,10 +108,35 @@ def test_bad_target_rejected():
         sim.set_target(np.zeros(11))
 
 
-def test_target_clamped_to_joint_limits():
+def test_target_clamped_to_what_a_driver_takes():
+    """The sim takes targets up to TARGET_MARGIN_FREE beyond the joint range (a policy may ask
+    for more torque than the limit's position gives) and clamps the rest; the servos' own control
+    range does not clip them tighter."""
+    from multigait_sim.pd import TARGET_MARGIN_FREE
+
     sim = Simulator(SimConfig())
     sim.set_target(np.full(12, 10.0))
-    np.testing.assert_allclose(sim.target, robot.JOINT_UPPER)
+    np.testing.assert_allclose(sim.target, robot.JOINT_UPPER + TARGET_MARGIN_FREE)
+    sim.set_target(np.full(12, -10.0))
+    np.testing.assert_allclose(sim.target, robot.JOINT_LOWER - TARGET_MARGIN_FREE)
+    ranges = sim.model.actuator_ctrlrange[sim.ids.actuator]
+    np.testing.assert_allclose(ranges[:, 1], robot.JOINT_UPPER + TARGET_MARGIN_FREE)
+
+
+def test_a_target_past_the_knee_stop_pushes_harder():
+    """A knee held bent at -1.5 rad: a target at its stop (-0.92) gives kp x 0.58 N m; one past
+    the stop gives more, up to the torque limit (what the target margin is for)."""
+    from multigait_sim.pd import PDConfig, clip_target, pd_torque
+
+    q = robot.DEFAULT_JOINT_POS.copy()
+    asked = q.copy()
+    asked[2] = -0.2
+    at_stop = pd_torque(clip_target(asked, 0.0), q, np.zeros(12), PDConfig())[2]
+    free = pd_torque(clip_target(asked, 2.5), q, np.zeros(12), PDConfig())[2]
+    assert at_stop == pytest.approx(20.0 * (robot.JOINT_UPPER[2] - q[2]))
+    assert free == pytest.approx(20.0 * 1.3) and free > at_stop
+    with pytest.raises(ValueError, match="target_margin"):
+        PDConfig(target_margin=3.0)
 
 
 @pytest.mark.parametrize("name", ["fractal", "slope", "gaps", "discrete", "course"])

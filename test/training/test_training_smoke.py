@@ -280,6 +280,28 @@ def test_set_reads_exponent_floats():
     assert cfg["runner"]["save_interval"] == 5 and cfg["model"]["encoder_bf16"] is False
 
 
+def test_target_margin_reaches_the_environment_and_the_policy_file(tmp_path):
+    """``--set env.pd.target_margin=2.5``: the training env's targets may pass the joint limits
+    and the exported policy says so, so every evaluation runs it as trained."""
+    from multigait_control.core.policy_file import trained_target_margin
+    from multigait_control.training.config import make_env_config
+    from multigait_msgs_py import robot
+
+    cfg = load_config("trot", None, ["env.pd.target_margin=2.5", "env.num_envs=2", "env.nthread=1"])
+    env_cfg = make_env_config(cfg)
+    assert env_cfg.pd.target_margin == 2.5 and env_cfg.pd.kp == 20.0
+    env = GaitEnv(dataclasses.replace(env_cfg, curriculum=False))
+    _, target = env._actions_to_targets(torch.full((2, 12), 8.0))
+    assert np.all(target[:, 2::3] > robot.JOINT_UPPER[2])  # the knees, past their stop
+    clipped = GaitEnv(dataclasses.replace(env_cfg, curriculum=False, pd=dataclasses.replace(env_cfg.pd,
+                                                                                          target_margin=0.0)))
+    assert np.all(clipped._actions_to_targets(torch.full((2, 12), 8.0))[1] <= robot.JOINT_UPPER)
+    alg = build(cfg, env)
+    path = export_policy(alg, env_cfg, {"gait": "trot", "config": cfg, "steps": 1, "iterations": 1,
+                                        "wall_time_s": 1.0, "seed": 1, "commits": ["x"]}, tmp_path / "trot.pt")
+    assert trained_target_margin(load_policy(path).metadata) == 2.5
+
+
 def test_update_logs_how_far_ppo_and_the_estimator_moved_the_policy():
     base = ["runner.num_steps_per_env=4", "model.encoder_bf16=false"]
     env = small_env()

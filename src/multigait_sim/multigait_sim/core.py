@@ -22,7 +22,7 @@ from multigait_msgs_py import robot
 from multigait_sim import terrain as T
 from multigait_sim.dynamics import JointDynamics, apply_joint_dynamics
 from multigait_sim.model import RobotIds, load_spec
-from multigait_sim.pd import PDConfig, apply_pd_gains, delayed_targets, substeps
+from multigait_sim.pd import TARGET_MARGIN_FREE, PDConfig, apply_pd_gains, clip_target, delayed_targets, substeps
 
 _BADQPOS = int(mujoco.mjtWarning.mjWARN_BADQPOS)
 _BADQVEL = int(mujoco.mjtWarning.mjWARN_BADQVEL)
@@ -201,11 +201,13 @@ class Simulator:
         mujoco.mj_forward(m, d)
 
     def set_target(self, q_target: np.ndarray) -> None:
-        """New joint position targets (12,) rad, clamped to the joint limits; effective after the latency."""
+        """New joint position targets (12,) rad, clamped to the joint range widened by
+        multigait_sim.pd.TARGET_MARGIN_FREE (what a motor driver takes; the policy side clips to
+        its own margin, PDConfig.target_margin); effective after the latency."""
         q_target = np.asarray(q_target, float)
         if q_target.shape != (12,) or not np.all(np.isfinite(q_target)):
             raise ValueError(f"joint target must be 12 finite numbers, got {q_target!r}")
-        new = np.clip(q_target, robot.JOINT_LOWER, robot.JOINT_UPPER)
+        new = clip_target(q_target, TARGET_MARGIN_FREE)
         if self.in_stance:
             self.in_stance = False
             self._apply_gains(self.config.pd.kd)

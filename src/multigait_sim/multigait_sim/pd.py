@@ -6,6 +6,14 @@ the PD factor (Table 2: [0.9, 1.1]). It is realised as MuJoCo position servos wh
 gains this module writes, so MuJoCo evaluates it at every physics step (1 kHz in the
 sim node) with the implicit treatment of kd, which keeps it stable at any timestep the
 training uses.
+
+The target q* may lie up to ``PDConfig.target_margin`` rad beyond the joint range
+(``clip_target``). At 0 (every policy trained before the margin existed) a stance knee at
+its nominal -1.5 rad can ask at most kp x 0.58 rad = 11.6 N m of extension torque, since
+its stop is at -0.92 rad; legged_gym, the paper's simulator family, computes the torque from
+any target and clips only the torque. ``TARGET_MARGIN_FREE`` is that: beyond the limit plus
+tau_max / kp the torque saturates anyway for every kp of at least 13.4 N m/rad, below Table
+2's lowest (20 x 0.9 x 0.8 = 14.4), so a wider margin changes nothing while q is in range.
 """
 
 from __future__ import annotations
@@ -15,7 +23,10 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
-from multigait_msgs_py.robot import TORQUE_LIMIT
+from multigait_msgs_py.robot import JOINT_LOWER, JOINT_UPPER, TORQUE_LIMIT
+
+#: A target margin (rad) wide enough to leave the PD's targets effectively unclipped (module docstring).
+TARGET_MARGIN_FREE = 2.5
 
 
 @dataclass(frozen=True)
@@ -26,11 +37,24 @@ class PDConfig:
         kp: stiffness (N m/rad), same for every joint.
         kd: damping (N m s/rad), same for every joint.
         action_scale: joint target offset per unit of policy action (rad).
+        target_margin: how far (rad) beyond the joint range a target may lie; 0 clips it at the
+            joint limits, ``TARGET_MARGIN_FREE`` leaves it free as legged_gym does (module
+            docstring). At most ``TARGET_MARGIN_FREE``, which is what the simulator accepts.
     """
 
     kp: float = 20.0
     kd: float = 0.5
     action_scale: float = 0.25
+    target_margin: float = 0.0
+
+    def __post_init__(self):
+        if not 0.0 <= self.target_margin <= TARGET_MARGIN_FREE:
+            raise ValueError(f"target_margin {self.target_margin} rad must be in [0, {TARGET_MARGIN_FREE}]")
+
+
+def clip_target(q_target: np.ndarray, margin: float = 0.0) -> np.ndarray:
+    """Joint targets (..., 12) rad clipped to the joint range widened by ``margin`` rad."""
+    return np.clip(q_target, JOINT_LOWER - margin, JOINT_UPPER + margin)
 
 
 def apply_pd_gains(
@@ -40,14 +64,18 @@ def apply_pd_gains(
     motor_strength: float = 1.0,
     pd_factor: float = 1.0,
 ) -> None:
-    """Write the PD law into the model's position servos (see the module docstring)."""
+    """Write the PD law into the model's position servos (see the module docstring). The servos'
+    control range becomes the widest the simulator accepts (joint range +- TARGET_MARGIN_FREE):
+    the targets are clipped in code (``clip_target``) by whoever sets them, to their margin."""
     kp = config.kp * pd_factor * motor_strength
     kd = config.kd * pd_factor * motor_strength
-    for a, limit in zip(actuator_ids, TORQUE_LIMIT):
+    for a, limit, lo, hi in zip(actuator_ids, TORQUE_LIMIT, JOINT_LOWER, JOINT_UPPER, strict=True):
         m.actuator_gainprm[a, 0] = kp
         m.actuator_biasprm[a, 0:3] = (0.0, -kp, -kd)
         m.actuator_forcerange[a] = (-limit, limit)
         m.actuator_forcelimited[a] = 1
+        m.actuator_ctrlrange[a] = (lo - TARGET_MARGIN_FREE, hi + TARGET_MARGIN_FREE)
+        m.actuator_ctrllimited[a] = 1
 
 
 def pd_torque(

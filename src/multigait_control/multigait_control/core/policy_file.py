@@ -109,6 +109,13 @@ def trained_joint_dynamics(meta: dict) -> JointDynamics:
     return JointDynamics(**jd) if jd else LEGACY_JOINT_DYNAMICS
 
 
+def trained_target_margin(meta: dict) -> float:
+    """How far (rad) beyond the joint range the policy's PD targets were allowed to lie in
+    training (multigait_sim.pd.PDConfig.target_margin; 0, clipped at the limits, for files
+    exported before the margin entered their metadata)."""
+    return float(meta.get("pd", {}).get("target_margin", 0.0))
+
+
 def load_policy(path: Path | str, config: PolicyConfig = PolicyConfig(), gait: str | None = None) -> LoadedPolicy:
     path = Path(path)
     module, meta = read_metadata(path)

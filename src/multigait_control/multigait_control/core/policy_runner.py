@@ -7,10 +7,11 @@ import numpy as np
 
 from multigait_control.core.observation import ObservationBuilder, gravity_in_body, proprio_state
 from multigait_control.core.phase import PhaseGenerator
-from multigait_control.core.policy_file import LoadedPolicy, PolicyConfig, PolicyIncompatible
+from multigait_control.core.policy_file import LoadedPolicy, PolicyConfig, PolicyIncompatible, trained_target_margin
 from multigait_msgs_py import robot
 from multigait_msgs_py.codec import GaitCommand
 from multigait_msgs_py.gait_table import GAIT_NAMES
+from multigait_sim.pd import clip_target
 
 
 def hold_pose(q) -> np.ndarray:
@@ -47,6 +48,8 @@ class PolicyRunner:
         self.torch = torch
         self.policies = policies
         self.config = config
+        # Per gait, how far beyond the joint range its targets may lie (multigait_sim.pd).
+        self.margins = {g: trained_target_margin(p.metadata) for g, p in policies.items()}
         self.obs_builder = ObservationBuilder(1, config.obs)
         self.phase = None
         self.last_action = np.zeros((1, robot.NUM_JOINTS))
@@ -61,7 +64,9 @@ class PolicyRunner:
 
     def tick(self, q: np.ndarray, qd: np.ndarray, quat_wxyz: np.ndarray, ang_vel_b: np.ndarray,
              command: np.ndarray, gait: GaitCommand) -> TickResult:
-        """One 50 Hz step: observation -> weighted policies -> clamped joint targets.
+        """One 50 Hz step: observation -> weighted policies -> clamped joint targets (to the joint
+        range widened by the smallest target margin of the policies in the blend, so that no
+        policy trained with clipped targets gets a target it never had).
 
         Args:
             q, qd: (12,) joint positions (rad) and velocities (rad/s), JOINT_NAMES order.
@@ -97,7 +102,8 @@ class PolicyRunner:
             return TickResult(hold_pose(q), np.zeros(12), phi[0], swing[0], signal[0], True,
                               "policy output is not finite")
         self.last_action[0] = action
-        target = np.clip(robot.DEFAULT_JOINT_POS + cfg.pd.action_scale * action, robot.JOINT_LOWER, robot.JOINT_UPPER)
+        margin = min(self.margins[GAIT_NAMES[i]] for i, w in enumerate(gait.weights) if w > 0)
+        target = clip_target(robot.DEFAULT_JOINT_POS + cfg.pd.action_scale * action, margin)
         self.ticks += 1
         n_ramp = int(round(cfg.start_ramp_s / cfg.control_dt))
         if self.ticks <= n_ramp:

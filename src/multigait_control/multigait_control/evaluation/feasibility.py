@@ -2,8 +2,8 @@
 
 For each of the gait's two Table 6 frequencies, every forward command of the sweep runs
 as one environment of the batched training environment (flat ground, no randomisation,
-no projectiles, observation noise as trained unless ``--no-obs-noise``: exact readings, as
-the ROS stack's simulator gives them) for ``duration`` s, with Gaussian noise of
+no projectiles, exact observations as the ROS stack's simulator gives them, or with the
+training's observation noise under ``--obs-noise``) for ``duration`` s, with Gaussian noise of
 ``command_noise`` m/s added to the command at every control step (the policy sees the
 noisy command; errors are measured against the noiseless one). A fall counts as a
 failure and the robot restarts in place with the same command. The flat ground is
@@ -34,11 +34,11 @@ import torch
 from multigait_control.core import metrics
 from multigait_control.core.observation import ObservationConfig
 from multigait_control.core.paths import REPO
-from multigait_control.core.policy_file import load_policy, trained_joint_dynamics
+from multigait_control.core.policy_file import load_policy, trained_joint_dynamics, trained_target_margin
 from multigait_control.training.env import EnvConfig, GaitEnv
 from multigait_msgs_py.gait_table import GAITS
 from multigait_sim.dynamics import JointDynamics
-from multigait_sim.pd import substeps
+from multigait_sim.pd import PDConfig, substeps
 
 THRESHOLDS = {"failure_rate": 0.05, "tracking_rmse": 0.3, "contact_error": 0.3}
 #: The fourth criterion (ours, not the paper's): at commands of at least MIN_COMMAND m/s the
@@ -61,13 +61,16 @@ def flat_ground_size(commands: np.ndarray, duration: float, margin: float = 5.0)
 def evaluate_commands(module, gait: str, frequency: float, commands: np.ndarray, duration: float = 40.0,
                       command_noise: float = 0.1, seed: int = 0, nthread: int = 2,
                       physics_dt: float = EnvConfig.physics_dt, settle: float = 1.0,
-                      joint: JointDynamics = JointDynamics(), obs_noise: bool = True) -> dict:
+                      joint: JointDynamics = JointDynamics(), obs_noise: bool = False,
+                      target_margin: float = 0.0) -> dict:
     """Run each command as one environment; returns per-command metric arrays.
 
     ``joint``: the passive joint dynamics of the model (give the policy's trained ones,
-    core.policy_file.trained_joint_dynamics). ``obs_noise``: the policy's observations carry
-    the training noise (core.observation.ObservationConfig); False: exact readings, as the
-    simulator's sensors give the ROS stack.
+    core.policy_file.trained_joint_dynamics). ``obs_noise``: False (default), exact readings, as
+    the simulator's sensors give the ROS stack and as section 4.2 describes its trials (only the
+    command is noisy); True: the observations carry the training noise
+    (core.observation.ObservationConfig). ``target_margin``: how far (rad) beyond the joint
+    range the PD targets may lie (give the policy's, core.policy_file.trained_target_margin).
 
     Errors, contacts and CoT are taken after the first ``settle`` seconds.
     """
@@ -76,7 +79,7 @@ def evaluate_commands(module, gait: str, frequency: float, commands: np.ndarray,
     n = len(commands)
     cfg = EnvConfig(gait=gait, num_envs=n, num_models=1, nthread=nthread, randomize=False, curriculum=False,
                     projectile_rate=0.0, episode_length_s=duration + 1.0, zero_command_prob=0.0, seed=seed,
-                    physics_dt=physics_dt, init_noise=0.0, joint=joint,
+                    physics_dt=physics_dt, init_noise=0.0, joint=joint, pd=PDConfig(target_margin=target_margin),
                     obs=ObservationConfig() if obs_noise else ObservationConfig().noiseless(),
                     flat_size=max(60.0, flat_ground_size(commands, duration + 1.0)))
     env = GaitEnv(cfg)
@@ -208,8 +211,9 @@ def main(argv=None) -> int:
     ap.add_argument("--physics-dt", type=float, default=EnvConfig.physics_dt,
                     help=f"physics and PD step (s): {EnvConfig.physics_dt} as in training, 0.001 for the "
                          "paper's 1 kHz PD; must divide the policy period")
-    ap.add_argument("--no-obs-noise", action="store_true",
-                    help="exact observations, as the ROS stack's simulator gives (default: the training noise)")
+    ap.add_argument("--obs-noise", action=argparse.BooleanOptionalAction, default=False,
+                    help="give the policy its observations with the training noise (default: exact readings, "
+                         "as the ROS stack's simulator gives them and as section 4.2 describes its trials)")
     a = ap.parse_args(argv)
     try:  # GaitEnv would refuse it too; say so before the policy loads
         substeps(a.physics_dt, EnvConfig.control_dt)
@@ -226,7 +230,8 @@ def main(argv=None) -> int:
     joint = trained_joint_dynamics(policy.metadata)
     for freq in GAITS[a.gait].eval_frequencies:
         r = evaluate_commands(policy.module, a.gait, freq, commands, a.duration, nthread=a.nthread, joint=joint,
-                              physics_dt=a.physics_dt, obs_noise=not a.no_obs_noise)
+                              physics_dt=a.physics_dt, obs_noise=a.obs_noise,
+                              target_margin=trained_target_margin(policy.metadata))
         results[str(freq)] = r
         rng = feasible_range(r)
         at = {f"rmse_at_{v}": r["tracking_rmse"][r["command"].index(v)] for v in TABLE6_SPEEDS}
@@ -241,7 +246,8 @@ def main(argv=None) -> int:
               + ", ".join(f"RMSE@{v} {at[f'rmse_at_{v}']:.3f}" for v in TABLE6_SPEEDS))
     record = {"gait": a.gait, "policy": str(policy.path), "thresholds": THRESHOLDS,
               "speed_criterion": {"ratio": SPEED_RATIO, "min_command": MIN_COMMAND},
-              "joint_dynamics": joint.to_metadata(), "physics_dt": a.physics_dt, "obs_noise": not a.no_obs_noise,
+              "joint_dynamics": joint.to_metadata(), "physics_dt": a.physics_dt, "obs_noise": a.obs_noise,
+              "target_margin": trained_target_margin(policy.metadata),
               "duration_s": a.duration,
               "command_noise": 0.1, "summary": summary, "results": results, "wall_time_s": round(time.time() - t0, 1),
               "training": {k: policy.metadata.get("training", {}).get(k) for k in ("steps", "iterations", "commits")}}

@@ -23,7 +23,7 @@ import numpy as np
 
 from multigait_control.core import metrics
 from multigait_control.core.paths import policy_file
-from multigait_control.core.policy_file import load_policy, trained_joint_dynamics
+from multigait_control.core.policy_file import load_policy, trained_joint_dynamics, trained_target_margin
 from multigait_control.evaluation.feasibility import evaluate_commands
 from multigait_control.stack.bringup import Stack
 from multigait_control.stack.config import StackConfig
@@ -100,7 +100,8 @@ def check(gait: str, speed: float, frequency: float, duration: float = 40.0, pol
     fell = bool(np.min(d["z"]) < 0.15 or np.min(d["up"]) < 0.5)
     stack_rmse = metrics.tracking_rmse(v[sel], np.full(sel.sum(), speed))
     batched = evaluate_commands(policy.module, gait, frequency, np.array([speed]), duration, command_noise=0.0,
-                                nthread=1, settle=SETTLE, joint=joint)
+                                nthread=1, settle=SETTLE, joint=joint,
+                                target_margin=trained_target_margin(policy.metadata))
     b_rmse = batched["tracking_rmse"][0]
     ok = (not fell) and batched["failure_rate"][0] == 0 and abs(stack_rmse - b_rmse) <= tolerance
     return {"gait": gait, "speed": speed, "frequency": frequency, "duration_s": duration, "fell": fell,

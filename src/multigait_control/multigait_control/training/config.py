@@ -138,6 +138,10 @@ def make_env_config(cfg: dict):
         from multigait_sim.dynamics import JointDynamics
 
         env["joint"] = JointDynamics(**env["joint"])
+    if "pd" in env:
+        from multigait_sim.pd import PDConfig
+
+        env["pd"] = PDConfig(**env["pd"])
     unknown = set(env) - fields
     if unknown:
         raise ValueError(f"unknown env settings {sorted(unknown)}")

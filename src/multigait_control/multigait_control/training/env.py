@@ -44,7 +44,7 @@ from multigait_msgs_py.gait_table import GAITS
 from multigait_sim import terrain as T
 from multigait_sim.dynamics import JointDynamics, apply_joint_dynamics
 from multigait_sim.model import RobotIds, load_spec
-from multigait_sim.pd import PDConfig, apply_pd_gains, delayed_targets, substeps
+from multigait_sim.pd import PDConfig, apply_pd_gains, clip_target, delayed_targets, substeps
 
 
 @dataclass(frozen=True)
@@ -462,7 +462,7 @@ class GaitEnv:
     def _actions_to_targets(self, actions: torch.Tensor) -> tuple[np.ndarray, np.ndarray]:
         """Raw actions (N, 12) and the joint targets (rad) they ask for, clipped to the limits."""
         a = np.clip(actions.detach().cpu().numpy().astype(float), -10.0, 10.0)
-        target = np.clip(robot.DEFAULT_JOINT_POS + self.cfg.pd.action_scale * a, robot.JOINT_LOWER, robot.JOINT_UPPER)
+        target = clip_target(robot.DEFAULT_JOINT_POS + self.cfg.pd.action_scale * a, self.cfg.pd.target_margin)
         return a, target
 
     def _physics(self, target: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

@@ -27,7 +27,7 @@ def policy_metadata(env_cfg, record: dict) -> dict:
     meta.update({
         "obs_dim": env_cfg.obs.obs_dim,
         "action_dim": robot.NUM_JOINTS,
-        "pd": {"kp": env_cfg.pd.kp, "kd": env_cfg.pd.kd},
+        "pd": {"kp": env_cfg.pd.kp, "kd": env_cfg.pd.kd, "target_margin": env_cfg.pd.target_margin},
         "physics_dt": env_cfg.physics_dt,
         # The passive joint dynamics it was trained on (multigait_sim.dynamics); policies
         # exported before this field trained on damping 1.0, friction loss 0.2, armature 0.01.
