@@ -49,6 +49,7 @@
       <inertial pos="0 0.0041 -0.0005" mass="4.713"
                 fullinertia="0.0158533 0.0377999 0.0456542 -3.66e-05 -6.11e-05 -2.75e-05"/>
       <geom name="trunk" type="box" size="0.125 0.04 0.057" rgba="0.8 0.45 0.1 1"/>
+      <site name="trunk_zone" type="box" size="0.135 0.05 0.067" rgba="0 0 0 0"/>
       <site name="imu" pos="0 0 0" size="0.01"/>
 
       <body name="FR_hip" pos="0.183 -0.047 0">
@@ -61,11 +62,13 @@
                     diaginertia="0.00555739 0.00513936 0.00133944"/>
           <joint name="FR_thigh_joint" class="thigh"/>
           <geom name="FR_thigh" type="capsule" fromto="0 0 0 0 0 -0.2" size="0.0245"/>
+          <site name="FR_thigh_zone" type="capsule" fromto="0 0 0 0 0 -0.2" size="0.03" rgba="0 0 0 0"/>
           <body name="FR_calf" pos="0 0 -0.2">
             <inertial pos="0.00472659 0 -0.131975" mass="0.226"
                       diaginertia="0.00340344 0.00339393 3.54834e-05"/>
             <joint name="FR_calf_joint" class="calf"/>
             <geom name="FR_calf" type="capsule" fromto="0 0 0 0 0 -0.18" size="0.013"/>
+            <site name="FR_calf_zone" type="capsule" fromto="0 0 0 0 0 -0.18" size="0.018" rgba="0 0 0 0"/>
             <geom name="FR_foot" class="foot" pos="0 0 -0.2"/>
             <site name="FR_foot" pos="0 0 -0.2" size="0.025"/>
           </body>
@@ -82,11 +85,13 @@
                     diaginertia="0.00555739 0.00513936 0.00133944"/>
           <joint name="FL_thigh_joint" class="thigh"/>
           <geom name="FL_thigh" type="capsule" fromto="0 0 0 0 0 -0.2" size="0.0245"/>
+          <site name="FL_thigh_zone" type="capsule" fromto="0 0 0 0 0 -0.2" size="0.03" rgba="0 0 0 0"/>
           <body name="FL_calf" pos="0 0 -0.2">
             <inertial pos="0.00472659 0 -0.131975" mass="0.226"
                       diaginertia="0.00340344 0.00339393 3.54834e-05"/>
             <joint name="FL_calf_joint" class="calf"/>
             <geom name="FL_calf" type="capsule" fromto="0 0 0 0 0 -0.18" size="0.013"/>
+            <site name="FL_calf_zone" type="capsule" fromto="0 0 0 0 0 -0.18" size="0.018" rgba="0 0 0 0"/>
             <geom name="FL_foot" class="foot" pos="0 0 -0.2"/>
             <site name="FL_foot" pos="0 0 -0.2" size="0.025"/>
           </body>
@@ -103,11 +108,13 @@
                     diaginertia="0.00555739 0.00513936 0.00133944"/>
           <joint name="RR_thigh_joint" class="thigh"/>
           <geom name="RR_thigh" type="capsule" fromto="0 0 0 0 0 -0.2" size="0.0245"/>
+          <site name="RR_thigh_zone" type="capsule" fromto="0 0 0 0 0 -0.2" size="0.03" rgba="0 0 0 0"/>
           <body name="RR_calf" pos="0 0 -0.2">
             <inertial pos="0.00472659 0 -0.131975" mass="0.226"
                       diaginertia="0.00340344 0.00339393 3.54834e-05"/>
             <joint name="RR_calf_joint" class="calf"/>
             <geom name="RR_calf" type="capsule" fromto="0 0 0 0 0 -0.18" size="0.013"/>
+            <site name="RR_calf_zone" type="capsule" fromto="0 0 0 0 0 -0.18" size="0.018" rgba="0 0 0 0"/>
             <geom name="RR_foot" class="foot" pos="0 0 -0.2"/>
             <site name="RR_foot" pos="0 0 -0.2" size="0.025"/>
           </body>
@@ -124,11 +131,13 @@
                     diaginertia="0.00555739 0.00513936 0.00133944"/>
           <joint name="RL_thigh_joint" class="thigh"/>
           <geom name="RL_thigh" type="capsule" fromto="0 0 0 0 0 -0.2" size="0.0245"/>
+          <site name="RL_thigh_zone" type="capsule" fromto="0 0 0 0 0 -0.2" size="0.03" rgba="0 0 0 0"/>
           <body name="RL_calf" pos="0 0 -0.2">
             <inertial pos="0.00472659 0 -0.131975" mass="0.226"
                       diaginertia="0.00340344 0.00339393 3.54834e-05"/>
             <joint name="RL_calf_joint" class="calf"/>
             <geom name="RL_calf" type="capsule" fromto="0 0 0 0 0 -0.18" size="0.013"/>
+            <site name="RL_calf_zone" type="capsule" fromto="0 0 0 0 0 -0.18" size="0.018" rgba="0 0 0 0"/>
             <geom name="RL_foot" class="foot" pos="0 0 -0.2"/>
             <site name="RL_foot" pos="0 0 -0.2" size="0.025"/>
           </body>
@@ -161,6 +170,17 @@
     <touch name="FL_touch" site="FL_foot"/>
     <touch name="RR_touch" site="RR_foot"/>
     <touch name="RL_touch" site="RL_foot"/>
+    <!-- Contacts off the feet (a knee or shin on the ground, the trunk down): the zones enclose
+         the thigh and calf capsules and the trunk box, the calf's short of the foot's contact. -->
+    <touch name="FR_thigh_touch" site="FR_thigh_zone"/>
+    <touch name="FR_calf_touch" site="FR_calf_zone"/>
+    <touch name="FL_thigh_touch" site="FL_thigh_zone"/>
+    <touch name="FL_calf_touch" site="FL_calf_zone"/>
+    <touch name="RR_thigh_touch" site="RR_thigh_zone"/>
+    <touch name="RR_calf_touch" site="RR_calf_zone"/>
+    <touch name="RL_thigh_touch" site="RL_thigh_zone"/>
+    <touch name="RL_calf_touch" site="RL_calf_zone"/>
+    <touch name="trunk_touch" site="trunk_zone"/>
     <framelinvel name="FR_footvel" objtype="site" objname="FR_foot"/>
     <framelinvel name="FL_footvel" objtype="site" objname="FL_foot"/>
     <framelinvel name="RR_footvel" objtype="site" objname="RR_foot"/>

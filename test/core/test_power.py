@@ -138,6 +138,15 @@ def test_feasible_range_with_the_speed_criterion():
     assert feasible_range(r, speed_ratio=0.8) == (0.0, 0.4)
 
 
+def test_feasible_range_with_the_body_contact_criterion():
+    r = {"command": [0.0, 0.1, 0.2, 0.3, 0.4], "failure_rate": [0] * 5, "tracking_rmse": [0.1] * 5,
+         "contact_error": [0.1] * 5, "body_contact_share": [0.0, 0.3, 0.0, 0.0, 0.01]}
+    assert feasible_range(r) == (0.0, 0.4)
+    assert feasible_range(r, body_contact=0.01) == (0.2, 0.4)  # the knee down at 0.1 m/s splits it
+    del r["body_contact_share"]  # a sweep from before the measurement cannot pass it
+    assert feasible_range(r, body_contact=0.01) is None
+
+
 def test_range_mean_averages_inside_the_range_only():
     r = {"command": [0.0, 0.1, 0.2, 0.3], "cot": [9.0, 2.0, 1.0, 5.0]}
     assert range_mean(r, "cot", (0.1, 0.2)) == pytest.approx(1.5)

@@ -22,6 +22,7 @@ def test_evaluation_runs_and_measures(tmp_path):
     # Standing on four feet against a trot schedule: about half the contacts are wrong.
     assert 0.3 < np.mean(r["contact_error"]) < 0.7
     assert np.mean(r["contact_error_per_leg"], axis=1) == pytest.approx(r["contact_error"], abs=1e-4)
+    assert r["body_contact_share"] == [0.0, 0.0, 0.0]  # it stands on its feet
 
 
 def test_feasible_range_is_longest_passing_run():

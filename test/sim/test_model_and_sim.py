@@ -89,6 +89,31 @@ def test_robot_stands_for_10_seconds_without_command():
     assert not sim.has_command
 
 
+def test_off_foot_touch_zones_see_a_kneeling_robot_and_not_a_standing_one():
+    """Standing, the feet carry the whole weight and nothing else touches; dropped low with its
+    legs folded under it, the robot lands on its knees or trunk, which the zones report."""
+    sim = Simulator(SimConfig())
+    for _ in range(1000):
+        sim.step()
+    r = sim.readings()
+    assert r.off_foot_force.shape == (len(robot.OFF_FOOT_TOUCH_SENSORS),) == (9,)
+    assert np.all(r.off_foot_force == 0.0)
+    assert r.foot_force.sum() == pytest.approx(sim.mass * 9.81, rel=0.05)
+    folded = robot.DEFAULT_JOINT_POS.copy()
+    folded[1::3], folded[2::3] = 0.9, -2.6
+    sim.reset()
+    sim.data.qpos[2] = 0.12
+    sim.data.qpos[sim.ids.qpos_adr] = folded
+    sim.set_target(folded)
+    for _ in range(500):
+        sim.step()
+    r = sim.readings()
+    on_body = r.off_foot_force[list(robot.FALL_TOUCH_INDEX)]
+    assert on_body.sum() > 0.3 * sim.mass * 9.81
+    assert [robot.OFF_FOOT_TOUCH_SENSORS[i] for i in robot.FALL_TOUCH_INDEX] == \
+        [f"{g}_touch" for g in robot.FALL_GEOMS[1:]] + ["trunk_touch"]
+
+
 def test_divergence_is_detected_and_reset_is_clean():
     sim = Simulator(SimConfig())
     sim.data.qvel[7] = np.nan

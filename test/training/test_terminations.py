@@ -10,6 +10,10 @@ def test_fall_by_tilt_height_or_divergence():
     h = np.array([0.28, 0.28, 0.10, 0.28])  # ..., trunk on the ground, ...
     div = np.array([False, False, False, True])
     np.testing.assert_array_equal(TM.fell(gz, h, div), [False, True, True, True])
+    knee = np.array([True, False, False, False])  # upright, but resting on a knee
+    np.testing.assert_array_equal(TM.fell(gz, h, div, knee), [True, True, True, True])
+    np.testing.assert_array_equal(TM.fell(gz, h, div, ~knee), [False, True, True, True])
+    np.testing.assert_array_equal(TM.fell(gz, h, div, np.zeros(4, bool)), [False, True, True, True])
 
 
 def test_divergence_on_nan_or_exploding_velocity():

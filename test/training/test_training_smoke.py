@@ -302,6 +302,32 @@ def test_target_margin_reaches_the_environment_and_the_policy_file(tmp_path):
     assert trained_target_margin(load_policy(path).metadata) == 2.5
 
 
+@pytest.mark.parametrize("terminate", [False, True])
+def test_a_robot_folding_onto_its_knees_is_seen_and_can_end_the_episode(terminate):
+    """Folding the legs lays the thighs on the ground: the step reports it, and with
+    terminate_on_body_contact the episode ends there as a fall; a standing robot neither."""
+    from multigait_msgs_py import robot
+
+    env = GaitEnv(EnvConfig(num_envs=2, nthread=1, curriculum=False, randomize=False, projectile_rate=0.0,
+                            init_noise=0.0, terminate_on_body_contact=terminate))
+    env.reset_idx(np.arange(2), first=True)
+    fold = (np.array([0.9, 0.9, 0.9, 0.9]) - robot.DEFAULT_JOINT_POS[1::3]) / 0.25
+    act = torch.zeros(2, 12)
+    act[0, 1::3] = torch.as_tensor(fold, dtype=torch.float32)
+    act[0, 2::3] = (-2.6 + 1.5) / 0.25
+    seen = np.zeros(2, bool)
+    fell = np.zeros(2, bool)
+    for _ in range(40):
+        _, _, _, extras = env.step(act)
+        seen |= extras["eval"]["body_contact"]
+        fell |= extras["eval"]["fell"]
+        if seen[0]:
+            break
+    assert seen[0] and not seen[1]
+    assert fell[0] == terminate and not fell[1]
+    assert "/metrics/body_contact" in extras["log"]
+
+
 def test_update_logs_how_far_ppo_and_the_estimator_moved_the_policy():
     base = ["runner.num_steps_per_env=4", "model.encoder_bf16=false"]
     env = small_env()

@@ -16,12 +16,18 @@ ACTUATOR_NAMES: tuple[str, ...] = tuple(f"{leg}_{j}" for leg in LEGS for j in JO
 FOOT_GEOMS: tuple[str, ...] = tuple(f"{leg}_foot" for leg in LEGS)
 FOOT_SITES: tuple[str, ...] = FOOT_GEOMS
 TOUCH_SENSORS: tuple[str, ...] = tuple(f"{leg}_touch" for leg in LEGS)
+#: Touch sensors off the feet, per leg thigh then calf (FR_thigh, FR_calf, FL_thigh, ...), then
+#: the trunk: normal force (N) of ground contacts in zones around those links (models/a1.xml).
+OFF_FOOT_TOUCH_SENSORS: tuple[str, ...] = tuple(f"{leg}_{link}_touch" for leg in LEGS for link in ("thigh", "calf")) \
+    + ("trunk_touch",)
 FOOTVEL_SENSORS: tuple[str, ...] = tuple(f"{leg}_footvel" for leg in LEGS)
 TRUNK_BODY = "trunk"
 ROOT_JOINT = "root"
 IMU_SITE = "imu"
 #: Geoms whose contact with the world counts as a fall (trunk or thigh on the ground).
 FALL_GEOMS: tuple[str, ...] = ("trunk",) + tuple(f"{leg}_thigh" for leg in LEGS)
+#: The OFF_FOOT_TOUCH_SENSORS entries that watch the FALL_GEOMS (thighs and trunk).
+FALL_TOUCH_INDEX: tuple[int, ...] = (0, 2, 4, 6, 8)
 
 #: Thigh (hip pitch joint to knee) and calf (knee to foot centre) lengths (m), as in models/a1.xml.
 THIGH_LENGTH = 0.2

@@ -108,7 +108,8 @@ class Readings:
 
     time (s); q, qd, tau (12,); base_pos (3,) world; base_quat (4,) wxyz; lin_vel_b,
     ang_vel_b (3,) body frame; lin_acc_b (3,) accelerometer incl. gravity (m/s^2);
-    foot_force (4,) normal force (N); contact (4,) bool.
+    foot_force (4,) normal force (N); contact (4,) bool; off_foot_force (9,) normal force (N)
+    of ground contacts on the thighs and calves and the trunk (robot.OFF_FOOT_TOUCH_SENSORS).
     """
 
     time: float
@@ -122,6 +123,7 @@ class Readings:
     lin_acc_b: np.ndarray
     foot_force: np.ndarray
     contact: np.ndarray
+    off_foot_force: np.ndarray
 
 
 def make_terrain(name: str, seed: int = 0) -> T.Terrain | None:
@@ -166,6 +168,7 @@ class Simulator:
         adr = self.ids.sensor_adr
         self._tau_idx = np.array([adr[f"{a}_tau"][0] for a in robot.ACTUATOR_NAMES])
         self._touch_idx = np.array([adr[t][0] for t in robot.TOUCH_SENSORS])
+        self._off_foot_idx = np.array([adr[t][0] for t in robot.OFF_FOOT_TOUCH_SENSORS])
         self._accel = self._sensor["accel"]
         # Contiguous index ranges let the hot path use slices instead of fancy indexing.
         self._qpos_sl = self._as_slice(self.ids.qpos_adr)
@@ -300,6 +303,7 @@ class Simulator:
             lin_acc_b=sd[self._accel].copy(),
             foot_force=force,
             contact=force > 1.0,
+            off_foot_force=sd[self._off_foot_idx],
         )
 
     def foot_positions(self) -> np.ndarray:

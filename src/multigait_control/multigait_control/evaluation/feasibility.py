@@ -14,9 +14,11 @@ counted as a fall.
 Per command: failure rate (falls per second of the trial: the paper's "failures in a
 time period divided by the length of the episode"), tracking RMSE of the body-frame
 forward speed after the first second, mean contact-state error (|contact - expected
-stance| averaged over feet and steps), and CoT. The feasible range is the longest run of
-consecutive commands meeting all three thresholds (failure 0.05, tracking 0.3 m/s,
-contact 0.3).
+stance| averaged over feet and steps), CoT, and the share of steps with a thigh or the
+trunk on the ground. The feasible range is the longest run of consecutive commands meeting
+all three thresholds (failure 0.05, tracking 0.3 m/s, contact 0.3); the summary also gives
+it with our speed criterion (SPEED_RATIO), with our body-contact one (BODY_CONTACT_MAX), and
+with both.
 
     python -m multigait_control.evaluation.feasibility trot [--policy policies/trot.pt]
 """
@@ -46,6 +48,10 @@ THRESHOLDS = {"failure_rate": 0.05, "tracking_rmse": 0.3, "contact_error": 0.3}
 #: "track" a small command by marching in place within the 0.3 m/s RMSE threshold.
 SPEED_RATIO = 0.8
 MIN_COMMAND = 0.1
+#: The fifth criterion (ours): a thigh or the trunk on the ground (robot.FALL_GEOMS: a knee
+#: carrying the robot, which would wear a real A1's knees and which the CoT does not charge) in
+#: at most this share of the control steps.
+BODY_CONTACT_MAX = 0.01
 SWEEPS = {"walk": (0.0, 1.0), "trot": (0.0, 2.5), "gallop": (0.0, 3.0)}
 #: Section 4.2.1: RMSE(dv_L), RMSE(dv_M), RMSE(dv_H) are taken at these commands (m/s).
 TABLE6_SPEEDS = (0.375, 0.9, 1.5)
@@ -94,6 +100,7 @@ def evaluate_commands(module, gait: str, frequency: float, commands: np.ndarray,
     sq_err = np.zeros(n)
     count = np.zeros(n)
     contact_err = np.zeros((n, 4))  # per leg (FR, FL, RR, RL)
+    body_contact = np.zeros(n)  # control steps with a thigh or the trunk on the ground
     power = {k: np.zeros(n) for k in ("abs", "positive", "negative", "damping", "friction", "pd_damping",
                                       "net_abs", "leg_net")}
     speed = np.zeros(n)
@@ -118,6 +125,7 @@ def evaluate_commands(module, gait: str, frequency: float, commands: np.ndarray,
             sq_err += ok * (ev["lin_vel_b"][:, 0] - base[:, 0]) ** 2
             count += ok
             contact_err += ok[:, None] * np.abs(ev["contact"].astype(float) - (1.0 - ev["swing"]))
+            body_contact += ok * ev["body_contact"]
             for key in power:
                 power[key] += ok * ev["power_terms"][key]
             speed += ok * ev["lin_vel_b"][:, 0]
@@ -134,6 +142,8 @@ def evaluate_commands(module, gait: str, frequency: float, commands: np.ndarray,
         "contact_error": (contact_err.mean(axis=1) / count).tolist(),
         # the same per leg: which leg is off its schedule (core.gait_fidelity splits it further)
         "contact_error_per_leg": np.round(contact_err / count[:, None], 4).tolist(),
+        # share of the measured control steps with a thigh or the trunk on the ground (robot.FALL_GEOMS)
+        "body_contact_share": (body_contact / count).tolist(),
         "cot": (power["abs"] / count / mgv).tolist(),
         # eq. 24 as printed, |q_dot^T tau| / (m g v): for comparison with the paper only.
         "cot_net": (power["net_abs"] / count / mgv).tolist(),
@@ -155,13 +165,17 @@ def range_mean(result: dict, key: str, rng: tuple[float, float] | None) -> float
     return float(np.mean([x for x, v in zip(result[key], result["command"], strict=True) if rng[0] <= v <= rng[1]]))
 
 
-def feasible_range(result: dict, thresholds: dict = THRESHOLDS, speed_ratio: float | None = None
-                   ) -> tuple[float, float] | None:
+def feasible_range(result: dict, thresholds: dict = THRESHOLDS, speed_ratio: float | None = None,
+                   body_contact: float | None = None) -> tuple[float, float] | None:
     """Longest run of consecutive commands meeting every threshold, as (low, high) m/s; with
-    ``speed_ratio``, commands of at least MIN_COMMAND must also reach that share of the command."""
+    ``speed_ratio``, commands of at least MIN_COMMAND must also reach that share of the command;
+    with ``body_contact``, a thigh or the trunk may be on the ground in at most that share of
+    the steps (results without ``body_contact_share``, from before it was measured, fail it)."""
     ok = np.ones(len(result["command"]), bool)
     for key, limit in thresholds.items():
         ok &= np.asarray(result[key]) < limit
+    if body_contact is not None:
+        ok &= np.asarray(result.get("body_contact_share", [np.inf] * len(ok))) <= body_contact
     if speed_ratio is not None:
         c = np.asarray(result["command"])
         ok &= (c < MIN_COMMAND) | (np.asarray(result["mean_speed"]) >= speed_ratio * c)
@@ -238,14 +252,20 @@ def main(argv=None) -> int:
         cot_at = {f"cot_at_{v}": r["cot"][r["command"].index(v)] for v in TABLE6_SPEEDS}
         summary[str(freq)] = {"feasible_range": rng,
                               "feasible_range_speed_ratio": feasible_range(r, speed_ratio=SPEED_RATIO),
+                              "feasible_range_body_contact": feasible_range(r, body_contact=BODY_CONTACT_MAX),
+                              "feasible_range_all": feasible_range(r, speed_ratio=SPEED_RATIO,
+                                                                   body_contact=BODY_CONTACT_MAX),
                               **at, **cot_at, "cot_avg": range_mean(r, "cot", rng),
                               "cot_net_avg": range_mean(r, "cot_net", rng)}
         print(f"{a.gait} {freq} Hz: feasible {rng} (with the speed criterion "
-              f"{summary[str(freq)]['feasible_range_speed_ratio']}), CoT_avg {summary[str(freq)]['cot_avg']} "
+              f"{summary[str(freq)]['feasible_range_speed_ratio']}, with the body-contact one "
+              f"{summary[str(freq)]['feasible_range_body_contact']}, with both "
+              f"{summary[str(freq)]['feasible_range_all']}), CoT_avg {summary[str(freq)]['cot_avg']} "
               f"(eq. 24 as printed: {summary[str(freq)]['cot_net_avg']}), "
               + ", ".join(f"RMSE@{v} {at[f'rmse_at_{v}']:.3f}" for v in TABLE6_SPEEDS))
     record = {"gait": a.gait, "policy": str(policy.path), "thresholds": THRESHOLDS,
               "speed_criterion": {"ratio": SPEED_RATIO, "min_command": MIN_COMMAND},
+              "body_contact_criterion": BODY_CONTACT_MAX,
               "joint_dynamics": joint.to_metadata(), "physics_dt": a.physics_dt, "obs_noise": a.obs_noise,
               "target_margin": trained_target_margin(policy.metadata),
               "duration_s": a.duration,

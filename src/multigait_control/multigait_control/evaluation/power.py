@@ -45,6 +45,7 @@ def run_policy(policy, gait: str, frequency: float, speed: float, seconds: float
     Returns per physics step (1 ms) ``t`` (s), ``q`` (T, 12) rad, ``qd`` (T, 12), ``tau``
     (T, 12), ``v`` (T,) body-frame forward speed, ``height`` (T,) trunk z, ``tilt`` (T,) rad,
     ``contact`` (T, 4) feet on the ground, ``foot_force`` (T, 4) N their normal forces,
+    ``off_foot_force`` (T, 9) N the ground's on thighs, calves and trunk (robot.OFF_FOOT_TOUCH_SENSORS),
     ``pitch`` (T,) rad (nose down positive, MuJoCo's y axis), ``foot`` (T, 4, 3) m in the
     heading frame (core.gait_fidelity.heading_frame);
     per policy tick (20 ms) ``actions`` (K, 12), ``command`` (K,), ``swing`` (K, 4) bool, the
@@ -57,8 +58,8 @@ def run_policy(policy, gait: str, frequency: float, speed: float, seconds: float
     runner = PolicyRunner({gait: policy})
     cmd = GaitCommand.for_gait(gait, frequency)
     n_ticks = int(round(seconds / sim.config.control_period))
-    out = {k: [] for k in ("t", "q", "qd", "tau", "v", "height", "tilt", "pitch", "contact", "foot_force", "foot",
-                           "base", "yaw")}
+    out = {k: [] for k in ("t", "q", "qd", "tau", "v", "height", "tilt", "pitch", "contact", "foot_force",
+                           "off_foot_force", "foot", "base", "yaw")}
     actions, commands, swing, clock = [], [], [], []
     fell = False
     for k in range(n_ticks):
@@ -81,7 +82,7 @@ def run_policy(policy, gait: str, frequency: float, speed: float, seconds: float
             pitch = float(np.arcsin(np.clip(-up[6], -1.0, 1.0)))
             for key, val in (("t", r.time), ("q", r.q), ("qd", r.qd), ("tau", r.tau), ("v", r.lin_vel_b[0]),
                              ("height", r.base_pos[2]), ("tilt", tilt), ("pitch", pitch), ("contact", r.contact),
-                             ("foot_force", r.foot_force),
+                             ("foot_force", r.foot_force), ("off_foot_force", r.off_foot_force),
                              ("foot", sim.foot_positions()), ("base", r.base_pos), ("yaw", np.arctan2(up[3], up[0]))):
                 out[key].append(val)
             fell |= r.base_pos[2] < TM.FALL_HEIGHT or -np.cos(tilt) > TM.FALL_GRAVITY_Z
@@ -107,6 +108,8 @@ def rise_time(t: np.ndarray, v: np.ndarray, target: float, share: float = 0.9, w
     return float(t[hit[0] + w - 1]) if len(hit) else float("inf")
 
 
+#: Normal force (N) over which a touch zone counts as on the ground (as the feet's contact flag).
+CONTACT_N = 1.0
 #: Bins of the stride-averaged profile (``phase_profile``): 5 % of a stride each.
 PROFILE_BINS = 20
 
@@ -121,7 +124,10 @@ def breakdown(gait: str, frequency: float, speed: float, policy_path: str = "", 
     scheduled contact, trunk height (m), vertical speed (m/s) and pitch (rad), forward speed
     (m/s), foot z (m, from the trunk origin) and the feet's normal forces (N)), ``support``
     (per leg, (4,) lists: mean and peak normal force, N, and the share of the robot's weight
-    the leg carries over the run) and ``joint_limit_share`` (per joint name, share of samples
+    the leg's foot carries over the run; ``off_foot_weight_share``, a dict over
+    robot.OFF_FOOT_TOUCH_SENSORS of the weight the ground carries on thighs, calves and trunk;
+    ``body_contact_share``, the share of samples with a thigh or the trunk on the ground,
+    robot.FALL_GEOMS) and ``joint_limit_share`` (per joint name, share of samples
     near a limit)."""
     policy = load_policy(policy_path or policy_file(gait), gait=gait)
     joint = joint or trained_joint_dynamics(policy.metadata)
@@ -154,6 +160,11 @@ def breakdown(gait: str, frequency: float, speed: float, policy_path: str = "", 
     out["support"] = {"mean_force_n": np.round(force.mean(axis=0), 2).tolist(),
                       "peak_force_n": np.round(force.max(axis=0), 1).tolist(),
                       "weight_share": np.round(force.mean(axis=0) / (run["mass"] * 9.81), 4).tolist()}
+    off = run["off_foot_force"][keep]
+    out["support"]["off_foot_weight_share"] = dict(zip(
+        robot.OFF_FOOT_TOUCH_SENSORS, np.round(off.mean(axis=0) / (run["mass"] * 9.81), 4).tolist(), strict=True))
+    out["support"]["body_contact_share"] = round(float(np.mean(
+        np.any(off[:, list(robot.FALL_TOUCH_INDEX)] > CONTACT_N, axis=1))), 4)
     out["joint_limit_share"] = dict(zip(robot.JOINT_NAMES, np.round(gait_fidelity.joint_limit_share(
         run["q"][keep], robot.JOINT_LOWER, robot.JOINT_UPPER), 4).tolist(), strict=True))
     return {"gait": gait, "frequency": frequency, "speed": speed, "joint": joint.to_metadata(),
@@ -214,6 +225,11 @@ def format_breakdown(b: dict) -> str:
                      + " ".join(f"{x:6.1f}" for x in sup["mean_force_n"]) + ", share of the weight "
                      + " ".join(f"{x:.2f}" for x in sup["weight_share"]) + ", peak (N) "
                      + " ".join(f"{x:.0f}" for x in sup["peak_force_n"]))
+        if "off_foot_weight_share" in sup:
+            on = {k.removesuffix("_touch"): x for k, x in sup["off_foot_weight_share"].items() if x >= 0.005}
+            lines.append(f"  off the feet: a thigh or the trunk on the ground {100 * sup['body_contact_share']:.0f} % "
+                         "of the time; share of the weight carried there: "
+                         + (", ".join(f"{k} {x:.2f}" for k, x in on.items()) or "none"))
     near = {n.removesuffix("_joint"): s for n, s in b.get("joint_limit_share", {}).items() if s > 0}
     if near:
         lines.append(f"  time within {gait_fidelity.LIMIT_MARGIN:g} rad of a joint limit: "

@@ -99,6 +99,9 @@ class EnvConfig:
         projectile_mass: kg.
         projectile_speed: m/s.
         init_noise: joint position noise at reset (rad).
+        terminate_on_body_contact: a thigh or the trunk on the ground (robot.FALL_GEOMS, the
+            touch zones of robot.FALL_TOUCH_INDEX) ends the episode as a fall. Off in recipes 1
+            to 3, whose gallops and walks learned to rest on their knees.
         seed: RNG seed.
     """
 
@@ -136,6 +139,7 @@ class EnvConfig:
     projectile_mass: float = 0.1
     projectile_speed: float = 40.0
     init_noise: float = 0.1
+    terminate_on_body_contact: bool = False
     seed: int = 1
     obs: ObservationConfig = field(default_factory=ObservationConfig)
     pd: PDConfig = field(default_factory=PDConfig)
@@ -499,6 +503,9 @@ class GaitEnv:
             "sub_qvel": states[:, :, 1 + self.nq : 1 + self.nq + self.nv][:, :, ids.dof_adr],
             "torque_sub": torque_sub, "torque": torque_sub[:, -1],
             "foot_force": np.stack([sd(s)[..., 0] for s in robot.TOUCH_SENSORS], axis=-1),
+            # A thigh or the trunk on the ground at any substep of the control step.
+            "body_contact": np.any(np.stack([sd(robot.OFF_FOOT_TOUCH_SENSORS[i])[..., 0]
+                                             for i in robot.FALL_TOUCH_INDEX], axis=-1) > 1.0, axis=(1, 2)),
             "foot_vel": np.stack([sd(s) for s in robot.FOOTVEL_SENSORS], axis=-2),
         }
 
@@ -521,7 +528,8 @@ class GaitEnv:
     def _terminations(self, m: dict) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(fell, time_out, diverged), each (N,) bool; see training.terminations."""
         diverged = TM.diverged(self.state, m["qvel"])
-        fell = TM.fell(m["grav"][:, 2], m["height"], diverged)
+        fell = TM.fell(m["grav"][:, 2], m["height"], diverged,
+                       m["body_contact"] if self.cfg.terminate_on_body_contact else None)
         off = TM.off_grid(m["qpos"][:, 0:2], self.terrain.origin, self.terrain.size_xy) if self.cfg.curriculum \
             else np.zeros(self.num_envs, bool)
         time_out = TM.time_out(self.episode_length_buf.numpy(), self.max_episode_length, off, fell)
@@ -576,10 +584,11 @@ class GaitEnv:
         extras["eval"] = {
             "lin_vel_b": m["lin_vel_b"], "fell": fell, "contact": m["foot_force"][:, -1] > 1.0, "swing": m["swing"],
             "power": power["abs"], "power_terms": power, "mass": m["mass"], "joint_vel": m["qvel"][:, self.ids.dof_adr],
-            "action": a, "errors": m["errors"],
+            "action": a, "errors": m["errors"], "body_contact": m["body_contact"],
         }
         for k in ("abs", "positive", "negative", "damping", "friction", "pd_damping"):
             extras["log"][f"/power/{k}"] = float(np.mean(power[k]))
         extras["log"]["/metrics/vel_error"] = float(np.mean(m["errors"]["velocity"]))
         extras["log"]["/metrics/cot"] = float(np.mean(m["errors"]["energy"]))
+        extras["log"]["/metrics/body_contact"] = float(np.mean(m["body_contact"]))
         return extras

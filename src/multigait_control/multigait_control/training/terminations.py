@@ -18,9 +18,12 @@ def diverged(state: np.ndarray, qvel: np.ndarray) -> np.ndarray:
     return ~np.all(np.isfinite(state), axis=1) | (np.abs(qvel).max(axis=1) > DIVERGED_SPEED)
 
 
-def fell(gravity_z: np.ndarray, height: np.ndarray, diverged_: np.ndarray) -> np.ndarray:
-    """(N,) the robot is down: tilted past 60 deg, trunk under FALL_HEIGHT m, or diverged."""
-    return (gravity_z > FALL_GRAVITY_Z) | (height < FALL_HEIGHT) | diverged_
+def fell(gravity_z: np.ndarray, height: np.ndarray, diverged_: np.ndarray,
+         body_contact: np.ndarray | None = None) -> np.ndarray:
+    """(N,) the robot is down: tilted past 60 deg, trunk under FALL_HEIGHT m, diverged, or
+    (where ``body_contact`` is given) a thigh or the trunk on the ground."""
+    down = (gravity_z > FALL_GRAVITY_Z) | (height < FALL_HEIGHT) | diverged_
+    return down if body_contact is None else down | body_contact
 
 
 def off_grid(xy: np.ndarray, origin: tuple[float, float], size: tuple[float, float], margin: float = 1.0
