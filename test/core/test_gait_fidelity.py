@@ -10,6 +10,7 @@ from multigait_control.core.gait_fidelity import (
     leg_schedule,
     phase_profile,
     stride_geometry,
+    target_beyond_range,
 )
 
 DT = 0.001
@@ -115,6 +116,15 @@ def test_joint_limit_share():
     q = np.array([[0.0, 1.0], [0.98, 1.0], [-0.97, 0.5]])
     share = joint_limit_share(q, np.array([-1.0, 0.0]), np.array([1.0, 1.0]), margin=0.05)
     assert share == pytest.approx([2 / 3, 2 / 3])
+
+
+def test_target_beyond_range_counts_ticks_and_the_farthest_ask():
+    # Joint 0 asks past its lower bound once by 0.3 rad and past its upper once by 0.1; joint 1
+    # stays inside (its bound itself is not past it).
+    target = np.array([[-1.3, 0.0], [0.2, 1.0], [1.1, 0.5], [0.0, 0.9]])
+    out = target_beyond_range(target, np.array([-1.0, 0.0]), np.array([1.0, 1.0]))
+    assert out["share"] == pytest.approx([0.5, 0.0])
+    assert out["max_rad"] == pytest.approx([0.3, 0.0])
 
 
 def test_heading_frame_turns_by_yaw_only():

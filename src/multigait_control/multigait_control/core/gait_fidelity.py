@@ -103,6 +103,17 @@ def joint_limit_share(q: np.ndarray, lower: np.ndarray, upper: np.ndarray,
     return np.mean(near, axis=0).tolist()
 
 
+def target_beyond_range(target: np.ndarray, lower: np.ndarray, upper: np.ndarray) -> dict:
+    """How far the policy asks past the joint range: ``target`` (K, J) rad the PD targets it asked
+    for, before any clip (default pose + action scale x action). Returns (J,) lists ``share``, the
+    share of ticks whose target lies outside [lower, upper], and ``max_rad``, the farthest (rad)
+    any target lay outside (0 where none did)."""
+    target = np.asarray(target, float)
+    over = np.maximum(np.asarray(lower) - target, target - np.asarray(upper))
+    return {"share": np.mean(over > 0, axis=0).tolist(),
+            "max_rad": np.maximum(over.max(axis=0, initial=0.0), 0.0).tolist()}
+
+
 def heading_frame(points: np.ndarray, base_pos: np.ndarray, yaw: np.ndarray) -> np.ndarray:
     """World points (T, L, 3) m as offsets from the trunk origin base_pos (T, 3), turned by
     -yaw (T,) rad about z: x forward along the trunk's heading, y left, z up (not pitched

@@ -26,7 +26,7 @@ import numpy as np
 
 from multigait_control.core import gait_fidelity, metrics
 from multigait_control.core.paths import policy_file
-from multigait_control.core.policy_file import load_policy, trained_joint_dynamics
+from multigait_control.core.policy_file import load_policy, trained_joint_dynamics, trained_target_margin
 from multigait_control.core.policy_runner import PolicyRunner
 from multigait_control.training import terminations as TM
 from multigait_msgs_py import robot
@@ -127,8 +127,10 @@ def breakdown(gait: str, frequency: float, speed: float, policy_path: str = "", 
     the leg's foot carries over the run; ``off_foot_weight_share``, a dict over
     robot.OFF_FOOT_TOUCH_SENSORS of the weight the ground carries on thighs, calves and trunk;
     ``body_contact_share``, the share of samples with a thigh or the trunk on the ground,
-    robot.FALL_GEOMS) and ``joint_limit_share`` (per joint name, share of samples
-    near a limit)."""
+    robot.FALL_GEOMS), ``joint_limit_share`` (per joint name, share of samples near a limit),
+    ``target_beyond_range`` (core.gait_fidelity.target_beyond_range of the targets the policy
+    asked for, per joint name: share of ticks past the joint range and the farthest, rad) and
+    ``target_margin`` (rad, how far past the range the runner let them go: the policy's)."""
     policy = load_policy(policy_path or policy_file(gait), gait=gait)
     joint = joint or trained_joint_dynamics(policy.metadata)
     run = run_policy(policy, gait, frequency, speed, settle + duration, joint, ramp, seed)
@@ -167,6 +169,11 @@ def breakdown(gait: str, frequency: float, speed: float, policy_path: str = "", 
         np.any(off[:, list(robot.FALL_TOUCH_INDEX)] > CONTACT_N, axis=1))), 4)
     out["joint_limit_share"] = dict(zip(robot.JOINT_NAMES, np.round(gait_fidelity.joint_limit_share(
         run["q"][keep], robot.JOINT_LOWER, robot.JOINT_UPPER), 4).tolist(), strict=True))
+    asked = robot.DEFAULT_JOINT_POS + PDConfig().action_scale * run["actions"][k0:]
+    beyond = gait_fidelity.target_beyond_range(asked, robot.JOINT_LOWER, robot.JOINT_UPPER)
+    out["target_beyond_range"] = {key: dict(zip(robot.JOINT_NAMES, np.round(val, 4).tolist(), strict=True))
+                                  for key, val in beyond.items()}
+    out["target_margin"] = trained_target_margin(policy.metadata)
     return {"gait": gait, "frequency": frequency, "speed": speed, "joint": joint.to_metadata(),
             "mean_speed": round(float(np.mean(run["v"][keep])), 4),
             "tracking_rmse": round(metrics.tracking_rmse(run["v"][keep], speed), 4),
@@ -234,6 +241,12 @@ def format_breakdown(b: dict) -> str:
     if near:
         lines.append(f"  time within {gait_fidelity.LIMIT_MARGIN:g} rad of a joint limit: "
                      + ", ".join(f"{n} {100 * s:.0f} %" for n, s in near.items()))
+    tb = b.get("target_beyond_range")
+    if tb:
+        past = {n.removesuffix("_joint"): (s, tb["max_rad"][n]) for n, s in tb["share"].items() if s > 0}
+        lines.append(f"  targets asked past the joint range (the runner clips at {b['target_margin']:g} rad past it): "
+                     + (", ".join(f"{n} {100 * s:.0f} % of ticks, up to {m:.2f} rad" for n, (s, m) in past.items())
+                        or "none"))
     return "\n".join(lines)
 
 
