@@ -70,5 +70,9 @@ def test_support_adds_up_to_the_weight_of_a_standing_robot(tmp_path):
     prof = b["phase_profile"]
     assert np.abs(np.array(prof["vertical_speed"])).max() < 0.05
     assert np.array(prof["foot_force"]).shape == (20, 4)
+    # Nothing but the feet touches the ground, and the default pose asks for nothing past a stop.
+    assert np.array(prof["body_force"]).shape == (20, 5) and np.abs(prof["body_force"]).max() == 0.0
+    assert set(b["target_beyond_range"]["share"].values()) == {0.0}
     table = format_profile(b)
-    assert "force FR/FL/RR/RL" in table and len(table.splitlines()) == 21
+    assert "force FR/FL/RR/RL" in table and "thighs FR/FL/RR/RL, trunk" in table and len(table.splitlines()) == 21
+    assert "targets asked past the joint range" in format_breakdown(b)

@@ -122,7 +122,8 @@ def breakdown(gait: str, frequency: float, speed: float, policy_path: str = "", 
     leg, (4,) lists), ``geometry`` (core.gait_fidelity.stride_geometry: per leg, (4,) lists),
     ``phase_profile`` (core.gait_fidelity.phase_profile over the gait clock of contact,
     scheduled contact, trunk height (m), vertical speed (m/s) and pitch (rad), forward speed
-    (m/s), foot z (m, from the trunk origin) and the feet's normal forces (N)), ``support``
+    (m/s), foot z (m, from the trunk origin), the feet's normal forces (N) and the ground's on
+    the thighs FR, FL, RR, RL and the trunk (N: the knees on the ground)), ``support``
     (per leg, (4,) lists: mean and peak normal force, N, and the share of the robot's weight
     the leg's foot carries over the run; ``off_foot_weight_share``, a dict over
     robot.OFF_FOOT_TOUCH_SENSORS of the weight the ground carries on thighs, calves and trunk;
@@ -156,7 +157,8 @@ def breakdown(gait: str, frequency: float, speed: float, policy_path: str = "", 
     out["phase_profile"] = gait_fidelity.phase_profile(clock[keep], {
         "contact": run["contact"][keep], "scheduled_contact": ~swing[keep], "height": run["height"][keep],
         "vertical_speed": vz[keep], "pitch": run["pitch"][keep], "speed": run["v"][keep],
-        "foot_z": run["foot"][keep][..., 2], "foot_force": run["foot_force"][keep]},
+        "foot_z": run["foot"][keep][..., 2], "foot_force": run["foot_force"][keep],
+        "body_force": run["off_foot_force"][keep][:, list(robot.FALL_TOUCH_INDEX)]},
         bins=PROFILE_BINS)
     force = run["foot_force"][keep]
     out["support"] = {"mean_force_n": np.round(force.mean(axis=0), 2).tolist(),
@@ -253,9 +255,11 @@ def format_breakdown(b: dict) -> str:
 def format_profile(b: dict) -> str:
     """The stride-averaged profile as a table: per bin the measured and scheduled contacts
     (legs in robot.LEGS order, '#' down, '.' up, by majority), trunk height (cm), its
-    vertical speed (m/s), pitch (deg), forward speed (m/s) and each foot's normal force (N)."""
+    vertical speed (m/s), pitch (deg), forward speed (m/s), each foot's normal force (N) and
+    the ground's on the thighs and the trunk (N)."""
     p = b["phase_profile"]
-    lines = ["  phase  contact  scheduled  height(cm)  vz(m/s)  pitch(deg)  speed   force FR/FL/RR/RL (N)"]
+    lines = ["  phase  contact  scheduled  height(cm)  vz(m/s)  pitch(deg)  speed   force FR/FL/RR/RL (N)"
+             + ("   thighs FR/FL/RR/RL, trunk (N)" if "body_force" in p else "")]
     for i, ph in enumerate(p["phase"]):
         if p["contact"][i] is None:
             continue
@@ -267,6 +271,8 @@ def format_profile(b: dict) -> str:
         line += f"{np.degrees(p['pitch'][i]):10.1f}  {p['speed'][i]:5.2f}"
         if "foot_force" in p:
             line += "   " + " ".join(f"{f:5.0f}" for f in p["foot_force"][i])
+        if "body_force" in p:
+            line += "   " + " ".join(f"{f:5.0f}" for f in p["body_force"][i])
         lines.append(line)
     return "\n".join(lines)
 
