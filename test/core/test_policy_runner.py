@@ -11,6 +11,7 @@ from multigait_control.core.policy_runner import PolicyRunner, hold_pose
 from multigait_control.testing.untrained import make_actor, write_policy, write_policy_dir
 from multigait_msgs_py import robot
 from multigait_msgs_py.codec import GaitCommand
+from multigait_sim.pd import PDConfig
 
 
 def test_missing_policies_are_named(tmp_path):
@@ -168,6 +169,22 @@ def test_targets_lie_within_the_policys_trained_margin(tmp_path):
     np.testing.assert_allclose(settled(GaitCommand.for_gait("walk")), clipped)
     blend = GaitCommand(np.array([0.5, 0.5, 0.0]), GAITS["trot"].theta())
     np.testing.assert_allclose(settled(blend), clipped)
+
+
+def test_actions_are_clipped_as_in_training(tmp_path):
+    """An action past +-pd.action_clip asks no more than the clip, in the target and in the
+    last action the next observation carries, as training's environment does."""
+    pols = load_policy_dir(write_policy_dir(tmp_path))
+    pols["trot"].module = lambda x: torch.full((1, 12), 20.0)
+    pols["trot"].metadata["pd"]["target_margin"] = 2.5
+    runner = PolicyRunner({"trot": pols["trot"]})
+    args = (robot.DEFAULT_JOINT_POS, np.zeros(12), np.array([1.0, 0, 0, 0]), np.zeros(3), np.array([0.5, 0, 0]))
+    for _ in range(40):  # past the start ramp
+        r = runner.tick(*args, GaitCommand.for_gait("trot"))
+    clip = PDConfig().action_clip
+    np.testing.assert_allclose(r.action, clip)
+    np.testing.assert_allclose(r.target, robot.DEFAULT_JOINT_POS + PDConfig().action_scale * clip)
+    np.testing.assert_allclose(runner.last_action, clip)
 
 
 def test_hold_pose_clips_to_the_joint_limits():

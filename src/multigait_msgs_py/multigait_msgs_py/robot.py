@@ -26,8 +26,12 @@ ROOT_JOINT = "root"
 IMU_SITE = "imu"
 #: Geoms whose contact with the world counts as a fall (trunk or thigh on the ground).
 FALL_GEOMS: tuple[str, ...] = ("trunk",) + tuple(f"{leg}_thigh" for leg in LEGS)
-#: The OFF_FOOT_TOUCH_SENSORS entries that watch the FALL_GEOMS (thighs and trunk).
-FALL_TOUCH_INDEX: tuple[int, ...] = (0, 2, 4, 6, 8)
+#: The touch sensors that watch the FALL_GEOMS: the thighs FR, FL, RR, RL, then the trunk (not
+#: FALL_GEOMS's order), and their indices in OFF_FOOT_TOUCH_SENSORS.
+FALL_TOUCH_SENSORS: tuple[str, ...] = tuple(f"{leg}_thigh_touch" for leg in LEGS) + ("trunk_touch",)
+FALL_TOUCH_INDEX: tuple[int, ...] = tuple(OFF_FOOT_TOUCH_SENSORS.index(s) for s in FALL_TOUCH_SENSORS)
+#: Normal force (N) over which a touch sensor's zone counts as on the ground (feet and body alike).
+CONTACT_FORCE_N = 1.0
 
 #: Thigh (hip pitch joint to knee) and calf (knee to foot centre) lengths (m), as in models/a1.xml.
 THIGH_LENGTH = 0.2

@@ -227,7 +227,8 @@ class Simulator:
         if self.in_stance:
             return
         self.in_stance = True
-        self._stance_from = self.data.ctrl[self._ctrl_sl].copy()
+        # From inside the joint range: a free-target policy's last target may lie past a stop.
+        self._stance_from = clip_target(self.data.ctrl[self._ctrl_sl].copy())
         self._stance_t0 = float(self.data.time)
         self._stance_pose = self.config.stance_pose()
         self._schedule = np.zeros((0, 12))
@@ -302,7 +303,7 @@ class Simulator:
             ang_vel_b=qvel[3:6].copy(),
             lin_acc_b=sd[self._accel].copy(),
             foot_force=force,
-            contact=force > 1.0,
+            contact=force > robot.CONTACT_FORCE_N,
             off_foot_force=sd[self._off_foot_idx],
         )
 

@@ -7,13 +7,15 @@ gains this module writes, so MuJoCo evaluates it at every physics step (1 kHz in
 sim node) with the implicit treatment of kd, which keeps it stable at any timestep the
 training uses.
 
-The target q* may lie up to ``PDConfig.target_margin`` rad beyond the joint range
-(``clip_target``). At 0 (every policy trained before the margin existed) a stance knee at
-its nominal -1.5 rad can ask at most kp x 0.58 rad = 11.6 N m of extension torque, since
-its stop is at -0.92 rad; legged_gym, the paper's simulator family, computes the torque from
-any target and clips only the torque. ``TARGET_MARGIN_FREE`` is that: beyond the limit plus
-tau_max / kp the torque saturates anyway for every kp of at least 13.4 N m/rad, below Table
-2's lowest (20 x 0.9 x 0.8 = 14.4), so a wider margin changes nothing while q is in range.
+A policy's action a becomes the target q* = q_default + action_scale x clip(a, +-action_clip)
+(``action_to_target``, the one place training and the runner do it). The target may lie up to
+``PDConfig.target_margin`` rad beyond the joint range (``clip_target``). At 0 (every policy
+trained before the margin existed) a stance knee at its nominal -1.5 rad can ask at most
+kp x 0.584 rad = 11.7 N m of extension torque, since its stop is at -0.916 rad; legged_gym, the
+paper's simulator family, computes the torque from any target and clips only the action (at
+100) and the torque. ``TARGET_MARGIN_FREE`` leaves the target to the action clip, which at 10
+(+-2.5 rad about the default pose) bounds it first: the knee may then ask for up to +1.0 rad,
+1.9 rad past its stop, kp x 1.9 = 38 N m at rest, past tau_max.
 """
 
 from __future__ import annotations
@@ -23,7 +25,7 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
-from multigait_msgs_py.robot import JOINT_LOWER, JOINT_UPPER, TORQUE_LIMIT
+from multigait_msgs_py.robot import DEFAULT_JOINT_POS, JOINT_LOWER, JOINT_UPPER, TORQUE_LIMIT
 
 #: A target margin (rad) wide enough to leave the PD's targets effectively unclipped (module docstring).
 TARGET_MARGIN_FREE = 2.5
@@ -38,23 +40,38 @@ class PDConfig:
         kd: damping (N m s/rad), same for every joint.
         action_scale: joint target offset per unit of policy action (rad).
         target_margin: how far (rad) beyond the joint range a target may lie; 0 clips it at the
-            joint limits, ``TARGET_MARGIN_FREE`` leaves it free as legged_gym does (module
+            joint limits, ``TARGET_MARGIN_FREE`` leaves it to the action clip (module
             docstring). At most ``TARGET_MARGIN_FREE``, which is what the simulator accepts.
+        action_clip: bound on the raw policy action (dimensionless, +-), applied before the
+            scale; every committed policy was trained with 10.
     """
 
     kp: float = 20.0
     kd: float = 0.5
     action_scale: float = 0.25
     target_margin: float = 0.0
+    action_clip: float = 10.0
 
     def __post_init__(self):
         if not 0.0 <= self.target_margin <= TARGET_MARGIN_FREE:
             raise ValueError(f"target_margin {self.target_margin} rad must be in [0, {TARGET_MARGIN_FREE}]")
+        if not self.action_clip > 0.0:
+            raise ValueError(f"action_clip {self.action_clip} must be positive")
 
 
 def clip_target(q_target: np.ndarray, margin: float = 0.0) -> np.ndarray:
     """Joint targets (..., 12) rad clipped to the joint range widened by ``margin`` rad."""
     return np.clip(q_target, JOINT_LOWER - margin, JOINT_UPPER + margin)
+
+
+def action_to_target(action: np.ndarray, config: PDConfig, margin: float | None = None
+                     ) -> tuple[np.ndarray, np.ndarray]:
+    """Policy actions (..., 12) -> (the actions clipped to +-``config.action_clip``, the joint
+    targets (..., 12) rad they ask for: default pose + action_scale x clipped action, clipped to
+    the joint range widened by ``margin`` rad, ``config.target_margin`` when None)."""
+    a = np.clip(np.asarray(action, float), -config.action_clip, config.action_clip)
+    margin = config.target_margin if margin is None else margin
+    return a, clip_target(DEFAULT_JOINT_POS + config.action_scale * a, margin)
 
 
 def apply_pd_gains(

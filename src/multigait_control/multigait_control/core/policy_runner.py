@@ -11,7 +11,7 @@ from multigait_control.core.policy_file import LoadedPolicy, PolicyConfig, Polic
 from multigait_msgs_py import robot
 from multigait_msgs_py.codec import GaitCommand
 from multigait_msgs_py.gait_table import GAIT_NAMES
-from multigait_sim.pd import clip_target
+from multigait_sim.pd import action_to_target
 
 
 def hold_pose(q) -> np.ndarray:
@@ -25,7 +25,8 @@ def hold_pose(q) -> np.ndarray:
 
 @dataclass
 class TickResult:
-    """What one policy tick produced: joint targets (12,) rad, the raw blended action, the phase."""
+    """What one policy tick produced: joint targets (12,) rad, the blended action (clipped to
+    +- pd.action_clip as in training), the phase."""
 
     target: np.ndarray
     action: np.ndarray
@@ -64,7 +65,8 @@ class PolicyRunner:
 
     def tick(self, q: np.ndarray, qd: np.ndarray, quat_wxyz: np.ndarray, ang_vel_b: np.ndarray,
              command: np.ndarray, gait: GaitCommand) -> TickResult:
-        """One 50 Hz step: observation -> weighted policies -> clamped joint targets (to the joint
+        """One 50 Hz step: observation -> weighted policies -> action clipped as in training ->
+        clamped joint targets (to the joint
         range widened by the smallest target margin of the policies in the blend, so that no
         policy trained with clipped targets gets a target it never had).
 
@@ -101,9 +103,10 @@ class PolicyRunner:
             self.last_action[:] = 0.0
             return TickResult(hold_pose(q), np.zeros(12), phi[0], swing[0], signal[0], True,
                               "policy output is not finite")
-        self.last_action[0] = action
         margin = min(self.margins[GAIT_NAMES[i]] for i, w in enumerate(gait.weights) if w > 0)
-        target = clip_target(robot.DEFAULT_JOINT_POS + cfg.pd.action_scale * action, margin)
+        # Clipped as in training, which also fed the clipped action back as the next observation's.
+        action, target = action_to_target(action, cfg.pd, margin)
+        self.last_action[0] = action
         self.ticks += 1
         n_ramp = int(round(cfg.start_ramp_s / cfg.control_dt))
         if self.ticks <= n_ramp:

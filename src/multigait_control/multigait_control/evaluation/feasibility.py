@@ -100,7 +100,9 @@ def evaluate_commands(module, gait: str, frequency: float, commands: np.ndarray,
     sq_err = np.zeros(n)
     count = np.zeros(n)
     contact_err = np.zeros((n, 4))  # per leg (FR, FL, RR, RL)
-    body_contact = np.zeros(n)  # control steps with a thigh or the trunk on the ground
+    # Control steps (20 ms) with a thigh or the trunk on the ground at any physics step in them:
+    # higher than evaluation.power's share of 1 ms samples, since one touch marks the whole step.
+    body_contact = np.zeros(n)
     power = {k: np.zeros(n) for k in ("abs", "positive", "negative", "damping", "friction", "pd_damping",
                                       "net_abs", "leg_net")}
     speed = np.zeros(n)

@@ -108,8 +108,6 @@ def rise_time(t: np.ndarray, v: np.ndarray, target: float, share: float = 0.9, w
     return float(t[hit[0] + w - 1]) if len(hit) else float("inf")
 
 
-#: Normal force (N) over which a touch zone counts as on the ground (as the feet's contact flag).
-CONTACT_N = 1.0
 #: Bins of the stride-averaged profile (``phase_profile``): 5 % of a stride each.
 PROFILE_BINS = 20
 
@@ -168,9 +166,10 @@ def breakdown(gait: str, frequency: float, speed: float, policy_path: str = "", 
     out["support"]["off_foot_weight_share"] = dict(zip(
         robot.OFF_FOOT_TOUCH_SENSORS, np.round(off.mean(axis=0) / (run["mass"] * 9.81), 4).tolist(), strict=True))
     out["support"]["body_contact_share"] = round(float(np.mean(
-        np.any(off[:, list(robot.FALL_TOUCH_INDEX)] > CONTACT_N, axis=1))), 4)
+        np.any(off[:, list(robot.FALL_TOUCH_INDEX)] > robot.CONTACT_FORCE_N, axis=1))), 4)
     out["joint_limit_share"] = dict(zip(robot.JOINT_NAMES, np.round(gait_fidelity.joint_limit_share(
         run["q"][keep], robot.JOINT_LOWER, robot.JOINT_UPPER), 4).tolist(), strict=True))
+    # The recorded actions are the runner's, clipped as in training; the margin clip comes after.
     asked = robot.DEFAULT_JOINT_POS + PDConfig().action_scale * run["actions"][k0:]
     beyond = gait_fidelity.target_beyond_range(asked, robot.JOINT_LOWER, robot.JOINT_UPPER)
     out["target_beyond_range"] = {key: dict(zip(robot.JOINT_NAMES, np.round(val, 4).tolist(), strict=True))

@@ -44,7 +44,7 @@ from multigait_msgs_py.gait_table import GAITS
 from multigait_sim import terrain as T
 from multigait_sim.dynamics import JointDynamics, apply_joint_dynamics
 from multigait_sim.model import RobotIds, load_spec
-from multigait_sim.pd import PDConfig, apply_pd_gains, clip_target, delayed_targets, substeps
+from multigait_sim.pd import PDConfig, action_to_target, apply_pd_gains, delayed_targets, substeps
 
 
 @dataclass(frozen=True)
@@ -397,7 +397,8 @@ class GaitEnv:
         priv = np.concatenate(
             [
                 s_clean, actor[:, PROPRIO_DIM:split],
-                lin_vel_b * 2.0, (contact > 1.0).astype(float), height[:, None] - cfg.reward.height_target,
+                lin_vel_b * 2.0, (contact > robot.CONTACT_FORCE_N).astype(float),
+                height[:, None] - cfg.reward.height_target,
                 params[:, 0:1] / 4.0, params[:, 1:2] - 1.0, params[:, 2:4] - 1.0,
             ],
             axis=1,
@@ -464,10 +465,9 @@ class GaitEnv:
         return self._obs, torch.as_tensor(reward, dtype=torch.float32), torch.as_tensor(fell | time_out), extras
 
     def _actions_to_targets(self, actions: torch.Tensor) -> tuple[np.ndarray, np.ndarray]:
-        """Raw actions (N, 12) and the joint targets (rad) they ask for, clipped to the limits."""
-        a = np.clip(actions.detach().cpu().numpy().astype(float), -10.0, 10.0)
-        target = clip_target(robot.DEFAULT_JOINT_POS + self.cfg.pd.action_scale * a, self.cfg.pd.target_margin)
-        return a, target
+        """Actions (N, 12) clipped as the runner clips them, and the joint targets (rad) they ask
+        for, within the joint limits +- ``pd.target_margin`` (multigait_sim.pd.action_to_target)."""
+        return action_to_target(actions.detach().cpu().numpy(), self.cfg.pd)
 
     def _physics(self, target: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Projectile hits, then one control period of physics with the latency schedule;
@@ -504,8 +504,8 @@ class GaitEnv:
             "torque_sub": torque_sub, "torque": torque_sub[:, -1],
             "foot_force": np.stack([sd(s)[..., 0] for s in robot.TOUCH_SENSORS], axis=-1),
             # A thigh or the trunk on the ground at any substep of the control step.
-            "body_contact": np.any(np.stack([sd(robot.OFF_FOOT_TOUCH_SENSORS[i])[..., 0]
-                                             for i in robot.FALL_TOUCH_INDEX], axis=-1) > 1.0, axis=(1, 2)),
+            "body_contact": np.any(np.stack([sd(s)[..., 0] for s in robot.FALL_TOUCH_SENSORS], axis=-1)
+                                   > robot.CONTACT_FORCE_N, axis=(1, 2)),
             "foot_vel": np.stack([sd(s) for s in robot.FOOTVEL_SENSORS], axis=-2),
         }
 
@@ -582,7 +582,8 @@ class GaitEnv:
                                           self.model_pd_kd[self.model_of_env][:, None])
         power = {k: np.mean(v, axis=1) for k, v in power.items()}  # over the substeps
         extras["eval"] = {
-            "lin_vel_b": m["lin_vel_b"], "fell": fell, "contact": m["foot_force"][:, -1] > 1.0, "swing": m["swing"],
+            "lin_vel_b": m["lin_vel_b"], "fell": fell, "contact": m["foot_force"][:, -1] > robot.CONTACT_FORCE_N,
+            "swing": m["swing"],
             "power": power["abs"], "power_terms": power, "mass": m["mass"], "joint_vel": m["qvel"][:, self.ids.dof_adr],
             "action": a, "errors": m["errors"], "body_contact": m["body_contact"],
         }
