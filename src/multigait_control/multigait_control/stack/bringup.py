@@ -29,6 +29,36 @@ def private_env(domain: int | None) -> dict:
     return env
 
 
+#: The processes of the control loop, which ``StackConfig.loop_nice`` puts first.
+LOOP_PROCESSES = ("sim", "policy", "selector")
+
+
+def set_priority(pid: int, nice: int) -> str | None:
+    """Give process ``pid``, each of its threads and its scheduling group (autogroup) ``nice``.
+
+    The autogroup is the session's: a process spawned with ``start_new_session`` has one
+    of its own, so this changes no other process. Returns None when done, else why not
+    (no permission, the process is gone); the process runs on either way.
+    """
+    try:
+        # without /proc (not Linux): the main thread, whose nice later threads inherit
+        tids = [int(t) for t in os.listdir(f"/proc/{pid}/task")] if os.path.isdir("/proc/self/task") else [pid]
+        for tid in tids:
+            os.setpriority(os.PRIO_PROCESS, tid, nice)
+    except FileNotFoundError:
+        return f"process {pid} is gone"
+    except (PermissionError, ProcessLookupError) as exc:
+        return f"{type(exc).__name__}: {exc}"
+    try:
+        with open(f"/proc/{pid}/autogroup", "w") as f:
+            f.write(str(nice))
+    except FileNotFoundError:
+        pass  # a kernel without autogroups: the task nice above is what counts
+    except OSError as exc:
+        return f"autogroup: {type(exc).__name__}: {exc}"
+    return None
+
+
 def ros_args(params: dict) -> list[str]:
     out = ["--ros-args"]
     for k, v in params.items():
@@ -86,6 +116,7 @@ class Stack:
         self.quiet = quiet
         self.procs: dict[str, subprocess.Popen] = {}
         self._logs = []
+        self._priority_warned = False
 
     def start(self) -> Stack:
         for name, cmd in commands(self.cfg).items():
@@ -103,6 +134,15 @@ class Stack:
             out = subprocess.DEVNULL if self.quiet else None
         self.procs[name] = subprocess.Popen(cmd, env=self.env, stdout=out, stderr=subprocess.STDOUT,
                                             start_new_session=True)
+        if name in LOOP_PROCESSES and self.cfg.loop_nice:
+            # Popen returns once the child has exec'd: threads rclpy starts later inherit
+            # the main thread's nice.
+            why = set_priority(self.procs[name].pid, self.cfg.loop_nice)
+            if why and not self._priority_warned:
+                self._priority_warned = True
+                print(f"bringup: could not set nice {self.cfg.loop_nice} on {name} ({why}); the control loop "
+                      "runs at the default priority and may fall behind under load (--loop-nice 0 silences this)",
+                      file=sys.stderr)
 
     def restart(self, name: str, timeout: float = 5.0) -> None:
         """Stop one process (SIGINT, then SIGKILL after ``timeout`` s) and start it again."""

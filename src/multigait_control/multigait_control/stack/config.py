@@ -52,6 +52,13 @@ class StackConfig:
         extra_sim_params: more sim parameters, name -> value (programmatic only).
         foxglove: TCP port of the Foxglove bridge (nodes/foxglove.py) to start beside the
             stack; 0 starts none (``--foxglove [PORT]``, 8765 when no port is given).
+        loop_nice: nice value (-20 to 19; lower runs first) given to the sim, policy and
+            selector processes and to their scheduling groups (``/proc/<pid>/autogroup``):
+            each process starts in a session of its own, and where the kernel groups tasks
+            by session (``sched_autogroup_enabled``) a task's nice counts only inside its
+            group, so without this a ``nice 19`` training in another session takes as much
+            CPU as the 1 kHz sim. Below 0 needs CAP_SYS_NICE (root); without it bring-up
+            warns once and runs at the default priority. 0 leaves them as started.
     """
 
     mode: str = _f("realtime", "sim mode", ("realtime", "lockstep"), launch=True)
@@ -71,6 +78,12 @@ class StackConfig:
     wait_subscribers: int = _f(0, "lock-step: hold t=0 until /joint_states has N subscriptions (policy + recorder: 2)")
     extra_sim_params: dict = _f({}, "", cli=False)
     foxglove: int = _f(0, "", cli=False)
+    loop_nice: int = _f(-10, "nice of the sim, policy and selector and of their scheduling groups "
+                        "(lower runs first under load; below 0 needs CAP_SYS_NICE; 0: leave them)")
+
+    def __post_init__(self) -> None:
+        if not -20 <= int(self.loop_nice) <= 19:
+            raise ValueError(f"loop_nice must be a nice value in -20..19, got {self.loop_nice}")
 
     @staticmethod
     def add_foxglove_argument(parser: argparse.ArgumentParser) -> None:

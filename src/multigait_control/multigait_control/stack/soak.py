@@ -22,7 +22,8 @@ What it prints (and writes as JSON):
     rss_mb          each process's resident memory at the start (after 10 s) and at the end
     recorder        messages per topic in the bag, and /joint_states drops: stamps missing from
                     the bag's 5 ms grid between its first and last stamp, sim restarts excepted
-    real_time_factor  sim time advanced / wall time (a real-time sim that keeps up gives 1.0)
+    real_time_factor  sim time advanced / wall time from the sim's first /clock to its last, the
+                    restarts of the sim excepted (a real-time sim that keeps up gives 1.0)
     late_commands   from the sim's /diagnostics (multigait_sim.timing), summed over the run:
                     control periods, those without a new /joint_command, commands applied more
                     than one period after their state, the seconds with a missed period, the
@@ -127,6 +128,10 @@ class Watcher:
         self.dips, self.low_since = 0, None
         self.gait = None
         self.clock_s, self.clock_prev, self.sim_restarts = 0.0, None, 0
+        # wall time (monotonic s) of the first and the latest /clock, and the wall time
+        # between a sim's last clock and its restart's first: the real-time factor counts
+        # the time the sim ran, not the start-up of the processes
+        self.clock_wall0, self.clock_wall, self.restart_wall_s = None, None, 0.0
         self._index, self._t = 0, 0.0
         self._Twist = Twist
         self.pub = node.create_publisher(Twist, topics.CMD_VEL, topics.command_qos())
@@ -181,14 +186,17 @@ class Watcher:
             finite(topics.JOINT_COMMAND, m.position)
 
         def on_clock(m):
-            t = stamp_to_sec(m.clock)
+            t, now = stamp_to_sec(m.clock), time.monotonic()
             with self.lock:
                 if self.clock_prev is not None:
                     if t < self.clock_prev:
                         self.sim_restarts += 1
+                        self.restart_wall_s += now - self.clock_wall
                     else:
                         self.clock_s += t - self.clock_prev
-                self.clock_prev = t
+                else:
+                    self.clock_wall0 = now
+                self.clock_prev, self.clock_wall = t, now
 
         def on_diag(m):
             for st in m.status:
@@ -209,6 +217,14 @@ class Watcher:
         node.create_subscription(Clock, topics.CLOCK, on_clock, topics.clock_qos())
         node.create_subscription(DiagnosticArray, topics.DIAGNOSTICS, on_diag, 50)
         self._spinner.start()
+
+    def real_time_factor(self) -> float:
+        """Sim time advanced / wall time between the first and the latest /clock, sim restarts excepted."""
+        with self.lock:
+            if self.clock_wall0 is None:
+                return 0.0
+            wall = self.clock_wall - self.clock_wall0 - self.restart_wall_s
+            return self.clock_s / wall if wall > 0 else 0.0
 
     def add_timing(self, values: dict) -> None:
         """One of the sim's one-second timing reports (its /diagnostics values, as strings)."""
@@ -312,7 +328,7 @@ def _summary_lines(res: dict) -> list[str]:
 
 
 def run(minutes: float, seed: int, out_dir: Path, bag: str | None, reset_after: float, policy_dir: str,
-        max_command_delay_ms: float | None = None) -> int:
+        max_command_delay_ms: float | None = None, loop_nice: int = StackConfig.loop_nice) -> int:
     out_dir.mkdir(parents=True, exist_ok=True)
     keep_bag = bag is not None
     tmp = None
@@ -321,7 +337,8 @@ def run(minutes: float, seed: int, out_dir: Path, bag: str | None, reset_after: 
         bag = os.path.join(tmp.name, "bag")
     schedule = random_schedule(minutes, seed, trained_yaw_range(policy_dir))
     extra = {} if max_command_delay_ms is None else {"max_command_delay_ms": max_command_delay_ms}
-    cfg = StackConfig(mode="realtime", selector="fsm", policy_dir=policy_dir, seed=seed, extra_sim_params=extra)
+    cfg = StackConfig(mode="realtime", selector="fsm", policy_dir=policy_dir, seed=seed, extra_sim_params=extra,
+                      loop_nice=loop_nice)
     stack = Stack(cfg, log_dir=str(out_dir / "logs"))
     recorder = start_recorder(bag, stack.env, out_dir / "logs")
     os.environ["ROS_DOMAIN_ID"] = stack.env["ROS_DOMAIN_ID"]
@@ -367,7 +384,7 @@ def run(minutes: float, seed: int, out_dir: Path, bag: str | None, reset_after: 
         "falls": watcher.falls, "dips": watcher.dips, "fall_log": watcher.fall_log,
         "sim_restarts": watcher.sim_restarts, "nan": dict(watcher.nan), "rejected": watcher.rejected,
         "rates": rates, "rss_mb": {n: (rss0.get(n) or 0.0, rss1.get(n) or 0.0) for n in rss1},
-        "real_time_factor": watcher.clock_s / wall if wall > 0 else 0.0,
+        "real_time_factor": watcher.real_time_factor(), "loop_nice": cfg.loop_nice,
         "late_commands": dict(watcher.late),
     }
     try:
@@ -396,7 +413,11 @@ def main(argv=None) -> int:
     ap.add_argument("--max-command-delay-ms", type=float, default=None,
                     help="the sim's max_command_delay_ms: hold the physics for a command this late "
                          "(0: off; default: the sim's)")
+    ap.add_argument("--loop-nice", type=int, default=StackConfig.loop_nice,
+                    help="nice of the sim, policy and selector (StackConfig.loop_nice; 0: leave them)")
     a = ap.parse_args(argv)
+    if not -20 <= a.loop_nice <= 19:
+        ap.error("--loop-nice must be in -20..19")
     if a.minutes <= 0:
         ap.error("--minutes must be > 0")
     if a.max_command_delay_ms is not None and not a.max_command_delay_ms >= 0:
@@ -405,7 +426,7 @@ def main(argv=None) -> int:
         print(f"soak: {a.bag} exists already (a bag is never overwritten)", file=sys.stderr)
         return 2
     return run(a.minutes, a.seed, Path(a.out), a.bag, a.reset_after, a.policy_dir or default_policy_dir(),
-               a.max_command_delay_ms)
+               a.max_command_delay_ms, a.loop_nice)
 
 
 if __name__ == "__main__":

@@ -1,0 +1,75 @@
+"""Bring-up puts the control loop (sim, policy, selector) first under load: StackConfig.loop_nice."""
+
+import os
+import subprocess
+import sys
+
+import pytest
+
+from multigait_control.stack import bringup
+from multigait_control.stack.bringup import Stack, set_priority
+from multigait_control.stack.config import StackConfig
+
+SLEEPER = [sys.executable, "-c", "import time; time.sleep(30)"]
+
+
+def autogroup_nice(pid: int) -> int | None:
+    """The nice of ``pid``'s autogroup ('/autogroup-N nice K'), None on a kernel without them."""
+    try:
+        with open(f"/proc/{pid}/autogroup") as f:
+            return int(f.read().split()[-1])
+    except FileNotFoundError:
+        return None
+
+
+def test_set_priority_sets_the_process_its_threads_and_its_own_autogroup():
+    p = subprocess.Popen(SLEEPER, start_new_session=True)
+    try:
+        # a higher nice needs no privilege, so this runs anywhere
+        assert set_priority(p.pid, 6) is None
+        assert os.getpriority(os.PRIO_PROCESS, p.pid) == 6
+        assert autogroup_nice(p.pid) in (6, None)
+        # this process, in another session, keeps its own
+        assert autogroup_nice(os.getpid()) != 6 or autogroup_nice(p.pid) is None
+    finally:
+        p.kill()
+        p.wait()
+    assert set_priority(p.pid, 6) is not None  # gone: says why, raises nothing
+
+
+def test_stack_gives_loop_nice_to_the_loop_processes_only(monkeypatch):
+    names = ("sim", "policy", "selector", "profile")
+    monkeypatch.setattr(bringup, "commands", lambda cfg: dict.fromkeys(names, SLEEPER))
+    mine = os.getpriority(os.PRIO_PROCESS, 0)
+    with Stack(StackConfig(loop_nice=7), quiet=True) as stack:
+        got = {n: os.getpriority(os.PRIO_PROCESS, p.pid) for n, p in stack.procs.items()}
+        groups = {n: autogroup_nice(p.pid) for n, p in stack.procs.items()}
+    assert got == {"sim": 7, "policy": 7, "selector": 7, "profile": mine}
+    assert all(groups[n] in (7, None) for n in ("sim", "policy", "selector"))
+    with Stack(StackConfig(loop_nice=0), quiet=True) as stack:
+        assert {os.getpriority(os.PRIO_PROCESS, p.pid) for p in stack.procs.values()} == {mine}
+
+
+def test_a_loop_nice_the_user_may_not_set_warns_once_and_the_stack_runs(monkeypatch, capsys):
+    monkeypatch.setattr(bringup, "commands", lambda cfg: dict.fromkeys(("sim", "policy"), SLEEPER))
+    monkeypatch.setattr(bringup, "set_priority", lambda pid, nice: "PermissionError: not permitted")
+    with Stack(StackConfig(loop_nice=-10), quiet=True) as stack:
+        assert not stack.dead()
+    err = capsys.readouterr().err
+    assert err.count("could not set nice -10") == 1 and "--loop-nice 0" in err
+
+
+@pytest.mark.skipif(os.geteuid() != 0, reason="a negative nice needs CAP_SYS_NICE")
+def test_the_default_loop_nice_raises_the_loop_above_other_sessions(monkeypatch):
+    monkeypatch.setattr(bringup, "commands", lambda cfg: {"sim": SLEEPER})
+    with Stack(StackConfig(), quiet=True) as stack:
+        pid = stack.procs["sim"].pid
+        assert os.getpriority(os.PRIO_PROCESS, pid) == StackConfig.loop_nice < 0
+        assert autogroup_nice(pid) in (StackConfig.loop_nice, None)
+
+
+def test_loop_nice_is_a_flag_and_is_checked():
+    cfg = StackConfig.from_args(bringup.parse_args(["--loop-nice", "3"]))
+    assert cfg.loop_nice == 3
+    with pytest.raises(ValueError, match="loop_nice"):
+        StackConfig(loop_nice=-21)
