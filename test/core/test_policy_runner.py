@@ -200,3 +200,40 @@ def test_metadata_records_training_provenance(tmp_path):
     assert p.metadata["pd"] == {"kp": 20.0, "kd": 0.5, "target_margin": 0.0}
     assert p.metadata["obs_dim"] == PolicyConfig().obs.obs_dim
     json.dumps(p.metadata)
+
+
+def test_switch_blend_cross_fades_the_weights_per_tick_and_restarts_from_where_it_was(tmp_path):
+    pols = load_policy_dir(write_policy_dir(tmp_path))
+    walk, trot, gallop = np.eye(3)
+    runner = PolicyRunner(pols, PolicyConfig(switch_blend_s=0.06))  # 3 ticks of 20 ms
+    assert np.array_equal(runner.blend_weights(walk), walk)  # the first command: no fade
+    assert np.array_equal(runner.blend_weights(walk), walk)
+    got = [runner.blend_weights(trot) for _ in range(5)]
+    np.testing.assert_allclose(got, [[0.75, 0.25, 0], [0.5, 0.5, 0], [0.25, 0.75, 0], trot, trot])
+    runner.blend_weights(walk)  # back to the walk: 0.25 of the way from trot
+    mid = runner.blend_weights(gallop)  # a change mid-fade fades on from where that one was
+    np.testing.assert_allclose(mid, 0.75 * np.array([0.25, 0.75, 0.0]) + 0.25 * gallop)
+    runner.reset()
+    assert np.array_equal(runner.blend_weights(gallop), gallop)
+    plain = PolicyRunner(pols)
+    plain.blend_weights(walk)
+    assert np.array_equal(plain.blend_weights(trot), trot)  # default 0: the paper's discrete switch
+
+
+def test_switch_blend_runs_both_policies_in_the_fade(tmp_path):
+    pols = load_policy_dir(write_policy_dir(tmp_path))
+    q, z = robot.DEFAULT_JOINT_POS.copy(), np.zeros(3)
+    quat, cmd = np.array([1.0, 0, 0, 0]), np.array([0.5, 0, 0])
+    cfg = PolicyConfig(start_ramp_s=0.0, switch_blend_s=0.04)
+    a, b = PolicyRunner(pols, cfg), PolicyRunner(pols, PolicyConfig(start_ramp_s=0.0))
+    walk, trot = GaitCommand.for_gait("walk"), GaitCommand.for_gait("trot")
+    for r in (a, b):
+        r.tick(q, np.zeros(12), quat, z, cmd, walk)
+    # one tick into a fade of two ticks: a third of the way from the walk's action to the trot's
+    faded = a.tick(q, np.zeros(12), quat, z, cmd, trot).action
+    hard = b.tick(q, np.zeros(12), quat, z, cmd, trot).action
+    assert not np.allclose(faded, hard)
+    c = PolicyRunner(pols, PolicyConfig(start_ramp_s=0.0))
+    c.tick(q, np.zeros(12), quat, z, cmd, walk)
+    mixed = GaitCommand(np.array([2 / 3, 1 / 3, 0.0]), trot.theta)
+    np.testing.assert_allclose(faded, c.tick(q, np.zeros(12), quat, z, cmd, mixed).action, rtol=1e-6, atol=1e-9)

@@ -134,6 +134,7 @@ def test_policy_watchdog_goes_to_stance_when_states_stop(tmp_path):
     ("multigait_control.nodes.policy", "state_timeout:=-1.0"), ("multigait_control.nodes.policy", "cmd_timeout:=0.0"),
     ("multigait_control.nodes.selector", "period:=-0.2"), ("multigait_control.nodes.selector", "mode:=magic"),
     ("multigait_control.nodes.selector", "cmd_timeout:=nan"), ("multigait_control.nodes.policy", "cmd_accel:=-1.0"),
+    ("multigait_control.nodes.policy", "switch_blend_s:=-0.3"),
 ])
 def test_bad_startup_parameters_give_one_fatal_line_and_exit_2(node, param):
     r = run_node([node, "--ros-args", "-p", param])

@@ -40,7 +40,7 @@ def generate_launch_description():
                               "joint_state_rate": cfg["joint_state_rate"]}]),
             Node(package="multigait_control", executable="policy", name="policy", output="screen",
                  parameters=[{"use_sim_time": True, "policy_dir": cfg["policy_dir"], "lockstep": lockstep,
-                              "cmd_accel": cfg["cmd_accel"]}]),
+                              "cmd_accel": cfg["cmd_accel"], "switch_blend_s": cfg["switch_blend_s"]}]),
             Node(package="multigait_control", executable="selector", name="selector", output="screen",
                  condition=UnlessCondition(PythonExpression(["'", cfg["selector"], "' == 'none'"])),
                  parameters=[{"use_sim_time": True, "mode": cfg["selector"], "gait": cfg["gait"],

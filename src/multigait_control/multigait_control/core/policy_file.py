@@ -40,6 +40,10 @@ class PolicyConfig:
             the first tick (where the robot stands: the nominal pose, or the sim's crouched
             safe stance) to the policy's over this time (s), so a policy taking over (a fresh
             history, a fresh phase) cannot jump the joints (its first action may be large).
+        switch_blend_s: when the gait weights change, the runner cross-fades from the
+            weights in use to the new ones over this time (s), linearly per tick, on the new
+            command's phase (eq. 5's blend; measured by evaluation.handoff); 0 switches at
+            once, as the paper's selector and FSM do.
     """
 
     control_dt: float = 0.02
@@ -47,6 +51,7 @@ class PolicyConfig:
     pd: PDConfig = field(default_factory=PDConfig)
     gait_delay: float = 0.02
     start_ramp_s: float = 0.5
+    switch_blend_s: float = 0.0
 
     def expected_metadata(self) -> dict:
         return {

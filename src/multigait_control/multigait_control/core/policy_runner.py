@@ -56,12 +56,34 @@ class PolicyRunner:
         self.last_action = np.zeros((1, robot.NUM_JOINTS))
         self.started = False
         self.ticks = 0  # since the (re)start, for the start ramp
+        # the cross-fade (config.switch_blend_s): the weights run at the last tick, those
+        # the fade started from and goes to, and ticks since the change
+        self._blend_ticks = int(round(config.switch_blend_s / config.control_dt))
+        self._w_use = self._w_from = self._w_to = None
+        self._k = 0
 
     def reset(self) -> None:
         self.started = False
         self.ticks = 0
         self.phase = None
         self.last_action[:] = 0.0
+        self._w_use = None
+
+    def blend_weights(self, commanded: np.ndarray) -> np.ndarray:
+        """The gait weights (3,) to run this tick, given the ``commanded`` ones (3,) convex:
+        the commanded ones, or after a change a linear cross-fade to them, over
+        ``config.switch_blend_s``, from the weights run at the tick before the change
+        (a change during a fade starts a new fade from where that one was)."""
+        commanded = np.asarray(commanded, float)
+        n = self._blend_ticks
+        if self._w_use is None or n == 0:
+            self._w_use, self._w_to, self._k = commanded.copy(), commanded.copy(), n + 1
+        elif not np.array_equal(commanded, self._w_to):
+            self._w_from, self._w_to, self._k = self._w_use, commanded.copy(), 0
+        if self._k <= n:
+            self._k += 1
+            self._w_use = self._w_from + (self._k / (n + 1)) * (self._w_to - self._w_from)
+        return self._w_use
 
     def tick(self, q: np.ndarray, qd: np.ndarray, quat_wxyz: np.ndarray, ang_vel_b: np.ndarray,
              command: np.ndarray, gait: GaitCommand) -> TickResult:
@@ -93,9 +115,10 @@ class PolicyRunner:
         swing = self.phase.swing()
         obs = self.obs_builder.build(s, np.asarray(command, float)[None], signal, self.last_action)
         x = self.torch.as_tensor(obs, dtype=self.torch.float32)
+        weights = self.blend_weights(gait.weights)
         action = np.zeros(robot.NUM_JOINTS)
         with self.torch.inference_mode():
-            for i, w in enumerate(gait.weights):
+            for i, w in enumerate(weights):
                 if w > 0:
                     action += w * self.policies[GAIT_NAMES[i]].module(x)[0].numpy().astype(float)
         self.phase.step(cfg.control_dt, gait.theta)
@@ -103,7 +126,7 @@ class PolicyRunner:
             self.last_action[:] = 0.0
             return TickResult(hold_pose(q), np.zeros(12), phi[0], swing[0], signal[0], True,
                               "policy output is not finite")
-        margin = min(self.margins[GAIT_NAMES[i]] for i, w in enumerate(gait.weights) if w > 0)
+        margin = min(self.margins[GAIT_NAMES[i]] for i, w in enumerate(weights) if w > 0)
         # Clipped as in training, which also fed the clipped action back as the next observation's.
         action, target = action_to_target(action, cfg.pd, margin)
         self.last_action[0] = action

@@ -8,7 +8,8 @@ On the ROS-free core (Simulator at 1 kHz, PolicyRunner at 50 Hz, as in the nodes
 starts standing, runs the ``--from`` gait at ``--from-frequency`` under a constant forward
 command (through CommandSlew at ``--accel``, as the nodes do), and at time T the gait command
 switches to ``--to`` at ``--to-frequency`` (one-hot, as the FSM sends it; the runner keeps its
-phase, observation history and last action, as the policy node does). T takes ``--points``
+phase, observation history and last action, as the policy node does, and cross-fades the
+weights over ``--blend`` s, PolicyConfig.switch_blend_s). T takes ``--points``
 values spread over one stride of the first gait from ``--switch-at`` s, so every phase of the
 stride is handed over once. A fall is the soak's: tilt over 60 deg, or the trunk under 0.15 m
 for 1 s; it is timed from the switch. ``--trace`` keeps, for each handoff that fell, every
@@ -25,12 +26,11 @@ import sys
 import numpy as np
 
 from multigait_control.core.paths import policy_dir
-from multigait_control.core.policy_file import load_policy, load_policy_dir, trained_joint_dynamics
+from multigait_control.core.policy_file import PolicyConfig, load_policy, load_policy_dir, trained_joint_dynamics
 from multigait_control.core.policy_runner import PolicyRunner
 from multigait_control.core.selection import CommandLimits, CommandSlew, fixed_select
 from multigait_control.stack.soak import FALL_HEIGHT, FALL_LOW_S, FALL_TILT_DEG, tilt_deg
 from multigait_msgs_py import robot
-from multigait_msgs_py.codec import GaitCommand
 from multigait_msgs_py.gait_table import GAIT_NAMES
 from multigait_sim.core import SimConfig, Simulator
 
@@ -44,7 +44,7 @@ def roll_pitch_deg(quat_wxyz) -> tuple[float, float]:
 
 
 def handoff(runner: PolicyRunner, sim: Simulator, speed: float, switch_t: float, gaits: tuple,
-            after_s: float, accel: float, trace: bool, blend_s: float = 0.0) -> dict:
+            after_s: float, accel: float, trace: bool) -> dict:
     """One handoff from standing: ``gaits`` = (from GaitCommand, to GaitCommand) at ``switch_t`` s.
 
     Returns {"switch_t", "fell_after_s" (s after the switch, None if it did not fall; -1 if the
@@ -66,10 +66,6 @@ def handoff(runner: PolicyRunner, sim: Simulator, speed: float, switch_t: float,
         t = k * dt
         after = t >= switch_t - 1e-9
         gait = gaits[1] if after else gaits[0]
-        if after and t < switch_t + blend_s - 1e-9:
-            # a cross-fade of the weights (eq. 5) on the new gait's phase
-            a = (t - switch_t + dt) / (blend_s + dt)
-            gait = GaitCommand((1.0 - a) * gaits[0].weights + a * gaits[1].weights, gaits[1].theta)
         command = slew.apply(np.array([speed, 0.0, 0.0]), t)
         r = sim.readings()
         target = runner.tick(r.q, r.qd, r.base_quat, r.ang_vel_b, command, gait).target
@@ -123,7 +119,7 @@ def run(policies: dict, from_gait: str, from_hz: float, to_gait: str, to_hz: flo
         blend_s: float = 0.0) -> dict:
     """Every handoff for every speed; the result as ``main`` writes it (JSON-ready)."""
     sim = Simulator(SimConfig(seed=seed, joint=trained_joint_dynamics(policies[to_gait].metadata)))
-    runner = PolicyRunner(policies)
+    runner = PolicyRunner(policies, PolicyConfig(switch_blend_s=blend_s))
     gaits = (fixed_select(from_gait, from_hz), fixed_select(to_gait, to_hz))
     stride = 1.0 / gaits[0].frequency
     times = [switch_at + stride * i / points for i in range(points)]
@@ -131,7 +127,7 @@ def run(policies: dict, from_gait: str, from_hz: float, to_gait: str, to_hz: flo
            "blend_s": blend_s,
            "policies": {g: str(p.path) for g, p in policies.items()}, "speeds": {}}
     for v in speeds:
-        runs = [handoff(runner, sim, v, t, gaits, after_s, accel, trace, blend_s) for t in times]
+        runs = [handoff(runner, sim, v, t, gaits, after_s, accel, trace) for t in times]
         falls = [r for r in runs if r["fell_after_s"] is not None]
         res["speeds"][f"{v:g}"] = {"handoffs": len(runs), "falls": len(falls), "runs": runs}
     return res
@@ -152,7 +148,7 @@ def main(argv=None) -> int:
     ap.add_argument("--to-policy", default=None, help="the second gait's policy file instead of the folder's")
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--blend", type=float, default=0.0,
-                    help="cross-fade the gait weights over this long after the switch (s; 0: one-hot at once)")
+                    help="the runner's switch_blend_s: cross-fade the gait weights over this long (s; 0: at once)")
     ap.add_argument("--trace", action="store_true", help="keep the ticks of each handoff that fell")
     ap.add_argument("--json", help="write the result here")
     a = ap.parse_args(argv)

@@ -31,7 +31,9 @@ non-finite policy output is never published (the measured joint positions instea
 Parameters: policy_dir, gaits (comma list of the policies to load, default all three),
 lockstep, state_timeout, cmd_timeout, gait_delay, lockstep_wait_s, selector_period,
 stamped_commands, lockstep_wait_subscribers, cmd_accel (m/s^2: the forward command reaches the
-policy slewed at most this fast on sim time, core.selection.CommandSlew; default 0: steps pass).
+policy slewed at most this fast on sim time, core.selection.CommandSlew; default 0: steps pass),
+switch_blend_s (s: cross-fade the gait weights over this long when they change,
+PolicyConfig.switch_blend_s; default 0: switch at once).
 """
 
 from __future__ import annotations
@@ -67,8 +69,9 @@ class PolicyNode:
         self.node = node
         self.log = node.get_logger()
         require(params, positive=("state_timeout", "cmd_timeout", "selector_period"),
-                non_negative=("gait_delay", "lockstep_wait_s", "lockstep_wait_subscribers", "cmd_accel"))
-        self.config = PolicyConfig(gait_delay=params["gait_delay"])
+                non_negative=("gait_delay", "lockstep_wait_s", "lockstep_wait_subscribers", "cmd_accel",
+                              "switch_blend_s"))
+        self.config = PolicyConfig(gait_delay=params["gait_delay"], switch_blend_s=params["switch_blend_s"])
         policy_dir = params["policy_dir"] or str(policy_dir_default())
         gaits = tuple(g.strip() for g in params["gaits"].split(",") if g.strip())
         try:
@@ -373,6 +376,7 @@ PARAMS = {
     "lockstep_wait_subscribers": 0,
     "selector_period": 0.2,
     "cmd_accel": CommandLimits.accel,
+    "switch_blend_s": PolicyConfig.switch_blend_s,
 }
 
 

@@ -82,7 +82,8 @@ def commands(cfg: StackConfig) -> dict[str, list[str]]:
     # The policy and the selector run on the sim's clock (/clock); without use_sim_time they
     # take wall-stamped states and tick on the wall clock, as on a real robot.
     pol_params = {"use_sim_time": True, "lockstep": lockstep, "gaits": cfg.gaits, "stamped_commands": stamped,
-                  "lockstep_wait_subscribers": listeners, "cmd_accel": float(cfg.cmd_accel)}
+                  "lockstep_wait_subscribers": listeners, "cmd_accel": float(cfg.cmd_accel),
+                  "switch_blend_s": float(cfg.switch_blend_s)}
     if cfg.policy_dir:
         pol_params["policy_dir"] = cfg.policy_dir
     sel_params = {"use_sim_time": True, "mode": cfg.selector, "gait": cfg.gait, "frequency": cfg.frequency,

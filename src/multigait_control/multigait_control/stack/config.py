@@ -10,6 +10,7 @@ from __future__ import annotations
 import argparse
 from dataclasses import MISSING, dataclass, field, fields
 
+from multigait_control.core.policy_file import PolicyConfig
 from multigait_control.core.selection import CommandLimits
 from multigait_msgs_py.gait_table import GAIT_NAMES
 
@@ -40,6 +41,8 @@ class StackConfig:
         gaits: the policies the policy node loads (comma list).
         cmd_accel: the policy's and the selector's forward-command slew (m/s^2; 0: raw steps;
             core.selection.CommandLimits.accel).
+        switch_blend_s: the policy's cross-fade of the gait weights on a switch (s;
+            core.policy_file.PolicyConfig.switch_blend_s; 0: switch at once, as the paper).
         profile: command profile name or YAML path ('' = none).
         domain: ROS_DOMAIN_ID for every process (None: from this process's id).
         wait_subscribers: lock-step only: the sim holds t = 0 until /joint_states has this
@@ -73,6 +76,8 @@ class StackConfig:
     gaits: str = _f("walk,trot,gallop", "policies the policy node loads (comma list)")
     cmd_accel: float = _f(CommandLimits.accel, "forward command slew of the policy and the selector "
                           "(m/s^2, CommandSlew; 0: raw steps)", launch=True)
+    switch_blend_s: float = _f(PolicyConfig.switch_blend_s, "the policy's cross-fade of the gait weights on a "
+                               "switch (s; 0: at once)", launch=True)
     profile: str = _f("", "command profile (name in config/profiles or YAML path)")
     domain: int | None = _f(None, "ROS_DOMAIN_ID (default: private, from this process's id)")
     wait_subscribers: int = _f(0, "lock-step: hold t=0 until /joint_states has N subscriptions (policy + recorder: 2)")
