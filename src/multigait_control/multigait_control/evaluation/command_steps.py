@@ -11,7 +11,8 @@ committed policies, the FSM (Table 5) every 10 ticks, and the soak's seeded rand
 forward command goes through core.selection.CommandSlew at ``--accel`` m/s^2 before both the
 FSM and the policy, as in the nodes, and the FSM's switches down go by the measured speed
 (core.selection.GuardedFsm on a SpeedWindow, as the selector node does on /odom) unless
-``--no-speed-guard``. A fall (tilt over 60 deg, or the trunk under 0.15 m for
+``--no-speed-guard``; ``--blend`` cross-fades the gait weights on each switch
+(PolicyConfig.switch_blend_s). A fall (tilt over 60 deg, or the trunk under 0.15 m for
 1 s) is logged with the gait and the commands around it, and the robot is reset standing.
 Prints the falls per minute; ``--json`` writes them. ``--step-ups`` replaces the random
 schedule with step_up_schedule: 45 steps from a walk to a gallop's speed.
@@ -27,7 +28,7 @@ import sys
 import numpy as np
 
 from multigait_control.core.paths import policy_dir
-from multigait_control.core.policy_file import load_policy_dir, trained_joint_dynamics
+from multigait_control.core.policy_file import PolicyConfig, load_policy_dir, trained_joint_dynamics
 from multigait_control.core.policy_runner import PolicyRunner
 from multigait_control.core.selection import CommandLimits, CommandSlew, GuardedFsm, SpeedWindow, fsm_select
 from multigait_control.stack.soak import (
@@ -61,11 +62,11 @@ def _round(x: float | None) -> float | None:
 
 
 def run(minutes: float, seed: int, accel: float, policies: str, guard: bool = True,
-        schedule: list[tuple[float, float, float]] | None = None) -> dict:
+        schedule: list[tuple[float, float, float]] | None = None, blend_s: float = 0.0) -> dict:
     """``minutes`` of sim time under ``schedule`` (default: the soak's random one for ``seed``)."""
     pols = load_policy_dir(policies)
     sim = Simulator(SimConfig(seed=seed, joint=trained_joint_dynamics(pols["trot"].metadata)))
-    runner, slew = PolicyRunner(pols), CommandSlew(accel)
+    runner, slew = PolicyRunner(pols, PolicyConfig(switch_blend_s=blend_s)), CommandSlew(accel)
     sched = schedule if schedule is not None else random_schedule(minutes, seed, trained_yaw_range(policies))
     dt = sim.config.control_period
     falls, seg, low_since, gait = [], 0, None, fsm_select(0.0)
@@ -101,7 +102,8 @@ def run(minutes: float, seed: int, accel: float, policies: str, guard: bool = Tr
             slew.reset()
             speeds, low_since = SpeedWindow(), None
             fsm.reset()
-    return {"minutes": minutes, "seed": seed, "accel": accel, "speed_guard": guard, "commands": len(sched),
+    return {"minutes": minutes, "seed": seed, "accel": accel, "speed_guard": guard, "blend_s": blend_s,
+            "commands": len(sched),
             "falls": len(falls), "falls_per_minute": len(falls) / minutes, "fall_log": falls, "switches": switches}
 
 
@@ -114,11 +116,13 @@ def main(argv=None) -> int:
     ap.add_argument("--no-speed-guard", action="store_true", help="the FSM on the command alone (Table 5)")
     ap.add_argument("--step-ups", action="store_true",
                     help="step_up_schedule instead of the random one (--minutes ignored)")
+    ap.add_argument("--blend", type=float, default=0.0,
+                    help="the runner's switch_blend_s: cross-fade the gait weights on a switch (s; 0: at once)")
     ap.add_argument("--json", help="write the result here")
     a = ap.parse_args(argv)
     sched = step_up_schedule() if a.step_ups else None
     minutes = (sched[-1][0] + STEP_UP_HOLD_S) / 60.0 if sched else a.minutes
-    res = run(minutes, a.seed, a.accel, a.policy_dir, guard=not a.no_speed_guard, schedule=sched)
+    res = run(minutes, a.seed, a.accel, a.policy_dir, guard=not a.no_speed_guard, schedule=sched, blend_s=a.blend)
     print(f"{res['minutes']:g} min, seed {res['seed']}, accel {res['accel']:g} m/s^2, speed guard "
           f"{'on' if res['speed_guard'] else 'off'}: {res['falls']} falls "
           f"({res['falls_per_minute']:.2f}/min) in {res['commands']} commands")
