@@ -46,8 +46,10 @@ def test_stack_gives_loop_nice_to_the_loop_processes_only(monkeypatch):
         groups = {n: autogroup_nice(p.pid) for n, p in stack.procs.items()}
     assert got == {"sim": 7, "policy": 7, "selector": 7, "profile": mine}
     assert all(groups[n] in (7, None) for n in ("sim", "policy", "selector"))
-    with Stack(StackConfig(loop_nice=0), quiet=True) as stack:
-        assert {os.getpriority(os.PRIO_PROCESS, p.pid) for p in stack.procs.values()} == {mine}
+    for cfg in (StackConfig(loop_nice=0), StackConfig(mode="lockstep", loop_nice=7)):
+        # a lock-step sim has no deadline: a higher priority would let it outrun its listeners
+        with Stack(cfg, quiet=True) as stack:
+            assert {os.getpriority(os.PRIO_PROCESS, p.pid) for p in stack.procs.values()} == {mine}
 
 
 def test_a_loop_nice_the_user_may_not_set_warns_once_and_the_stack_runs(monkeypatch, capsys):

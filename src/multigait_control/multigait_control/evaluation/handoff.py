@@ -51,10 +51,10 @@ def handoff(runner: PolicyRunner, sim: Simulator, speed: float, switch_t: float,
     first gait fell before it), "mean_speed_after" (m/s over the ticks after the switch until a
     fall or the end), "joint_velocity_ratio" (section 4.2's safety figure: the largest joint
     speed, sampled at the control ticks, in the first second after the switch over that in the
-    next one; None if it fell sooner), "target_jump_rad" and "target_jump_joint" (the largest change of a joint target at
-    the switching tick, rad, and its joint), "target_step_before_rad" (the largest tick-to-tick
-    target change over the stride before the switch, for scale), "trace" (per-tick dicts, only
-    when ``trace`` and it fell)}.
+    next one; None if it fell sooner), "target_jump_rad" and "target_jump_joint" (the largest
+    change of a joint target at the switching tick, rad, and its joint),
+    "target_step_before_rad" (the largest tick-to-tick target change over the stride before
+    the switch, for scale), "trace" (per-tick dicts, only when ``trace`` and it fell)}.
     """
     sim.reset()
     runner.reset()

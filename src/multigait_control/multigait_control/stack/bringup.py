@@ -135,7 +135,10 @@ class Stack:
             out = subprocess.DEVNULL if self.quiet else None
         self.procs[name] = subprocess.Popen(cmd, env=self.env, stdout=out, stderr=subprocess.STDOUT,
                                             start_new_session=True)
-        if name in LOOP_PROCESSES and self.cfg.loop_nice:
+        # Real time only: a lock-step sim has no deadline and runs as fast as its policy
+        # answers, so a higher priority would let it outrun its listeners (a recorder, a
+        # probe), which lost 1 kHz states that way (test_e2e, beside a training).
+        if name in LOOP_PROCESSES and self.cfg.loop_nice and self.cfg.mode == "realtime":
             # Popen returns once the child has exec'd: threads rclpy starts later inherit
             # the main thread's nice.
             why = set_priority(self.procs[name].pid, self.cfg.loop_nice)

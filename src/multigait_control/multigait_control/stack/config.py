@@ -60,8 +60,10 @@ class StackConfig:
             each process starts in a session of its own, and where the kernel groups tasks
             by session (``sched_autogroup_enabled``) a task's nice counts only inside its
             group, so without this a ``nice 19`` training in another session takes as much
-            CPU as the 1 kHz sim. Below 0 needs CAP_SYS_NICE (root); without it bring-up
-            warns once and runs at the default priority. 0 leaves them as started.
+            CPU as the 1 kHz sim. Real-time mode only (a lock-step sim has no deadline, and a
+            higher priority would let it outrun its listeners). Below 0 needs CAP_SYS_NICE
+            (root); without it bring-up warns once and runs at the default priority. 0
+            leaves them as started.
     """
 
     mode: str = _f("realtime", "sim mode", ("realtime", "lockstep"), launch=True)
@@ -83,7 +85,7 @@ class StackConfig:
     wait_subscribers: int = _f(0, "lock-step: hold t=0 until /joint_states has N subscriptions (policy + recorder: 2)")
     extra_sim_params: dict = _f({}, "", cli=False)
     foxglove: int = _f(0, "", cli=False)
-    loop_nice: int = _f(-10, "nice of the sim, policy and selector and of their scheduling groups "
+    loop_nice: int = _f(-10, "real time: nice of the sim, policy and selector and of their scheduling groups "
                         "(lower runs first under load; below 0 needs CAP_SYS_NICE; 0: leave them)")
 
     def __post_init__(self) -> None:
