@@ -11,6 +11,8 @@ from multigait_control.stack.bringup import Stack, set_priority
 from multigait_control.stack.config import StackConfig
 
 SLEEPER = [sys.executable, "-c", "import time; time.sleep(30)"]
+#: a nice above this process's own, which needs no privilege wherever the tests run
+HIGHER = min(os.getpriority(os.PRIO_PROCESS, 0) + 5, 19)
 
 
 def autogroup_nice(pid: int) -> int | None:
@@ -25,28 +27,27 @@ def autogroup_nice(pid: int) -> int | None:
 def test_set_priority_sets_the_process_its_threads_and_its_own_autogroup():
     p = subprocess.Popen(SLEEPER, start_new_session=True)
     try:
-        # a higher nice needs no privilege, so this runs anywhere
-        assert set_priority(p.pid, 6) is None
-        assert os.getpriority(os.PRIO_PROCESS, p.pid) == 6
-        assert autogroup_nice(p.pid) in (6, None)
-        # this process, in another session, keeps its own
-        assert autogroup_nice(os.getpid()) != 6 or autogroup_nice(p.pid) is None
+        mine = autogroup_nice(os.getpid())
+        assert set_priority(p.pid, HIGHER) is None
+        assert os.getpriority(os.PRIO_PROCESS, p.pid) == HIGHER
+        assert autogroup_nice(p.pid) in (HIGHER, None)
+        assert autogroup_nice(os.getpid()) == mine  # this process, in another session, keeps its own
     finally:
         p.kill()
         p.wait()
-    assert set_priority(p.pid, 6) is not None  # gone: says why, raises nothing
+    assert set_priority(p.pid, HIGHER) is not None  # gone: says why, raises nothing
 
 
 def test_stack_gives_loop_nice_to_the_loop_processes_only(monkeypatch):
     names = ("sim", "policy", "selector", "profile")
     monkeypatch.setattr(bringup, "commands", lambda cfg: dict.fromkeys(names, SLEEPER))
     mine = os.getpriority(os.PRIO_PROCESS, 0)
-    with Stack(StackConfig(loop_nice=7), quiet=True) as stack:
+    with Stack(StackConfig(loop_nice=HIGHER), quiet=True) as stack:
         got = {n: os.getpriority(os.PRIO_PROCESS, p.pid) for n, p in stack.procs.items()}
         groups = {n: autogroup_nice(p.pid) for n, p in stack.procs.items()}
-    assert got == {"sim": 7, "policy": 7, "selector": 7, "profile": mine}
-    assert all(groups[n] in (7, None) for n in ("sim", "policy", "selector"))
-    for cfg in (StackConfig(loop_nice=0), StackConfig(mode="lockstep", loop_nice=7)):
+    assert got == {"sim": HIGHER, "policy": HIGHER, "selector": HIGHER, "profile": mine}
+    assert all(groups[n] in (HIGHER, None) for n in ("sim", "policy", "selector"))
+    for cfg in (StackConfig(loop_nice=0), StackConfig(mode="lockstep", loop_nice=HIGHER)):
         # a lock-step sim has no deadline: a higher priority would let it outrun its listeners
         with Stack(cfg, quiet=True) as stack:
             assert {os.getpriority(os.PRIO_PROCESS, p.pid) for p in stack.procs.values()} == {mine}
