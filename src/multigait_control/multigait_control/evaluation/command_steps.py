@@ -31,14 +31,7 @@ from multigait_control.core.paths import policy_dir
 from multigait_control.core.policy_file import PolicyConfig, load_policy_dir, trained_joint_dynamics
 from multigait_control.core.policy_runner import PolicyRunner
 from multigait_control.core.selection import CommandLimits, CommandSlew, GuardedFsm, SpeedWindow, fsm_select
-from multigait_control.stack.soak import (
-    FALL_HEIGHT,
-    FALL_LOW_S,
-    FALL_TILT_DEG,
-    random_schedule,
-    tilt_deg,
-    trained_yaw_range,
-)
+from multigait_control.stack.soak import FallCheck, random_schedule, tilt_deg, trained_yaw_range
 from multigait_sim.core import SimConfig, Simulator
 
 #: step_up_schedule's phases (s): walking before each step, and the step held
@@ -69,7 +62,7 @@ def run(minutes: float, seed: int, accel: float, policies: str, guard: bool = Tr
     runner, slew = PolicyRunner(pols, PolicyConfig(switch_blend_s=blend_s)), CommandSlew(accel)
     sched = schedule if schedule is not None else random_schedule(minutes, seed, trained_yaw_range(policies))
     dt = sim.config.control_period
-    falls, seg, low_since, gait = [], 0, None, fsm_select(0.0)
+    falls, seg, fall_check, gait = [], 0, FallCheck(), fsm_select(0.0)
     speeds, switches, fsm = SpeedWindow(), [], GuardedFsm(guard)
     for k in range(int(round(minutes * 60.0 / dt))):
         t = k * dt
@@ -90,9 +83,7 @@ def run(minutes: float, seed: int, accel: float, policies: str, guard: bool = Tr
         sim.step_control()
         r = sim.readings()
         speeds.add(t + dt, r.lin_vel_b[0])
-        tilt = tilt_deg(*r.base_quat)
-        low_since = (low_since if low_since is not None else t) if r.base_pos[2] < FALL_HEIGHT else None
-        if tilt > FALL_TILT_DEG or (low_since is not None and t - low_since >= FALL_LOW_S):
+        if fall_check.update(t, r.base_pos[2], tilt_deg(*r.base_quat)):
             falls.append({"t": round(t, 2), "gait": gait.label,
                           "vx_cmd": round(sched[seg][1], 3), "vx_before": round(sched[seg - 1][1], 3) if seg else None,
                           "since_change_s": round(t - sched[seg][0], 2), "vx_applied": round(float(command[0]), 3),
@@ -100,7 +91,7 @@ def run(minutes: float, seed: int, accel: float, policies: str, guard: bool = Tr
             sim.reset()
             runner.reset()
             slew.reset()
-            speeds, low_since = SpeedWindow(), None
+            speeds, fall_check = SpeedWindow(), FallCheck()
             fsm.reset()
     return {"minutes": minutes, "seed": seed, "accel": accel, "speed_guard": guard, "blend_s": blend_s,
             "commands": len(sched),

@@ -29,7 +29,7 @@ from multigait_control.core.paths import policy_dir
 from multigait_control.core.policy_file import PolicyConfig, load_policy, load_policy_dir, trained_joint_dynamics
 from multigait_control.core.policy_runner import PolicyRunner
 from multigait_control.core.selection import CommandLimits, CommandSlew, fixed_select
-from multigait_control.stack.soak import FALL_HEIGHT, FALL_LOW_S, FALL_TILT_DEG, tilt_deg
+from multigait_control.stack.soak import FallCheck, tilt_deg
 from multigait_msgs_py import robot
 from multigait_msgs_py.gait_table import GAIT_NAMES
 from multigait_sim.core import SimConfig, Simulator
@@ -60,7 +60,7 @@ def handoff(runner: PolicyRunner, sim: Simulator, speed: float, switch_t: float,
     runner.reset()
     slew = CommandSlew(accel)
     dt = sim.config.control_period
-    rows, speeds, low_since, fell = [], [], None, None
+    rows, speeds, fall_check, fell = [], [], FallCheck(), None
     target_prev, steps_before, jump, qd_after = None, [], None, []
     for k in range(int(round((switch_t + after_s) / dt))):
         t = k * dt
@@ -92,8 +92,7 @@ def handoff(runner: PolicyRunner, sim: Simulator, speed: float, switch_t: float,
                              "body": [s.removesuffix("_touch") for s, f in zip(robot.OFF_FOOT_TOUCH_SENSORS,
                                                                                r.off_foot_force)
                                       if f > robot.CONTACT_FORCE_N]})
-        low_since = (low_since if low_since is not None else t) if r.base_pos[2] < FALL_HEIGHT else None
-        if tilt > FALL_TILT_DEG or (low_since is not None and t - low_since >= FALL_LOW_S):
+        if fall_check.update(t, r.base_pos[2], tilt):
             if t >= switch_t - 1e-9:
                 fell = round(t + dt - switch_t, 2)
             else:

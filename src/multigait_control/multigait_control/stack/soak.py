@@ -59,6 +59,22 @@ FALL_HEIGHT, FALL_TILT_DEG, FALL_LOW_S = 0.15, 60.0, 1.0
 UP_HEIGHT, UP_TILT_DEG = 0.20, 30.0
 
 
+class FallCheck:
+    """The fall rule on a stream of samples in sim time (the ROS-free evaluations): the trunk
+    tilted over FALL_TILT_DEG, or under FALL_HEIGHT (m) for FALL_LOW_S (s)."""
+
+    def __init__(self) -> None:
+        self.low_since: float | None = None
+
+    def update(self, t: float, height: float, tilt_deg: float) -> bool:
+        """One sample at ``t`` s: trunk ``height`` (m) and ``tilt_deg``; True once it counts as a fall."""
+        if height >= FALL_HEIGHT:
+            self.low_since = None
+        elif self.low_since is None:
+            self.low_since = t
+        return tilt_deg > FALL_TILT_DEG or (self.low_since is not None and t - self.low_since >= FALL_LOW_S)
+
+
 def tilt_deg(w: float, x: float, y: float, z: float) -> float:
     """Angle (deg) between the body's z axis and the world's, from a unit quaternion."""
     return math.degrees(2.0 * math.asin(min(1.0, math.hypot(x, y))))
