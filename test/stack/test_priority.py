@@ -7,21 +7,12 @@ import sys
 import pytest
 
 from multigait_control.stack import bringup
-from multigait_control.stack.bringup import Stack, set_priority
+from multigait_control.stack.bringup import Stack, autogroup_nice, set_priority
 from multigait_control.stack.config import StackConfig
 
 SLEEPER = [sys.executable, "-c", "import time; time.sleep(30)"]
 #: a nice above this process's own, which needs no privilege wherever the tests run
 HIGHER = min(os.getpriority(os.PRIO_PROCESS, 0) + 5, 19)
-
-
-def autogroup_nice(pid: int) -> int | None:
-    """The nice of ``pid``'s autogroup ('/autogroup-N nice K'), None on a kernel without them."""
-    try:
-        with open(f"/proc/{pid}/autogroup") as f:
-            return int(f.read().split()[-1])
-    except FileNotFoundError:
-        return None
 
 
 def test_set_priority_sets_the_process_its_threads_and_its_own_autogroup():
@@ -36,6 +27,22 @@ def test_set_priority_sets_the_process_its_threads_and_its_own_autogroup():
         p.kill()
         p.wait()
     assert set_priority(p.pid, HIGHER) is not None  # gone: says why, raises nothing
+
+
+def test_a_process_in_the_root_group_gets_its_task_nice_and_no_group_write(monkeypatch):
+    # PID 1 and a session that never called setsid (CI under a container's init) read an
+    # empty /proc/<pid>/autogroup; the kernel refuses a write there (EINVAL)
+    p = subprocess.Popen(SLEEPER, start_new_session=True)
+    try:
+        before = autogroup_nice(p.pid)
+        monkeypatch.setattr(bringup, "autogroup_nice", lambda pid: None)
+        assert set_priority(p.pid, HIGHER) is None
+        assert os.getpriority(os.PRIO_PROCESS, p.pid) == HIGHER
+        monkeypatch.undo()
+        assert autogroup_nice(p.pid) == before
+    finally:
+        p.kill()
+        p.wait()
 
 
 def test_stack_gives_loop_nice_to_the_loop_processes_only(monkeypatch):

@@ -33,6 +33,21 @@ def private_env(domain: int | None) -> dict:
 LOOP_PROCESSES = ("sim", "policy", "selector")
 
 
+def autogroup_nice(pid: int) -> int | None:
+    """The nice of ``pid``'s scheduling group, read from ``/proc/<pid>/autogroup``.
+
+    None where no autogroup applies: a kernel without them (no file), or a process in
+    the root group, whose file is empty (PID 1 and a session that never called setsid,
+    as under a container's init).
+    """
+    try:
+        with open(f"/proc/{pid}/autogroup") as f:
+            fields = f.read().split()  # '/autogroup-N nice K'
+    except FileNotFoundError:
+        return None
+    return int(fields[-1]) if fields else None
+
+
 def set_priority(pid: int, nice: int) -> str | None:
     """Give process ``pid``, each of its threads and its scheduling group (autogroup) ``nice``.
 
@@ -50,10 +65,20 @@ def set_priority(pid: int, nice: int) -> str | None:
     except (PermissionError, ProcessLookupError) as exc:
         return f"{type(exc).__name__}: {exc}"
     try:
-        with open(f"/proc/{pid}/autogroup", "w") as f:
-            f.write(str(nice))
+        if autogroup_nice(pid) is None:
+            return None  # in the root group: the task nice above is what counts
+        for attempt in range(3):
+            try:
+                with open(f"/proc/{pid}/autogroup", "w") as f:
+                    f.write(str(nice))
+                break
+            except BlockingIOError:
+                # without CAP_SYS_ADMIN the kernel takes one autogroup change per 0.1 s
+                if attempt == 2:
+                    raise
+                time.sleep(0.11)
     except FileNotFoundError:
-        pass  # a kernel without autogroups: the task nice above is what counts
+        return f"process {pid} is gone"
     except OSError as exc:
         return f"autogroup: {type(exc).__name__}: {exc}"
     return None
