@@ -199,11 +199,10 @@ def _irregular_bag(path, n=400, seed=0):
     return bt.write_topic_bag(path, {topics.JOINT_STATES: js, topics.CLOCK: clk}), ts
 
 
-def _replay_intervals(bag, ts) -> tuple[np.ndarray, float]:
+def _replay_receive_times(bag, ts) -> np.ndarray:
     """Play ``bag`` with replay's Player and publishers in this process (so the probe's match is
-    known before it starts). Returns, from the middleware receive times: the interval errors (ms)
-    and the drift (ms): the change in median lateness from the first 50 messages to the last
-    50 (a single late message cannot move it). Asserts that every message arrives, in order."""
+    known before it starts). Returns the middleware receive time (ns) of each /joint_states
+    message; asserts that every message arrives, in order."""
     import threading
 
     from rosgraph_msgs.msg import Clock
@@ -232,32 +231,32 @@ def _replay_intervals(bag, ts) -> tuple[np.ndarray, float]:
         ros.close()
     assert len(got) == len(ts) and len(clk) == len(ts[::5])
     assert [g[0] for g in got] == [k * 1_000_000 for k in range(len(ts))]
-    recv = np.array([g[1] for g in got], dtype=np.int64)
-    err_ms = np.abs(np.diff(recv) - np.diff(ts)) / 1e6
-    late_ms = ((recv - recv[0]) - (ts - ts[0])) / 1e6
-    return err_ms, abs(float(np.median(late_ms[-50:]) - np.median(late_ms[:50])))
+    return np.array([g[1] for g in got], dtype=np.int64)
 
 
 def test_replay_preserves_timing(tmp_path):
-    """The intervals a subscriber measures against the bag's (gaps of 0.5 to 12 ms)."""
+    """Messages arrive on the bag's schedule (gaps of 0.5 to 12 ms over 2.6 s): at its rate, with no
+    drift and no burst. The bounds are on the schedule, not on the machine's wake-up latency:
+    measured here, the median interval error is 0.05 ms on a quiet machine and 1.2-1.4 ms beside
+    four busy processes in other sessions (autogroups share the CPU by session), for this in-process
+    player and for the replay CLI alike, and the receiving side is delayed the same way."""
     bag, ts = _irregular_bag(tmp_path / "bag")
-    runs = []
-    # why up to three replays: preemption of this 2-core VM (other load, or host steal time:
-    # 23 % measured during one failure) delays random messages by up to 20-60 ms, and a run hit
-    # by it can fail the bounds; a player that mistimes fails every run the same way.
-    for _attempt in range(3):
-        err_ms, drift_ms = _replay_intervals(bag, ts)
-        stats = {"median": float(np.median(err_ms)), "p75": float(np.percentile(err_ms, 75)),
-                 "p90": float(np.percentile(err_ms, 90)), "max": float(err_ms.max()), "drift": drift_ms}
-        runs.append(stats)
-        print("replay interval error ms: " + ", ".join(f"{k} {v:.3f}" for k, v in stats.items()))
-        # within 1 ms for most intervals (measured on a quiet machine: median 0.01-0.03 ms). A replay
-        # that ignored the stamps (a burst) would err by the whole gap (median about 6 ms), one
-        # 25 % fast by a fifth of it (about 1.2 ms); the schedule is absolute, so no drift
-        # accumulates (one timed from each publish would gain the per-message overhead).
-        if stats["median"] < 0.5 and stats["p75"] < 1.0 and drift_ms < 10.0:
-            return
-    raise AssertionError(f"replay timing out of bounds in all {len(runs)} runs: {runs}")
+    recv = _replay_receive_times(bag, ts)
+    t_bag, t_recv = (ts - ts[0]) / 1e9, (recv - recv[0]) / 1e9
+    late_ms = (t_recv - t_bag) * 1e3
+    late_ms -= late_ms.min()  # against the least delayed message: a correct player is never early
+    rate = np.polyfit(t_bag, t_recv, 1)[0]
+    drift_ms = abs(float(np.median(late_ms[-50:]) - np.median(late_ms[:50])))
+    err_ms = np.abs(np.diff(t_recv) - np.diff(t_bag)) * 1e3
+    print(f"replay: rate {rate:.5f}, lateness median {np.median(late_ms):.3f} ms, p90 "
+          f"{np.percentile(late_ms, 90):.3f}, max {late_ms.max():.3f}, drift {drift_ms:.3f} ms; "
+          f"interval error median {np.median(err_ms):.3f} ms")
+    # a replay 1 % fast ends 26 ms early (rate 0.99); one that ignored the stamps (a burst) or timed
+    # each message from the last publish (gaining its overhead each time) drifts by tens of ms or
+    # more; measured, this one stays within 0.03 % of the rate and under 1 ms median lateness under
+    # that load (rate 1.01: 0.990, median lateness 13 ms; 1.005: 0.995 and 7 ms)
+    assert abs(rate - 1.0) < 2e-3, rate
+    assert np.median(late_ms) < 5.0 and drift_ms < 10.0, (np.median(late_ms), drift_ms)
 
 
 def test_replay_cli_plays_the_bag(tmp_path):
