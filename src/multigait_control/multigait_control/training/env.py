@@ -38,6 +38,7 @@ from multigait_control.core.observation import (
     proprio_state,
 )
 from multigait_control.training import rewards as R
+from multigait_control.training import sampling as S
 from multigait_control.training import terminations as TM
 from multigait_msgs_py import robot
 from multigait_msgs_py.gait_table import GAITS
@@ -80,6 +81,9 @@ class EnvConfig:
             falls and resets have spread the episodes' ends over time, that happens almost only
             after a synchronised reset (a resume), so the range grew only when a run was resumed.
         freq_range: gait frequency range sampled per episode (Hz).
+        freq_low_share: share of those draws put at freq_range's low end exactly, the rest
+            uniform (0: all uniform, as every committed policy was trained). The gallop's
+            2.0 Hz, the low end, is where a uniform draw leaves it without a feasible range.
         randomize: apply Table 2's domain randomisation.
         payload_range: added trunk mass (kg).
         friction_range: friction coefficient.
@@ -123,6 +127,7 @@ class EnvConfig:
     command_curriculum_error: float = 0.35
     command_curriculum_episodes: int = 256
     freq_range: tuple[float, float] = (1.2, 2.4)
+    freq_low_share: float = 0.0
     randomize: bool = True
     payload_range: tuple[float, float] = (-2.0, 4.0)
     friction_range: tuple[float, float] = (0.3, 1.7)
@@ -328,8 +333,8 @@ class GaitEnv:
             d.qvel[0:2] = self.rng.uniform(-0.2, 0.2, 2)
             mujoco.mj_getState(self.base_model, d, self.state[e], self.state_spec)
         # Commands and gait frequency (fixed per environment when an evaluation set them).
-        vx, wz = self._draw_commands(n)
-        freq = self.rng.uniform(*cfg.freq_range, n)
+        vx, wz = S.draw_commands(self.rng, n, cfg, self.vx_max)
+        freq = S.draw_frequencies(self.rng, n, cfg)
         if self.fixed_command is not None:
             vx, wz = self.fixed_command[env_ids, 0], self.fixed_command[env_ids, 2]
             freq = self.fixed_frequency[env_ids]
@@ -348,17 +353,6 @@ class GaitEnv:
                            qvel[:, self.ids.dof_adr], cfg.obs)
         self.obs_builder.reset(env_ids, s0)
 
-    def _draw_commands(self, n: int) -> tuple[np.ndarray, np.ndarray]:
-        """n forward speeds (m/s, up to the command curriculum's top) and yaw rates (rad/s);
-        a share ``zero_command_prob`` of them standing still."""
-        cfg = self.cfg
-        vx = self.rng.uniform(cfg.vx_range[0], self.vx_max, n)
-        wz = self.rng.uniform(*cfg.yaw_range, n)
-        stand = self.rng.random(n) < cfg.zero_command_prob
-        vx[stand] = 0.0
-        wz[stand] = 0.0
-        return vx, wz
-
     def _resample_commands(self) -> None:
         """With ``command_resample_s``, give each env a new command (and, with
         ``frequency_resample``, a new gait frequency) every that many seconds of its episode,
@@ -369,10 +363,10 @@ class GaitEnv:
         steps = self.episode_length_buf.numpy()
         ids = np.flatnonzero((steps > 0) & (steps % every == 0))
         if len(ids):
-            vx, wz = self._draw_commands(len(ids))
+            vx, wz = S.draw_commands(self.rng, len(ids), self.cfg, self.vx_max)
             self.command[ids] = np.stack([vx, np.zeros(len(ids)), wz], axis=1)
             if self.cfg.frequency_resample:
-                period = 1.0 / self.rng.uniform(*self.cfg.freq_range, len(ids))
+                period = 1.0 / S.draw_frequencies(self.rng, len(ids), self.cfg)
                 self.theta[ids, 8:12] = period[:, None]
                 self.phase.period[ids] = period[:, None]
 
