@@ -237,9 +237,9 @@ def _replay_receive_times(bag, ts) -> np.ndarray:
 def test_replay_preserves_timing(tmp_path):
     """Messages arrive on the bag's schedule (gaps of 0.5 to 12 ms over 2.6 s): at its rate, with no
     drift and no burst. The bounds are on the schedule, not on the machine's wake-up latency:
-    measured here, the median interval error is 0.05 ms on a quiet machine and 1.2-1.4 ms beside
-    four busy processes in other sessions (autogroups share the CPU by session), for this in-process
-    player and for the replay CLI alike, and the receiving side is delayed the same way."""
+    measured here, the median interval error is 0.05 ms on a quiet machine and 1.0-1.4 ms beside
+    four busy processes in other sessions (autogroups share the CPU by session) for this in-process
+    player, 1.5-2.1 ms for the replay CLI, and the receiving side is delayed the same way."""
     bag, ts = _irregular_bag(tmp_path / "bag")
     recv = _replay_receive_times(bag, ts)
     t_bag, t_recv = (ts - ts[0]) / 1e9, (recv - recv[0]) / 1e9
