@@ -60,15 +60,22 @@ UP_HEIGHT, UP_TILT_DEG = 0.20, 30.0
 
 
 class FallCheck:
-    """The fall rule on a stream of samples in sim time (the ROS-free evaluations): the trunk
-    tilted over FALL_TILT_DEG, or under FALL_HEIGHT (m) for FALL_LOW_S (s)."""
+    """The fall rule on a stream of samples in sim time (the soak and the ROS-free evaluations):
+    the trunk tilted over FALL_TILT_DEG, or under FALL_HEIGHT (m) for FALL_LOW_S (s).
+
+    ``dipped`` is True after the sample that ends a stay under FALL_HEIGHT shorter than
+    FALL_LOW_S (a low stride, not a fall).
+    """
 
     def __init__(self) -> None:
         self.low_since: float | None = None
+        self.dipped = False
 
     def update(self, t: float, height: float, tilt_deg: float) -> bool:
         """One sample at ``t`` s: trunk ``height`` (m) and ``tilt_deg``; True once it counts as a fall."""
+        self.dipped = False
         if height >= FALL_HEIGHT:
+            self.dipped = self.low_since is not None and t - self.low_since < FALL_LOW_S
             self.low_since = None
         elif self.low_since is None:
             self.low_since = t
@@ -141,7 +148,7 @@ class Watcher:
         self.late = {"periods": 0, "periods_missed": 0, "commands_late": 0, "seconds": 0,
                      "seconds_with_missed_periods": 0, "paused_s": 0.0, "stance_entries": 0}
         self.falls, self.down_since, self.fall_log = 0, None, []
-        self.dips, self.low_since = 0, None
+        self.dips, self.fall_check = 0, FallCheck()
         self.gait = None
         self.clock_s, self.clock_prev, self.sim_restarts = 0.0, None, 0
         # wall time (monotonic s) of the first and the latest /clock, and the wall time
@@ -172,15 +179,10 @@ class Watcher:
             tilt = tilt_deg(q.w, q.x, q.y, q.z)
             t = stamp_to_sec(m.header.stamp)
             with self.lock:
-                if p.z < FALL_HEIGHT:
-                    if self.low_since is None:
-                        self.low_since = t
-                elif self.low_since is not None:
-                    if self.down_since is None and t - self.low_since < FALL_LOW_S:
-                        self.dips += 1
-                    self.low_since = None
-                low_long = self.low_since is not None and t - self.low_since >= FALL_LOW_S
-                if self.down_since is None and (low_long or tilt > FALL_TILT_DEG):
+                fell = self.fall_check.update(t, p.z, tilt)
+                if self.down_since is None and self.fall_check.dipped:
+                    self.dips += 1
+                if self.down_since is None and fell:
                     self.falls += 1
                     self.down_since = time.monotonic()
                     self.fall_log.append({"sim_t": round(t, 3), "gait": self.gait, **self.command_context(),
