@@ -107,10 +107,11 @@ def parse_run_args(argv: list[str] | None, description: str = __doc__) -> tuple[
 
 
 @contextlib.contextmanager
-def load_run(gait: str, run_dir: Path):
+def load_run(gait: str, run_dir: Path, env_overrides: dict | None = None):
     """Yield (Runner, record) with a run's checkpoint loaded into its training environment at
     the checkpoint's iteration (curriculum levels and stages as trained), one thread; the run
-    directory is only read: the runner works in a temporary copy."""
+    directory is only read: the runner works in a temporary copy. ``env_overrides``: env
+    settings (as the YAML's ``env:`` keys) that replace the run's, e.g. flat ground."""
     from multigait_control.training.config import load_config
     from multigait_control.training.runner import Runner
 
@@ -124,7 +125,7 @@ def load_run(gait: str, run_dir: Path):
         cfg = load_config(gait, None, [], iteration=record["iterations"])
         cfg.update({k: v for k, v in record["config"].items() if k != "stages"})
         cfg["stages"] = []
-        cfg["env"] = {**cfg["env"], "nthread": 1}
+        cfg["env"] = {**cfg["env"], "nthread": 1, **(env_overrides or {})}
         runner = Runner(cfg, Path(tmp), gait, 1, 1)
         runner.load()
         yield runner, record

@@ -138,6 +138,10 @@ def make_env_config(cfg: dict):
         from multigait_sim.dynamics import JointDynamics
 
         env["joint"] = JointDynamics(**env["joint"])
+    if "obs" in env:
+        from multigait_control.core.observation import ObservationConfig
+
+        env["obs"] = ObservationConfig(**env["obs"])
     if "pd" in env:
         from multigait_sim.pd import PDConfig
 

@@ -247,6 +247,7 @@ class GaitEnv:
         self.last_torque = np.zeros((n, 12))
         self.episode_length_buf = torch.zeros(n, dtype=torch.long)
         self.episode_sums = {k: np.zeros(n) for k in R.TERMS}
+        self.vel_filtered = np.zeros((n, 3))  # (v_x, v_y, yaw rate) for reward.velocity_filter_periods
         self.reset_idx(np.arange(n), first=True)
         self._obs = self._compute_obs(np.zeros((n, 12)), np.zeros((n, 4)), np.zeros(n))
 
@@ -346,6 +347,7 @@ class GaitEnv:
         self.last_action[env_ids] = 0.0
         self.last_target[env_ids] = robot.DEFAULT_JOINT_POS
         self.last_torque[env_ids] = 0.0
+        self.vel_filtered[env_ids] = 0.0
         self.episode_length_buf[torch.as_tensor(env_ids)] = 0
         qpos = self.state[env_ids, 1 : 1 + self.nq]
         qvel = self.state[env_ids, 1 + self.nq : 1 + self.nq + self.nv]
@@ -506,8 +508,12 @@ class GaitEnv:
     def _rewards(self, m: dict) -> dict[str, np.ndarray]:
         """Each reward term (N,) in kernel units, keyed as in RewardConfig."""
         cfg, ids = self.cfg, self.ids
+        vel = np.concatenate([m["lin_vel_b"][:, :2], m["qvel"][:, 5:6]], axis=1)
+        if cfg.reward.velocity_filter_periods > 0:
+            tau = cfg.reward.velocity_filter_periods * self.theta[:, 8]  # theta[:, 8:12]: the gait period (s)
+            vel = self.vel_filtered = R.low_pass(self.vel_filtered, vel, cfg.control_dt, tau)
         m["errors"] = errors = {
-            "velocity": R.velocity_error(self.command, m["lin_vel_b"], m["qvel"][:, 5], cfg.reward.yaw_weight),
+            "velocity": R.velocity_error(self.command, vel, vel[:, 2], cfg.reward.yaw_weight),
             "orientation": R.orientation_error(m["grav"]),
             "height": R.height_error(m["height"], cfg.reward.height_target),
             "swing": R.swing_force(m["foot_force"], m["swing"]),

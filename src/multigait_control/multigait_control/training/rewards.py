@@ -35,6 +35,15 @@ def velocity_error(command: np.ndarray, lin_vel_b: np.ndarray, yaw_rate: np.ndar
     return np.sqrt(ex * ex + ey * ey + ew * ew)
 
 
+def low_pass(prev: np.ndarray, x: np.ndarray, dt: float, tau: np.ndarray) -> np.ndarray:
+    """One step of a first-order low-pass (backward Euler): prev + dt / (tau + dt) (x - prev).
+
+    prev, x (N, K); dt (s); tau (N,) time constants (s), 0 passes x through.
+    """
+    gain = dt / (np.asarray(tau, float) + dt)
+    return prev + gain[:, None] * (x - prev)
+
+
 def orientation_error(gravity_b: np.ndarray) -> np.ndarray:
     """Eq. 11, (N,): ||k* - k|| with k* = (0, 0, -1), the upright gravity direction."""
     return np.linalg.norm(gravity_b - np.array([0.0, 0.0, -1.0]), axis=-1)
@@ -91,6 +100,15 @@ class RewardConfig:
             swing 1/N^2, stance 1/(m/s)^2, energy 1, smooth 1/(N m)^2, jointvel 1/(rad/s)^2).
         height_target: p_z*, trunk height above the ground (m).
         yaw_weight: weight of the yaw-rate error inside the velocity term.
+        velocity_filter_periods: the velocity term's error (eq. 10) is taken on the body
+            velocity (v_x, v_y, yaw rate) low-passed with a time constant of this many gait
+            periods (low_pass, from rest at each reset), so it measures the speed a stride
+            makes good; 0 (the paper's form, and the policies trained before 2026-12-21): the
+            instantaneous velocity. Why: at 0.3 m/s the committed walk's forward speed swings
+            0.12-0.16 m/s (std) within a 0.8 Hz stride, more than its mean shortfall, so the
+            instantaneous error did not fall as the mean speed reached the command, while the
+            stance and orientation terms paid more for the longer step: the reward's optimum
+            was the shortfall (evaluation.overcommand).
         energy_tracking_gate: pay the energy term (eq. 15) only as far as the command is
             tracked, multiplied by exp(-beta_velocity e_v^2). Off (the paper's form) by default.
             Why: a standing robot has next to no joint power, so eq. 15's CoT is near zero and
@@ -108,7 +126,12 @@ class RewardConfig:
     })
     height_target: float = 0.28
     yaw_weight: float = 0.5
+    velocity_filter_periods: float = 0.0
     energy_tracking_gate: bool = False
+
+    def __post_init__(self):
+        if self.velocity_filter_periods < 0:
+            raise ValueError(f"velocity_filter_periods must be >= 0, not {self.velocity_filter_periods}")
 
 
 def reward_terms(errors: dict[str, np.ndarray], config: RewardConfig) -> dict[str, np.ndarray]:
