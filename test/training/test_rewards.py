@@ -80,3 +80,32 @@ def test_energy_tracking_gate_pays_the_energy_term_only_while_the_command_is_tra
     assert plain[0] > plain[2]  # the paper's form pays standing more than trotting
     assert gated[0] < 0.02 * cfg.alpha["energy"] and gated[0] < gated[2]
     np.testing.assert_allclose(gated[1:], plain[1:])  # unchanged where the command is tracked
+
+
+def test_low_pass_passes_through_at_tau_zero_and_settles_on_a_constant():
+    x = np.array([[1.0, -2.0, 0.5], [1.0, -2.0, 0.5]])
+    tau = np.array([0.0, 1.0])
+    y = R.low_pass(np.zeros((2, 3)), x, 0.02, tau)
+    np.testing.assert_allclose(y[0], x[0])  # no filter
+    np.testing.assert_allclose(y[1], x[1] * 0.02 / 1.02)
+    for _ in range(500):  # 10 s: ten time constants
+        y = R.low_pass(y, x, 0.02, tau)
+    np.testing.assert_allclose(y, x, rtol=1e-4)
+
+
+def test_low_pass_of_a_stride_oscillation_keeps_its_mean():
+    # 0.3 m/s with a 0.15 m/s swing at four beats of a 0.8 Hz stride, filtered over one period
+    t = np.arange(0.0, 20.0, 0.02)
+    v = 0.3 + 0.15 * np.sin(2 * np.pi * 3.2 * t)
+    y = np.zeros((1, 1))
+    out = []
+    for vi in v:
+        y = R.low_pass(y, np.array([[vi]]), 0.02, np.array([1.25]))
+        out.append(y[0, 0])
+    late = np.asarray(out)[t > 10.0]
+    assert abs(late.mean() - 0.3) < 0.005 and late.std() < 0.01  # the swing is gone, the mean is not
+
+
+def test_a_negative_velocity_filter_is_refused():
+    with pytest.raises(ValueError, match="velocity_filter_periods"):
+        R.RewardConfig(velocity_filter_periods=-1.0)

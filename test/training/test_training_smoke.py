@@ -385,3 +385,31 @@ def test_a_resumed_curve_keeps_its_rows_and_gains_newly_logged_columns(tmp_path)
     assert [r["iteration"] for r in rows] == ["1", "2"]
     assert rows[0]["mean_reward"] == "5.0" and rows[0]["loss_policy_kl_estimator"] == ""
     assert float(rows[1]["loss_policy_kl_estimator"]) == 0.002
+
+
+def test_velocity_filter_scores_the_low_passed_velocity_and_restarts_at_reset():
+    from multigait_control.training import rewards as R
+
+    env = small_env(reward=R.RewardConfig(velocity_filter_periods=1.0))
+    plain = small_env()
+    for _ in range(10):
+        _, _, _, extras = env.step(torch.zeros(16, 12))
+        _, _, _, ref = plain.step(torch.zeros(16, 12))
+    v = env.vel_filtered
+    expect = R.velocity_error(env.command, v, v[:, 2], env.cfg.reward.yaw_weight)
+    np.testing.assert_allclose(extras["eval"]["errors"]["velocity"], expect)
+    # the same robots unfiltered score their instantaneous velocity, which differs
+    assert not np.allclose(ref["eval"]["errors"]["velocity"], expect)
+    env.reset_idx(np.array([0, 3]))
+    assert np.all(env.vel_filtered[[0, 3]] == 0.0) and np.any(env.vel_filtered[1] != 0.0)
+
+
+def test_observation_noise_is_settable_from_the_config():
+    from multigait_control.core.observation import ObservationConfig
+    from multigait_control.training.config import make_env_config
+
+    cfg = make_env_config(load_config("walk", None, ["env.obs.noise_joint_vel=0.0"]))
+    assert cfg.obs.noise_joint_vel == 0.0
+    assert cfg.obs.noise_ang_vel == ObservationConfig().noise_ang_vel  # the rest stay as they were
+    with pytest.raises(TypeError):
+        make_env_config(load_config("walk", None, ["env.obs.noise_typo=0.0"]))

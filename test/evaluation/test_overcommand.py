@@ -1,0 +1,53 @@
+"""evaluation.overcommand: the pairs it deals out, its summary on hand-made records, the
+observation index it writes, and its refusals."""
+
+import numpy as np
+import pytest
+import torch
+
+from multigait_control.evaluation import overcommand as O
+from multigait_control.training.rewards import TERMS
+
+
+def test_pairs_are_dealt_out_evenly_and_too_few_envs_are_refused():
+    cmd, k = O.assign([0.1, 0.3], [1.0, 1.5], 10)
+    pairs = list(zip(cmd.tolist(), k.tolist(), strict=True))
+    assert {p: pairs.count(p) for p in set(pairs)} == {(0.1, 1.0): 3, (0.1, 1.5): 3, (0.3, 1.0): 2, (0.3, 1.5): 2}
+    with pytest.raises(ValueError, match="at least as many environments"):
+        O.assign([0.1, 0.3], [1.0, 1.5], 3)
+
+
+def test_summary_averages_over_steps_not_falling_and_counts_falls_per_second():
+    cmd = np.array([0.2, 0.2, 0.2, 0.2])
+    k = np.array([1.0, 1.0, 1.5, 1.5])
+    steps = 5
+    rec = {t: np.full((steps, 4), 0.5) for t in TERMS}
+    rec["velocity"][:, 2:] = 1.0
+    rec["vx"] = np.tile([0.1, 0.1, 0.2, 0.2], (steps, 1))
+    fell = np.zeros((steps, 4), bool)
+    fell[0, 1] = True
+    rec["vx"][0, 1] = -5.0  # a falling step's reading is left out
+    rows = {r["factor"]: r for r in O.summarise(cmd, k, rec, fell, seconds=0.1)}
+    assert rows[1.0]["speed"] == pytest.approx(0.1) and rows[1.0]["speed_ratio"] == pytest.approx(0.5)
+    assert rows[1.5]["speed_ratio"] == pytest.approx(1.0) and rows[1.5]["shown"] == pytest.approx(0.3)
+    assert rows[1.5]["reward"] - rows[1.0]["reward"] == pytest.approx(0.5)
+    assert rows[1.0]["falls_per_s"] == pytest.approx(1 / (2 * 0.1)) and rows[1.5]["falls_per_s"] == 0.0
+
+
+def test_the_command_index_is_where_the_environment_writes_the_forward_command():
+    from multigait_control.training.env import EnvConfig, GaitEnv
+
+    env = GaitEnv(EnvConfig(gait="walk", num_envs=3, nthread=1, curriculum=False, randomize=False,
+                            projectile_rate=0.0))
+    env.command[:] = [[0.37, 0.0, 0.0], [0.11, 0.0, 0.2], [0.0, 0.0, 0.0]]
+    obs, _, _, _ = env.step(torch.zeros(3, 12))
+    np.testing.assert_allclose(obs["policy"][:, O.COMMAND_VX].numpy(),
+                               env.command[:, 0] * env.cfg.obs.lin_vel_scale, rtol=1e-6)
+
+
+@pytest.mark.parametrize("args", [["--steps", "10", "--warmup", "50"], ["--factors", "1.0", "-1.0"],
+                                  ["--commands", "0.0"]])
+def test_bad_arguments_are_refused_before_the_run_loads(args, capsys):
+    with pytest.raises(SystemExit) as e:
+        O.main(["walk", "--run-dir", "/nonexistent", "--frequency", "0.8", *args])
+    assert e.value.code == 2
