@@ -51,3 +51,30 @@ def test_bad_arguments_are_refused_before_the_run_loads(args, capsys):
     with pytest.raises(SystemExit) as e:
         O.main(["walk", "--run-dir", "/nonexistent", "--frequency", "0.8", *args])
     assert e.value.code == 2
+
+
+def test_end_to_end_on_a_tiny_run_scores_under_the_probes_settings(tmp_path):
+    import json
+
+    import yaml
+
+    from multigait_control.training import train
+
+    cfg = {"gait": "walk", "seed": 2, "iterations": 1, "model": {"encoder_bf16": False},
+           "env": {"num_envs": 8, "num_models": 1, "nthread": 1, "terrain_levels": 2, "tile_size": 4.0},
+           "runner": {"num_steps_per_env": 4, "save_interval": 1}}
+    path = tmp_path / "tiny.yaml"
+    path.write_text(yaml.safe_dump(cfg))
+    run = tmp_path / "run"
+    assert train.main(["walk", "--config", str(path), "--run-dir", str(run)]) == 0
+    out = tmp_path / "probe.json"
+    assert O.main(["walk", "--run-dir", str(run), "--frequency", "0.8", "--commands", "0.2", "--factors", "1.0", "1.5",
+                   "--steps", "6", "--warmup", "2", "--flat", "--set", "env.reward.alpha.velocity=0.0",
+                   "--json", str(out)]) == 0
+    rep = json.loads(out.read_text())
+    assert rep["flat"] and rep["set"] == ["env.reward.alpha.velocity=0.0"]
+    for mode in ("deterministic", "stochastic"):
+        rows = rep[mode]
+        assert [(r["command"], r["factor"], r["envs"]) for r in rows] == [(0.2, 1.0, 4), (0.2, 1.5, 4)]
+        assert all(r["terms"]["velocity"] == 0.0 and r["terms"]["orientation"] > 0.0 for r in rows)
+        assert all(r["reward"] == pytest.approx(sum(r["terms"].values())) for r in rows)

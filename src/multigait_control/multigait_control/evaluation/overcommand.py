@@ -27,7 +27,7 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from multigait_control.core.observation import PROPRIO_DIM, ObservationConfig
+from multigait_control.core.observation import PROPRIO_DIM
 from multigait_control.core.paths import REPO
 from multigait_control.evaluation.training_power import load_run
 from multigait_control.training.rewards import TERMS, reward_terms
@@ -36,6 +36,9 @@ from multigait_msgs_py.gait_table import GAIT_NAMES
 #: index of the forward-speed command inside the actor's observation (core.observation: the
 #: command segment follows the proprioceptive state).
 COMMAND_VX = PROPRIO_DIM
+#: ``--flat``: flat ground, no randomisation, no projectiles, exact observations.
+FLAT = ("env.randomize=false", "env.curriculum=false", "env.projectile_rate=0.0",
+        *(f"env.obs.{f}=0.0" for f in ("noise_gravity", "noise_ang_vel", "noise_joint_pos", "noise_joint_vel")))
 
 
 def assign(commands: list[float], scales: list[float], num_envs: int) -> tuple[np.ndarray, np.ndarray]:
@@ -120,6 +123,9 @@ def build_parser() -> argparse.ArgumentParser:
     ap.add_argument("--warmup", type=int, default=100, help="steps left out at the start")
     ap.add_argument("--flat", action="store_true",
                     help="flat ground, no randomisation, exact observations (as the feasibility sweep)")
+    ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                    help="change the run's config for this probe, e.g. env.reward.beta.velocity=40 to score "
+                         "the same motion under another reward (the policy is unchanged)")
     ap.add_argument("--json", help="write the report here")
     return ap
 
@@ -132,16 +138,13 @@ def main(argv: list[str] | None = None) -> int:
     if min(a.commands) <= 0 or min(a.factors) <= 0:
         ap.error("commands and factors must be positive")
     run_dir = Path(a.run_dir or REPO / "runs" / a.gait)
-    overrides = {}
+    overrides = list(a.set)
     if a.flat:
-        noiseless = ObservationConfig().noiseless()
-        overrides = {"randomize": False, "curriculum": False, "projectile_rate": 0.0,
-                     "obs": {f: getattr(noiseless, f) for f in ("noise_gravity", "noise_ang_vel", "noise_joint_pos",
-                                                                  "noise_joint_vel")}}
-    with load_run(a.gait, run_dir, env_overrides=overrides) as (runner, record):
+        overrides = [*FLAT, *overrides]
+    with load_run(a.gait, run_dir, overrides) as (runner, record):
         true_cmd, scale = assign(a.commands, a.factors, runner.env.num_envs)
         report = {"gait": a.gait, "run_dir": str(run_dir), "iteration": record["iterations"],
-                  "frequency": a.frequency, "flat": a.flat, "steps": a.steps, "warmup": a.warmup}
+                  "frequency": a.frequency, "flat": a.flat, "set": a.set, "steps": a.steps, "warmup": a.warmup}
         seconds = (a.steps - a.warmup) * runner.env.cfg.control_dt
         for mode in ("deterministic", "stochastic"):
             rec, fell = run(runner, true_cmd, scale, a.frequency, a.steps, a.warmup, mode == "stochastic")

@@ -107,12 +107,12 @@ def parse_run_args(argv: list[str] | None, description: str = __doc__) -> tuple[
 
 
 @contextlib.contextmanager
-def load_run(gait: str, run_dir: Path, env_overrides: dict | None = None):
+def load_run(gait: str, run_dir: Path, overrides: list[str] = ()):
     """Yield (Runner, record) with a run's checkpoint loaded into its training environment at
     the checkpoint's iteration (curriculum levels and stages as trained), one thread; the run
-    directory is only read: the runner works in a temporary copy. ``env_overrides``: env
-    settings (as the YAML's ``env:`` keys) that replace the run's, e.g. flat ground."""
-    from multigait_control.training.config import load_config
+    directory is only read: the runner works in a temporary copy. ``overrides``: ``KEY=VALUE``
+    settings (as ``train --set`` takes them) that replace the run's, e.g. flat ground."""
+    from multigait_control.training.config import apply_overrides, load_config
     from multigait_control.training.runner import Runner
 
     if not (run_dir / "latest.pt").exists():
@@ -125,7 +125,8 @@ def load_run(gait: str, run_dir: Path, env_overrides: dict | None = None):
         cfg = load_config(gait, None, [], iteration=record["iterations"])
         cfg.update({k: v for k, v in record["config"].items() if k != "stages"})
         cfg["stages"] = []
-        cfg["env"] = {**cfg["env"], "nthread": 1, **(env_overrides or {})}
+        cfg["env"] = {**cfg["env"], "nthread": 1}
+        apply_overrides(cfg, list(overrides))
         runner = Runner(cfg, Path(tmp), gait, 1, 1)
         runner.load()
         yield runner, record

@@ -96,11 +96,16 @@ def load_config(gait: str, config_path: str | None, overrides: list[str], iterat
         if st["from"] <= iteration:
             for key, value in st["set"].items():
                 _set(cfg, key, value)
+    apply_overrides(cfg, overrides)
+    cfg["stages"] = stages
+    return cfg
+
+
+def apply_overrides(cfg: dict, overrides: list[str]) -> None:
+    """Set each ``KEY=VALUE`` of ``overrides`` (dotted keys, as ``--set`` takes them) in ``cfg``."""
     for ov in overrides:
         key, _, value = ov.partition("=")
         _set(cfg, key, parse_value(value))
-    cfg["stages"] = stages
-    return cfg
 
 
 def recipe_of(cfg: dict) -> dict:
