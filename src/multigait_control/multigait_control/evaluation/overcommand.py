@@ -28,10 +28,9 @@ import numpy as np
 import torch
 
 from multigait_control.core.observation import PROPRIO_DIM
-from multigait_control.core.paths import REPO
+from multigait_control.evaluation import training_power
 from multigait_control.evaluation.training_power import load_run
 from multigait_control.training.rewards import TERMS, reward_terms
-from multigait_msgs_py.gait_table import GAIT_NAMES
 
 #: index of the forward-speed command inside the actor's observation (core.observation: the
 #: command segment follows the proprioceptive state).
@@ -111,33 +110,27 @@ def run(runner, true_cmd: np.ndarray, scale: np.ndarray, frequency: float, steps
 
 
 def build_parser() -> argparse.ArgumentParser:
-    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("gait", choices=GAIT_NAMES)
-    ap.add_argument("--run-dir", help="run with latest.pt and record.json (default: runs/<gait>)")
+    """training_power's run command line (gait, --run-dir, --steps, --warmup, --json) and the probe's own."""
+    ap = training_power.build_parser(__doc__)
+    ap.set_defaults(steps=400, warmup=100)
     ap.add_argument("--frequency", type=float, required=True, help="gait frequency (Hz)")
     ap.add_argument("--commands", type=float, nargs="+", default=[0.1, 0.2, 0.3, 0.4, 0.5],
                     help="true forward commands (m/s), each > 0")
     ap.add_argument("--factors", type=float, nargs="+", default=[1.0, 1.15, 1.3, 1.5],
                     help="factors on the command shown to the policy")
-    ap.add_argument("--steps", type=int, default=400, help="control steps per mode (20 ms each)")
-    ap.add_argument("--warmup", type=int, default=100, help="steps left out at the start")
     ap.add_argument("--flat", action="store_true",
                     help="flat ground, no randomisation, exact observations (as the feasibility sweep)")
     ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
                     help="change the run's config for this probe, e.g. env.reward.beta.velocity=40 to score "
                          "the same motion under another reward (the policy is unchanged)")
-    ap.add_argument("--json", help="write the report here")
     return ap
 
 
 def main(argv: list[str] | None = None) -> int:
     ap = build_parser()
-    a = ap.parse_args(argv)
-    if a.steps <= a.warmup:
-        ap.error(f"--steps ({a.steps}) must exceed --warmup ({a.warmup})")
+    a, run_dir = training_power.parse_run_args(argv, ap=ap)
     if min(a.commands) <= 0 or min(a.factors) <= 0:
         ap.error("commands and factors must be positive")
-    run_dir = Path(a.run_dir or REPO / "runs" / a.gait)
     overrides = list(a.set)
     if a.flat:
         overrides = [*FLAT, *overrides]

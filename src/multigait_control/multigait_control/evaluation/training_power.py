@@ -97,9 +97,11 @@ def build_parser(description: str = __doc__) -> argparse.ArgumentParser:
     return ap
 
 
-def parse_run_args(argv: list[str] | None, description: str = __doc__) -> tuple[argparse.Namespace, Path]:
-    """build_parser's arguments, checked, and the run directory they name."""
-    ap = build_parser(description)
+def parse_run_args(argv: list[str] | None, description: str = __doc__,
+                   ap: argparse.ArgumentParser | None = None) -> tuple[argparse.Namespace, Path]:
+    """build_parser's arguments (or those of ``ap``, a build_parser extended by the caller),
+    checked, and the run directory they name."""
+    ap = ap or build_parser(description)
     a = ap.parse_args(argv)
     if a.steps <= a.warmup:
         ap.error(f"--steps ({a.steps}) must exceed --warmup ({a.warmup})")
@@ -126,7 +128,7 @@ def load_run(gait: str, run_dir: Path, overrides: list[str] = ()):
         cfg.update({k: v for k, v in record["config"].items() if k != "stages"})
         cfg["stages"] = []
         cfg["env"] = {**cfg["env"], "nthread": 1}
-        apply_overrides(cfg, list(overrides))
+        apply_overrides(cfg, overrides)
         runner = Runner(cfg, Path(tmp), gait, 1, 1)
         runner.load()
         yield runner, record

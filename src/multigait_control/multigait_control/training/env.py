@@ -508,12 +508,13 @@ class GaitEnv:
     def _rewards(self, m: dict) -> dict[str, np.ndarray]:
         """Each reward term (N,) in kernel units, keyed as in RewardConfig."""
         cfg, ids = self.cfg, self.ids
-        vel = np.concatenate([m["lin_vel_b"][:, :2], m["qvel"][:, 5:6]], axis=1)
+        vel, yaw_rate = m["lin_vel_b"], m["qvel"][:, 5]
         if cfg.reward.velocity_filter_periods > 0:
             tau = cfg.reward.velocity_filter_periods * self.theta[:, 8]  # theta[:, 8:12]: the gait period (s)
-            vel = self.vel_filtered = R.low_pass(self.vel_filtered, vel, cfg.control_dt, tau)
+            vel = self.vel_filtered = R.low_pass(self.vel_filtered, np.c_[vel[:, :2], yaw_rate], cfg.control_dt, tau)
+            yaw_rate = vel[:, 2]
         m["errors"] = errors = {
-            "velocity": R.velocity_error(self.command, vel, vel[:, 2], cfg.reward.yaw_weight),
+            "velocity": R.velocity_error(self.command, vel, yaw_rate, cfg.reward.yaw_weight),
             "orientation": R.orientation_error(m["grav"]),
             "height": R.height_error(m["height"], cfg.reward.height_target),
             "swing": R.swing_force(m["foot_force"], m["swing"]),
