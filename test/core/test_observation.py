@@ -7,6 +7,7 @@ from multigait_control.core.observation import (
     gravity_in_body,
     proprio_state,
     scale_command,
+    vector_in_body,
 )
 from multigait_msgs_py import robot
 
@@ -20,6 +21,21 @@ def test_gravity_in_body_hand_values():
     # Pitched +90 deg about y: body x points down, so gravity is along +x in the body frame.
     g = gravity_in_body(np.array([[c, 0, c, 0]]))
     np.testing.assert_allclose(g, [[1, 0, 0]], atol=1e-12)
+
+
+def test_vector_in_body_is_mujocos_rotation_transposed_and_agrees_with_gravity_in_body():
+    import mujoco
+
+    rng = np.random.default_rng(3)
+    quats = rng.normal(size=(5, 4))
+    quats /= np.linalg.norm(quats, axis=1, keepdims=True)
+    vecs = rng.normal(size=(5, 3))
+    for q, v, got in zip(quats, vecs, vector_in_body(quats, vecs)):
+        mat = np.zeros(9)
+        mujoco.mju_quat2Mat(mat, q)
+        np.testing.assert_allclose(got, mat.reshape(3, 3).T @ v, atol=1e-12)
+    np.testing.assert_allclose(vector_in_body(quats, np.tile([0.0, 0.0, -1.0], (5, 1))), gravity_in_body(quats),
+                               atol=1e-12)
 
 
 def test_layout_dimensions():

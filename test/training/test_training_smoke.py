@@ -413,3 +413,41 @@ def test_observation_noise_is_settable_from_the_config():
     assert cfg.obs.noise_ang_vel == ObservationConfig().noise_ang_vel  # the rest stay as they were
     with pytest.raises(TypeError):
         make_env_config(load_config("walk", None, ["env.obs.noise_typo=0.0"]))
+
+
+def test_with_the_velocity_filter_the_critic_sees_the_filters_state():
+    from multigait_control.training import rewards as R
+    from multigait_control.training.env import PRIVILEGED_DIM, REWARD_STATE_DIM
+
+    plain, env = small_env(), small_env(reward=R.RewardConfig(velocity_filter_periods=1.0))
+    for _ in range(5):
+        obs, *_ = env.step(torch.zeros(16, 12))
+    assert plain.get_observations()["critic"].shape[-1] == 53 + PRIVILEGED_DIM  # as the committed policies
+    assert obs["critic"].shape[-1] == 53 + PRIVILEGED_DIM + REWARD_STATE_DIM
+    np.testing.assert_allclose(obs["critic"][:, -REWARD_STATE_DIM:].numpy(), env.vel_filtered, rtol=1e-6, atol=1e-7)
+    assert np.any(env.vel_filtered != 0.0)
+
+
+def test_a_critic_trained_without_the_reward_state_is_widened_and_values_as_before():
+    from multigait_control.training import rewards as R
+    from multigait_control.training.model import widen_critic_inputs
+
+    cfg = load_config("trot", None, ["runner.num_steps_per_env=4", "model.encoder_bf16=false"])
+    old_env = small_env()
+    old = build(cfg, old_env)
+    _one_update(old, old_env)  # Adam moments and a moved normaliser, as in a real checkpoint
+    state = old.save()
+    env = small_env(reward=R.RewardConfig(velocity_filter_periods=1.0))
+    new = build(load_config("trot", None, ["runner.num_steps_per_env=4", "model.encoder_bf16=false"]), env)
+    n_in = new.critic.state_dict()["mlp.0.weight"].shape[1]
+    assert widen_critic_inputs(state, n_in) == 3 and widen_critic_inputs(state, n_in) == 0
+    new.load(state, None, strict=True)
+    obs = env.get_observations()
+    narrow = obs.clone()
+    narrow["critic"] = obs["critic"][:, :-3]
+    old.critic.eval(), new.critic.eval()
+    with torch.no_grad():
+        torch.testing.assert_close(new.critic(obs), old.critic(narrow))
+    _one_update(new, env)  # the widened optimiser state steps
+    with pytest.raises(ValueError, match="more than"):
+        widen_critic_inputs(new.save(), n_in - 1)

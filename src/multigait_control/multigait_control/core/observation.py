@@ -100,6 +100,18 @@ def gravity_in_body(quat_wxyz: np.ndarray) -> np.ndarray:
     return np.stack([gx, gy, gz], axis=-1)
 
 
+def vector_in_body(quat_wxyz: np.ndarray, vec_world: np.ndarray) -> np.ndarray:
+    """World-frame vectors (N, 3) expressed in the body frame of (N, 4) wxyz quaternions: R^T v."""
+    q = np.asarray(quat_wxyz, dtype=float)
+    w, x, y, z = (q[..., i] for i in range(4))
+    rot = np.stack([
+        np.stack([1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)], -1),
+        np.stack([2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)], -1),
+        np.stack([2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)], -1),
+    ], axis=-2)
+    return np.einsum("...ji,...j->...i", rot, vec_world)
+
+
 def proprio_state(
     gravity_b: np.ndarray,
     ang_vel_b: np.ndarray,

@@ -36,6 +36,7 @@ from multigait_control.core.observation import (
     ObservationConfig,
     gravity_in_body,
     proprio_state,
+    vector_in_body,
 )
 from multigait_control.training import rewards as R
 from multigait_control.training import sampling as S
@@ -161,6 +162,13 @@ PRIVILEGED_LAYOUT: tuple[tuple[str, int], ...] = (
     ("payload", 1), ("friction", 1), ("motor_strength", 1), ("pd_factor", 1),
 )
 PRIVILEGED_DIM = sum(n for _, n in PRIVILEGED_LAYOUT)
+#: Appended to the critic's observation when ``reward.velocity_filter_periods`` > 0: the
+#: filter's state, (v_x, v_y) (m/s) and yaw rate (rad/s). The filtered reward depends on a
+#: stride of history that the other inputs do not hold; without it the critic cannot value
+#: what an action adds to the filtered speed beyond GAE's horizon (1 / (1 - gamma lambda):
+#: 18 steps at 0.995 and 0.95, where a 0.8 Hz stride is 62).
+REWARD_STATE_LAYOUT: tuple[tuple[str, int], ...] = (("velocity_filter", 3),)
+REWARD_STATE_DIM = sum(n for _, n in REWARD_STATE_LAYOUT)
 
 
 class GaitEnv:
@@ -388,7 +396,7 @@ class GaitEnv:
         g = self.phase.signal()
         actor = self.obs_builder.build(s_noisy, self.command, g, self.last_action)
         split = cfg.obs.policy_dim
-        lin_vel_b = self._body_linvel(qpos, qvel)
+        lin_vel_b = vector_in_body(qpos[:, 3:7], qvel[:, 0:3])
         params = self.model_params[self.model_of_env]
         priv = np.concatenate(
             [
@@ -396,7 +404,7 @@ class GaitEnv:
                 lin_vel_b * 2.0, (contact > robot.CONTACT_FORCE_N).astype(float),
                 height[:, None] - cfg.reward.height_target,
                 params[:, 0:1] / 4.0, params[:, 1:2] - 1.0, params[:, 2:4] - 1.0,
-            ],
+            ] + ([self.vel_filtered] if cfg.reward.velocity_filter_periods > 0 else []),
             axis=1,
         )
         to_t = lambda a: torch.as_tensor(a, dtype=torch.float32)  # noqa: E731
@@ -409,17 +417,6 @@ class GaitEnv:
             },
             batch_size=[n],
         )
-
-    @staticmethod
-    def _body_linvel(qpos: np.ndarray, qvel: np.ndarray) -> np.ndarray:
-        """World-frame free-joint linear velocity rotated into the body frame, (N, 3)."""
-        w, x, y, z = (qpos[:, 3 + i] for i in range(4))
-        rot = np.stack([
-            np.stack([1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)], -1),
-            np.stack([2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)], -1),
-            np.stack([2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)], -1),
-        ], axis=1)
-        return np.einsum("nji,nj->ni", rot, qvel[:, 0:3])
 
     def _projectiles(self) -> None:
         cfg = self.cfg
@@ -490,7 +487,7 @@ class GaitEnv:
         qvel = self.state[:, 1 + self.nq : 1 + self.nq + self.nv]
         sd = lambda name: ids.sensor(sens, name)  # noqa: E731
         torque_sub = np.concatenate([sd(f"{a}_tau") for a in robot.ACTUATOR_NAMES], axis=-1)
-        lin_vel_b = self._body_linvel(qpos, qvel)
+        lin_vel_b = vector_in_body(qpos[:, 3:7], qvel[:, 0:3])
         return {
             "qpos": qpos, "qvel": qvel, "swing": swing, "grav": gravity_in_body(qpos[:, 3:7]),
             "lin_vel_b": lin_vel_b,

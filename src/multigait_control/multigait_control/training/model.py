@@ -143,6 +143,36 @@ class _JitEstimatorActor(nn.Module):
         pass
 
 
+def widen_critic_inputs(state: dict, n_inputs: int) -> int:
+    """Pad a checkpoint's critic (``state`` as EstimatorPPO.save writes it, changed in place)
+    to ``n_inputs`` observation inputs, the new ones appended last; returns how many were added.
+
+    The new inputs get zero weights, normaliser mean 0 and variance 1, and zero Adam moments,
+    so the widened critic computes what the saved one did until training moves them: a policy
+    trained without the reward's state (env.REWARD_STATE_LAYOUT) can be fine-tuned with it.
+    """
+    critic = state["critic_state_dict"]
+    w = critic["mlp.0.weight"]
+    extra = n_inputs - w.shape[1]
+    if extra < 0:
+        raise ValueError(f"the checkpoint's critic has {w.shape[1]} inputs, more than the {n_inputs} asked for")
+    if extra == 0:
+        return 0
+    critic["mlp.0.weight"] = torch.cat([w, w.new_zeros(w.shape[0], extra)], dim=1)
+    for key, fill in (("_mean", 0.0), ("_var", 1.0), ("_std", 1.0)):
+        k = f"obs_normalizer.{key}"
+        if k in critic:
+            critic[k] = torch.cat([critic[k], critic[k].new_full((critic[k].shape[0], extra), fill)], dim=1)
+    moments = [p for p in state.get("optimizer_state_dict", {}).get("state", {}).values()
+               if p.get("exp_avg") is not None and p["exp_avg"].shape == w.shape]
+    if len(moments) != 1:
+        raise ValueError(f"expected one optimiser entry shaped like the critic's first layer {tuple(w.shape)}, "
+                         f"found {len(moments)}")
+    for k in ("exp_avg", "exp_avg_sq"):
+        moments[0][k] = torch.cat([moments[0][k], moments[0][k].new_zeros(w.shape[0], extra)], dim=1)
+    return extra
+
+
 class EstimatorPPO(PPO):
     """PPO plus the estimator's supervised pass over the same rollout."""
 

@@ -19,6 +19,7 @@ import numpy as np
 import torch
 
 from multigait_control.training.config import build, git_commit, make_env_config, recipe_of
+from multigait_control.training.model import widen_critic_inputs
 
 
 def rollout(env, alg, obs, num_steps: int, threads: int, on_step=None):
@@ -122,6 +123,9 @@ class Runner:
         env, record = self.env, self.record
         if self.latest.exists():
             state = torch.load(self.latest, weights_only=False)
+            added = widen_critic_inputs(state, self.alg.critic.state_dict()["mlp.0.weight"].shape[1])
+            if added:
+                print(f"critic widened by {added} inputs (the reward's state, env.REWARD_STATE_LAYOUT)")
             self.alg.load(state, None, strict=True)
             if self.record_path.exists():
                 record = self.record = json.loads(self.record_path.read_text())

@@ -92,13 +92,15 @@ assert len(PROPRIO) == PROPRIO_DIM and len(COMMAND) == COMMAND_DIM and len(ACTIO
 
 
 @lru_cache(maxsize=8)
-def group_mirrors(history_length: int = ObservationConfig().history_length) -> dict[str, SignedPermutation]:
+def group_mirrors(history_length: int = ObservationConfig().history_length,
+                  reward_state: bool = False) -> dict[str, SignedPermutation]:
     """The mirror of each observation group of training.env.GaitEnv, keyed by group name, for
-    a history of ``history_length`` states."""
+    a history of ``history_length`` states; ``reward_state``: the critic ends with
+    env.REWARD_STATE_LAYOUT (the velocity filter's (v_x, v_y, yaw rate), mirrored as a command)."""
     policy = PROPRIO.then(COMMAND, PHASE, ACTIONS)
     # env.PRIVILEGED_LAYOUT: linear velocity, contacts, height error, payload, friction,
     # motor strength, PD factor (the last five are per robot, not per side).
-    privileged = POLAR.then(CONTACTS, *([SCALAR] * 5))
+    privileged = POLAR.then(CONTACTS, *([SCALAR] * 5), *([COMMAND] if reward_state else []))
     return {
         "policy": policy,
         "history": PROPRIO.repeat(history_length),
@@ -107,20 +109,27 @@ def group_mirrors(history_length: int = ObservationConfig().history_length) -> d
     }
 
 
-def mirror_observations(obs: TensorDict, history_length: int = ObservationConfig().history_length) -> TensorDict:
+def mirror_observations(obs: TensorDict, history_length: int = ObservationConfig().history_length,
+                        reward_state: bool = False) -> TensorDict:
     """Every group of ``obs`` (B, ...) mirrored; a group without a mirror is an error."""
-    mirrors = group_mirrors(history_length)
+    mirrors = group_mirrors(history_length, reward_state)
     missing = set(obs.keys()) - set(mirrors)
     if missing:
         raise KeyError(f"no mirror for observation groups {sorted(missing)}")
     return TensorDict({k: mirrors[k](v) for k, v in obs.items()}, batch_size=obs.batch_size)
 
 
+def _layout(env) -> tuple[int, bool]:
+    """(history length, whether the critic carries the reward's state) of a GaitEnv, or the defaults."""
+    if env is None:
+        return ObservationConfig().history_length, False
+    return env.cfg.obs.history_length, env.cfg.reward.velocity_filter_periods > 0
+
+
 def data_augmentation(env=None, obs: TensorDict | None = None, actions: torch.Tensor | None = None):
     """rsl_rl's ``data_augmentation_func``: (obs, actions) -> ([obs; mirror(obs)], [a; mirror(a)]),
-    each doubled along the batch axis; None stays None. ``env`` (a GaitEnv) gives the history length."""
-    h = env.cfg.obs.history_length if env is not None else ObservationConfig().history_length
-    obs_aug = None if obs is None else torch.cat([obs, mirror_observations(obs, h)], dim=0)
+    each doubled along the batch axis; None stays None. ``env`` (a GaitEnv) gives the layout (_layout)."""
+    obs_aug = None if obs is None else torch.cat([obs, mirror_observations(obs, *_layout(env))], dim=0)
     act_aug = None if actions is None else torch.cat([actions, ACTIONS(actions)], dim=0)
     return obs_aug, act_aug
 
@@ -143,7 +152,6 @@ class MirrorSymmetry(Symmetry):
         if self.use_data_augmentation:
             on_mirrored = mean[b:]
         else:
-            h = self.env.cfg.obs.history_length if self.env is not None else ObservationConfig().history_length
-            on_mirrored = actor(mirror_observations(batch.observations[:b], h))
+            on_mirrored = actor(mirror_observations(batch.observations[:b], *_layout(self.env)))
         loss = torch.nn.functional.mse_loss(on_mirrored, ACTIONS(mean[:b]).detach())
         return loss if self.use_mirror_loss else loss.detach()
