@@ -149,6 +149,13 @@ def test_train_command_stages_resume_and_record(tmp_path):
     rec = json.loads((run / "record.json").read_text())
     assert rec["iterations"] == 4 and len(rec["config_history"]) == 2  # resumed, same config
     assert [int(r["iteration"]) for r in csv.DictReader(open(run / "curve.csv"))] == [1, 2, 3, 4]
+    # resumed under the stride-filtered velocity error: the critic gains the filter's state
+    assert train.main(["trot", "--config", str(path), "--run-dir", str(run), "--iterations", "5",
+                       "--set", "env.reward.velocity_filter_periods=1.0"]) == 0
+    rec = json.loads((run / "record.json").read_text())
+    assert rec["critic_widened"] == [{"iteration": 4, "inputs": 3}] and len(rec["config_history"]) == 3
+    widened = torch.load(run / "latest.pt", weights_only=False)["critic_state_dict"]["mlp.0.weight"]
+    assert widened.shape[1] == state["critic_state_dict"]["mlp.0.weight"].shape[1] + 3
 
     bad = tmp_path / "bad.yaml"
     bad.write_text(yaml.safe_dump({**cfg, "stages": [{"from": 2, "ppo.entropy_coef": 0.1}]}))

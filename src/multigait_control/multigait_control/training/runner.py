@@ -129,6 +129,8 @@ class Runner:
             self.alg.load(state, None, strict=True)
             if self.record_path.exists():
                 record = self.record = json.loads(self.record_path.read_text())
+            if added:
+                record.setdefault("critic_widened", []).append({"iteration": record["iterations"], "inputs": added})
             print(f"resumed from {self.latest} at iteration {record['iterations']}")
             if "curriculum" in state:
                 try:
