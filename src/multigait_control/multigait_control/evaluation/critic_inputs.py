@@ -26,6 +26,7 @@ import torch
 from multigait_control.evaluation import training_power
 from multigait_control.evaluation.training_power import load_run
 from multigait_control.training import rewards as R
+from multigait_control.training.env import REWARD_STATE_DIM
 
 
 def horizon_returns(r: np.ndarray, done: np.ndarray, time_out: np.ndarray, gamma: float,
@@ -105,7 +106,7 @@ def record(runner, steps: int) -> dict[str, np.ndarray]:
         with torch.inference_mode():
             for _ in range(steps):
                 critic = obs["critic"].numpy()
-                rec["critic"].append(critic[:, : critic.shape[1] - (3 if filtered else 0)].copy())
+                rec["critic"].append(critic[:, : critic.shape[1] - (REWARD_STATE_DIM if filtered else 0)].copy())
                 rec["filter"].append(env.vel_filtered.copy())
                 obs, _, dones, extras = env.step(alg.act(obs))
                 rec["error"].append(extras["eval"]["errors"]["velocity"].copy())

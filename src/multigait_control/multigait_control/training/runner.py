@@ -124,12 +124,11 @@ class Runner:
         if self.latest.exists():
             state = torch.load(self.latest, weights_only=False)
             added = widen_critic_inputs(state, self.alg.critic.state_dict()["mlp.0.weight"].shape[1])
-            if added:
-                print(f"critic widened by {added} inputs (the reward's state, env.REWARD_STATE_LAYOUT)")
             self.alg.load(state, None, strict=True)
             if self.record_path.exists():
                 record = self.record = json.loads(self.record_path.read_text())
             if added:
+                print(f"critic widened by {added} inputs (the reward's state, env.REWARD_STATE_LAYOUT)")
                 record.setdefault("critic_widened", []).append({"iteration": record["iterations"], "inputs": added})
             print(f"resumed from {self.latest} at iteration {record['iterations']}")
             if "curriculum" in state:
