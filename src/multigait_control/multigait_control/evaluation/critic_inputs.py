@@ -128,12 +128,12 @@ def main(argv: list[str] | None = None) -> int:
     a, run_dir = training_power.parse_run_args(argv, ap=ap)
     if a.horizon < 1 or a.horizon >= a.steps:
         ap.error(f"--horizon must be within [1, --steps), got {a.horizon}")
-    base = json.loads((run_dir / "record.json").read_text())["config"] if (run_dir / "record.json").exists() else {}
-    instant_beta = a.instant_beta or base.get("env", {}).get("reward", {}).get("beta", {}).get("velocity")
     with load_run(a.gait, run_dir, a.set) as (runner, rec_json):
         cfg = runner.env.cfg.reward
         gamma = runner.alg.gamma
-        instant_beta = instant_beta or cfg.beta["velocity"]
+        # the run's own beta as recorded, before --set changes it; the default's if it set none
+        recorded = rec_json["config"].get("env", {}).get("reward", {}).get("beta", {}).get("velocity")
+        instant_beta = a.instant_beta or recorded or cfg.beta["velocity"]
         data = record(runner, a.steps)
     report = {"gait": a.gait, "run_dir": str(run_dir), "iteration": rec_json["iterations"], "set": a.set,
               "steps": a.steps, "horizon": a.horizon, "gamma": gamma,
