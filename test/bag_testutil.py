@@ -245,6 +245,26 @@ def wait_for_line(proc: subprocess.Popen, needle: str, timeout: float = 60.0) ->
     raise AssertionError(f"no {needle!r} from {proc.args} in {timeout} s: {''.join(seen)[-3000:]}")
 
 
+def saw_line(proc: subprocess.Popen, needle: str) -> bool:
+    """Whether a stderr line of ``proc`` read so far contains ``needle``; reads what is pending, never waits
+    (for an ``until`` condition of ``RosSide.spin_for``, which must keep spinning the test's own node)."""
+    import selectors
+
+    seen = proc.__dict__.setdefault("seen_lines", [])
+    if any(needle in line for line in seen):
+        return True
+    fd = proc.stderr.fileno()
+    with selectors.DefaultSelector() as sel:
+        sel.register(fd, selectors.EVENT_READ)
+        while sel.select(timeout=0):
+            chunk = os.read(fd, 65536)
+            if not chunk:
+                return False
+            if _take_lines(proc, chunk, needle):
+                return True
+    return False
+
+
 def _take_lines(proc: subprocess.Popen, chunk: bytes, needle: str) -> bool:
     """Split ``chunk`` into the process's complete stderr lines (the tail waits for its newline);
     True if one of the new lines contains ``needle``."""

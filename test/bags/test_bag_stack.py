@@ -43,11 +43,18 @@ def test_recorder_captures_every_joint_state_of_the_stack(tmp_path):
                                       "-p", "gait:=trot"])
         procs["sim"] = bt.start(["-m", "multigait_sim.sim", "--ros-args", "-p", "mode:=lockstep",
                                  "-p", "joint_state_rate:=500.0"])
-        # run until the probe has seen 3 s of sim time (1500 messages at 500 Hz) or 90 s of wall time
-        ros.spin_for(90, until=lambda: len(probe) >= 1500)
+        # why: the run lasts about 7 s of wall time, and on a loaded machine the recorder has discovered the
+        # sim's publisher seconds after the probe did (CI: an empty bag); count the run from the recorder's match
+        matched = f"{topics.JOINT_STATES}: 1 publisher"
+        ros.spin_for(120, until=lambda: bt.saw_line(procs["record"], matched))
+        assert bt.saw_line(procs["record"], matched), "the recorder did not match the sim's /joint_states in 120 s"
+        # then until the probe has seen 3 s more of sim time (1500 messages at 500 Hz) or 90 s of wall time
+        n0 = len(probe)
+        ros.spin_for(90, until=lambda: len(probe) >= n0 + 1500)
         for name in ("sim", "policy", "selector"):  # the sim first: nothing is published after this
             code, _, err = bt.stop(procs.pop(name), signal.SIGINT)
         ros.spin_for(1.5)
+        said = procs["record"].__dict__.get("seen_lines", [])
         code, _, err = bt.stop(procs.pop("record"), signal.SIGINT)
     finally:
         for p in procs.values():
@@ -59,6 +66,7 @@ def test_recorder_captures_every_joint_state_of_the_stack(tmp_path):
     with Bag(tmp_path / "bag") as b:
         rec = np.array([cdr_stamp_ns(d) for *_, d in b.messages([topics.JOINT_STATES])], np.int64)
     seen = np.array([p[0] for p in probe], np.int64)
+    assert rec.size, f"no /joint_states in the bag; the recorder said: {''.join(said)[-3000:]}{err[-3000:]}"
     lo, hi = max(seen[0], rec[0]), min(seen[-1], rec[-1])
     assert hi - lo > 0.5e9
     # over the interval both were listening, the bag holds exactly what the probe received (re-sends too);
