@@ -97,6 +97,17 @@ def test_power_shares_of_the_summed_absolute_power_and_zero_without_power():
     assert set(metrics.power_shares({k: 0.0 for k in mean}).values()) == {0.0}
 
 
+def test_speed_ratio_by_band_splits_the_frequency_range_at_its_midpoint():
+    v = np.array([0.2, 0.3, 0.6, 0.1, 0.5])
+    cmd = np.array([0.4, 0.4, 0.4, 0.01, 0.5])
+    freq = np.array([0.8, 1.1, 1.2, 1.6, 1.6])  # (0.8, 1.6): the midpoint 1.2 is high
+    r = metrics.speed_ratio_by_band(v, cmd, freq, (0.8, 1.6))
+    assert r["low"] == pytest.approx(0.5 / 0.8)
+    assert r["high"] == pytest.approx(1.1 / 0.9)  # the 0.01 m/s command is left out
+    assert metrics.speed_ratio_by_band(v, cmd, np.full(5, 0.8), (0.8, 1.6)).keys() == {"low"}
+    assert metrics.speed_ratio_by_band(v, np.zeros(5), freq, (0.8, 1.6)) == {}
+
+
 def test_joint_dynamics_defaults_are_the_papers_and_bad_values_are_refused():
     jd = JointDynamics()
     assert (jd.damping, jd.frictionloss) == (0.0, 0.0) and jd.armature > 0

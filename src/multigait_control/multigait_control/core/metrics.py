@@ -36,6 +36,29 @@ def tracking_rmse(v: np.ndarray, v_cmd: np.ndarray) -> float:
     return float(np.sqrt(np.mean(e * e))) if e.size else float("nan")
 
 
+#: Commands below this speed (m/s) are left out of a speed ratio: near standstill it is noise.
+SPEED_RATIO_MIN_COMMAND = 0.05
+
+
+def speed_ratio_by_band(v: np.ndarray, v_cmd: np.ndarray, freq: np.ndarray, freq_range: tuple[float, float],
+                        min_command: float = SPEED_RATIO_MIN_COMMAND) -> dict[str, float]:
+    """Forward speed over command, sum v / sum v_cmd, in the low and high half of ``freq_range``.
+
+    ``v``, ``v_cmd`` (m/s) and ``freq`` (Hz) are (n,) per environment; samples with ``v_cmd <
+    min_command`` are left out. Returns {"low": r, "high": r} with the bands that hold a sample
+    (a gait frequency at the midpoint counts as high). Why per band: one mean hides a policy that
+    undershoots at its slow frequencies and overshoots at its fast ones.
+    """
+    v, v_cmd, freq = (np.asarray(x, float).reshape(-1) for x in (v, v_cmd, freq))
+    keep = v_cmd >= min_command
+    high = freq >= 0.5 * (freq_range[0] + freq_range[1]) - 1e-9  # why the slack: (0.8 + 1.6) / 2 > 1.2 in floats
+    out = {}
+    for name, band in (("low", keep & ~high), ("high", keep & high)):
+        if band.any():
+            out[name] = float(np.sum(v[band]) / np.sum(v_cmd[band]))
+    return out
+
+
 # ------------------------------------------------------------------ power accounting
 #: Actions above this frequency (Hz) count as jitter: the policy runs at 50 Hz (Nyquist
 #: 25 Hz) and the fastest gait steps at 3.2 Hz, so 10 Hz leaves its first two harmonics

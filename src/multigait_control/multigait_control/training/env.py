@@ -559,6 +559,9 @@ class GaitEnv:
             self.episode_sums[k] += terms[k]
         self.vel_err_sum += np.abs(self.command[:, 0] - m["lin_vel_b"][:, 0])
         extras = {"time_outs": torch.as_tensor(time_out & ~fell), "log": {}}
+        for band, r in metrics.speed_ratio_by_band(m["lin_vel_b"][:, 0], self.command[:, 0], 1.0 / self.theta[:, 8],
+                                                   cfg.freq_range).items():  # before the resets below
+            extras["log"][f"/metrics/speed_ratio_{band}"] = r
         done_ids = np.flatnonzero(fell | time_out)
         if len(done_ids):
             steps = np.maximum(self.episode_length_buf.numpy()[done_ids], 1)
