@@ -73,3 +73,19 @@ def test_noise_only_with_rng():
     np.testing.assert_array_equal(proprio_state(*args), proprio_state(*args))
     noisy = proprio_state(*args, rng=np.random.default_rng(0))
     assert not np.allclose(noisy, proprio_state(*args))
+
+
+def test_the_frequency_input_comes_after_the_last_action_and_must_be_given():
+    from multigait_control.core.observation import ObservationBuilder, ObservationConfig
+
+    plain, cfg = ObservationConfig(), ObservationConfig(frequency_input=True)
+    assert cfg.policy_dim == plain.policy_dim + 1 and cfg.obs_dim == plain.obs_dim + 1
+    assert [n for n, _ in cfg.layout()][-2:] == ["frequency", "history"]
+    assert "frequency_input" not in plain.to_metadata() and cfg.to_metadata()["frequency_input"] is True
+    b, s = ObservationBuilder(2, cfg), np.ones((2, 30))
+    b.reset(np.arange(2), s)
+    x = b.build(s, np.zeros((2, 3)), np.zeros((2, 8)), np.zeros((2, 12)), np.array([0.8, 1.6]))
+    np.testing.assert_array_equal(x[:, plain.policy_dim], [0.8, 1.6])
+    np.testing.assert_array_equal(x[:, cfg.policy_dim:], 1.0)  # the history follows
+    with pytest.raises(ValueError, match="frequency"):
+        b.build(s, np.zeros((2, 3)), np.zeros((2, 8)), np.zeros((2, 12)))

@@ -237,3 +237,28 @@ def test_switch_blend_runs_both_policies_in_the_fade(tmp_path):
     c.tick(q, np.zeros(12), quat, z, cmd, walk)
     mixed = GaitCommand(np.array([2 / 3, 1 / 3, 0.0]), trot.theta)
     np.testing.assert_allclose(faded, c.tick(q, np.zeros(12), quat, z, cmd, mixed).action, rtol=1e-6, atol=1e-9)
+
+
+def test_a_policy_trained_with_the_gait_frequency_gets_it_after_its_last_action(tmp_path):
+    from multigait_control.core.observation import ObservationBuilder, gravity_in_body, proprio_state
+
+    write_policy_dir(tmp_path)
+    write_policy(tmp_path / "walk.pt", "walk", seed=7, frequency_input=True)
+    pols = load_policy_dir(tmp_path)  # a mixed set loads: the frequency input may differ
+    assert pols["walk"].frequency_input and not pols["trot"].frequency_input
+    cfg = PolicyConfig(start_ramp_s=0.0)
+    q, quat, cmd = robot.DEFAULT_JOINT_POS.copy(), np.array([1.0, 0, 0, 0]), np.array([0.3, 0, 0])
+    for gait, period in (("walk", 1 / 0.8), ("walk", 1 / 1.6), ("trot", 1 / 2.4)):
+        g = GaitCommand.for_gait(gait)
+        theta = g.theta.copy()
+        theta[8:12] = period
+        res = PolicyRunner(pols, cfg).tick(q, np.zeros(12), quat, np.zeros(3), cmd, GaitCommand(g.weights, theta))
+        s = proprio_state(gravity_in_body(quat[None]), np.zeros((1, 3)), q[None], np.zeros((1, 12)), cfg.obs)
+        builder = ObservationBuilder(1, cfg.obs)
+        builder.reset(np.array([0]), s)
+        x = builder.build(s, cmd[None], res.signal[None], np.zeros((1, 12)))
+        if gait == "walk":
+            x = np.concatenate([x[:, :53], [[1.0 / period]], x[:, 53:]], axis=1)
+        with torch.no_grad():
+            want = pols[gait].module(torch.as_tensor(x, dtype=torch.float32))[0].numpy()
+        np.testing.assert_allclose(res.action, want, rtol=1e-5, atol=1e-6)

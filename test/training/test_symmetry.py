@@ -112,6 +112,23 @@ def test_the_critics_reward_state_mirrors_as_a_command():
     torch.testing.assert_close(mirrored[:, -3:], torch.tensor([[0.3, -0.05, 0.2]]).expand(4, 3))
 
 
+def test_the_gait_frequency_input_is_kept_by_the_mirror():
+    from multigait_control.core.observation import ObservationConfig
+    from multigait_control.training.rewards import RewardConfig
+
+    env = GaitEnv(EnvConfig(gait="trot", num_envs=4, num_models=1, nthread=1, terrain_levels=2, tile_size=4.0,
+                            reward=RewardConfig(velocity_filter_periods=1.0),
+                            obs=ObservationConfig(frequency_input=True)))
+    env.vel_filtered[:] = [0.3, 0.05, -0.2]
+    obs = env._compute_obs(np.zeros((4, 12)), np.zeros((4, 4)), np.zeros(4))
+    assert {k: v.shape[-1] for k, v in obs.items()} == {k: len(m) for k, m in S.group_mirrors(25, True, True).items()}
+    mirrored = S.data_augmentation(env, obs, None)[0]
+    freq = torch.as_tensor(1.0 / env.theta[:, 8], dtype=torch.float32)
+    torch.testing.assert_close(mirrored["policy"][4:, 53], freq)
+    torch.testing.assert_close(mirrored["critic"][4:, -1], freq)
+    torch.testing.assert_close(mirrored["critic"][4:, -4:-1], torch.tensor([[0.3, -0.05, 0.2]]).expand(4, 3))
+
+
 def test_symmetry_config_reaches_ppo_and_an_update_runs():
     assert "symmetry_cfg" not in algorithm_config({"entropy_coef": 0.001})
     with pytest.raises(ValueError, match="ppo.symmetry"):

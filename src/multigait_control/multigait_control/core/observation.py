@@ -8,10 +8,13 @@ Proprioceptive state (section 3.1), per environment, 30 numbers:
 
 Actor observation (OBS_LAYOUT order), per environment:
     [s_t (30), command (3), phase (8), last_action (12), history (25 x 30)]
+or, with ``ObservationConfig.frequency_input``,
+    [s_t (30), command (3), phase (8), last_action (12), frequency (1), history (25 x 30)]
 where command = [v_x * lin_vel_scale, v_y * lin_vel_scale, omega_z * yaw_rate_scale]
 (m/s, m/s, rad/s in the body frame), phase is the signal of multigait_control.core.phase,
-last_action the previous raw policy output a_{t-1}, and history the states
-s_{t-1}, ..., s_{t-h} (newest first) that the estimator encodes (eq. 2).
+last_action the previous raw policy output a_{t-1}, frequency the gait frequency 1 / T_0 (Hz,
+leg 0's period of theta) and history the states s_{t-1}, ..., s_{t-h} (newest first) that the
+estimator encodes (eq. 2).
 """
 
 from __future__ import annotations
@@ -26,6 +29,7 @@ PROPRIO_DIM = 30
 COMMAND_DIM = 3
 PHASE_DIM = 8
 ACTION_DIM = NUM_JOINTS
+FREQUENCY_DIM = 1
 
 
 @dataclass(frozen=True)
@@ -42,6 +46,11 @@ class ObservationConfig:
         noise_ang_vel: noise std on angular velocity (rad/s, before scaling).
         noise_joint_pos: noise std on joint positions (rad).
         noise_joint_vel: noise std on joint velocities (rad/s, before scaling).
+        frequency_input: give the actor the gait frequency (Hz) after last_action. Off by
+            default, as the paper (the phase signal alone): measured on the committed walk, the
+            frequency is in its full observation (an MLP fit explains 93 % of its variance) but
+            only 61 % of it in what the actor's MLP sees (the estimator's z, v_hat and the
+            policy group; residual 0.14 Hz over the walk's 0.8-1.6 Hz).
     """
 
     history_length: int = 25
@@ -53,6 +62,7 @@ class ObservationConfig:
     noise_ang_vel: float = 0.2
     noise_joint_pos: float = 0.01
     noise_joint_vel: float = 1.5
+    frequency_input: bool = False
 
     def noiseless(self) -> ObservationConfig:
         """The same scales without noise: what a policy sees from exact readings (the simulator's)."""
@@ -65,6 +75,7 @@ class ObservationConfig:
             ("command", COMMAND_DIM),
             ("phase", PHASE_DIM),
             ("last_action", ACTION_DIM),
+            *([("frequency", FREQUENCY_DIM)] if self.frequency_input else []),
             ("history", PROPRIO_DIM * self.history_length),
         ]
 
@@ -86,6 +97,7 @@ class ObservationConfig:
             "joint_vel_scale": self.joint_vel_scale,
             "lin_vel_scale": self.lin_vel_scale,
             "yaw_rate_scale": self.yaw_rate_scale,
+            **({"frequency_input": True} if self.frequency_input else {}),  # older files: absent, off
         }
 
 
@@ -153,7 +165,8 @@ class ObservationBuilder:
         self.history[env_ids] = np.asarray(s0, float)[:, None, :]
 
     def build(
-        self, s_t: np.ndarray, command: np.ndarray, phase: np.ndarray, last_action: np.ndarray
+        self, s_t: np.ndarray, command: np.ndarray, phase: np.ndarray, last_action: np.ndarray,
+        frequency: np.ndarray | None = None,
     ) -> np.ndarray:
         """Actor observation (N, obs_dim) at time t; then s_t enters the history.
 
@@ -162,14 +175,22 @@ class ObservationBuilder:
             command: (N, 3) velocity command [v_x, v_y, omega_z] (m/s, m/s, rad/s).
             phase: (N, 8) phase signal.
             last_action: (N, 12) previous raw policy output.
+            frequency: (N,) gait frequency (Hz); required with ``config.frequency_input``,
+                ignored without.
         """
         n = self.num_envs
+        extra = []
+        if self.config.frequency_input:
+            if frequency is None:
+                raise ValueError("this observation has the gait frequency (frequency_input): pass frequency")
+            extra = [np.broadcast_to(np.asarray(frequency, float).reshape(-1, 1), (n, FREQUENCY_DIM))]
         obs = np.concatenate(
             [
                 s_t,
                 scale_command(command, self.config),
                 phase,
                 last_action,
+                *extra,
                 self.history.reshape(n, -1),
             ],
             axis=-1,

@@ -8,7 +8,7 @@ what the runner builds, and says what differs.
 from __future__ import annotations
 
 import json
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 from multigait_control.core.observation import ObservationConfig
@@ -70,6 +70,11 @@ class LoadedPolicy:
     metadata: dict
     path: Path
 
+    @property
+    def frequency_input(self) -> bool:
+        """Whether its observation carries the gait frequency after the last action."""
+        return trained_frequency_input(self.metadata)
+
 
 def read_metadata(path: Path) -> tuple[object, dict]:
     import torch
@@ -90,11 +95,19 @@ def read_metadata(path: Path) -> tuple[object, dict]:
     return module, meta
 
 
+def trained_frequency_input(meta: dict) -> bool:
+    """Whether the policy's observation carries the gait frequency (core.observation's
+    ``frequency_input``; False for files exported before it existed)."""
+    return bool(meta.get("observation", {}).get("frequency_input", False))
+
+
 def check_metadata(meta: dict, config: PolicyConfig, path: Path | str = "policy") -> None:
-    """Raise PolicyIncompatible naming every field that differs from what the runner builds."""
+    """Raise PolicyIncompatible naming every field that differs from what the runner builds.
+    The gait frequency input may differ: the runner gives it to the policies that have it."""
     if meta.get("format") != FORMAT:
         raise PolicyIncompatible(f"{path}: metadata format {meta.get('format')!r}, expected {FORMAT!r}")
     diffs = []
+    config = replace(config, obs=replace(config.obs, frequency_input=trained_frequency_input(meta)))
     for key, want in config.expected_metadata().items():
         got = meta.get(key)
         if isinstance(want, float) and isinstance(got, (int, float)):

@@ -1,7 +1,7 @@
 """ROS-free policy runner: the gait policies named by the gait command, blended (eq. 5), with safety."""
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -51,7 +51,9 @@ class PolicyRunner:
         self.config = config
         # Per gait, how far beyond the joint range its targets may lie (multigait_sim.pd).
         self.margins = {g: trained_target_margin(p.metadata) for g, p in policies.items()}
-        self.obs_builder = ObservationBuilder(1, config.obs)
+        # The observation without the gait frequency; tick() inserts it for the policies trained with it.
+        self.obs_builder = ObservationBuilder(1, replace(config.obs, frequency_input=False))
+        self._freq_at = self.obs_builder.config.policy_dim
         self.phase = None
         self.last_action = np.zeros((1, robot.NUM_JOINTS))
         self.started = False
@@ -115,12 +117,15 @@ class PolicyRunner:
         swing = self.phase.swing()
         obs = self.obs_builder.build(s, np.asarray(command, float)[None], signal, self.last_action)
         x = self.torch.as_tensor(obs, dtype=self.torch.float32)
+        k = self._freq_at
+        x_freq = self.torch.cat([x[:, :k], self.torch.tensor([[1.0 / float(gait.theta[8])]]), x[:, k:]], dim=1)
         weights = self.blend_weights(gait.weights)
         action = np.zeros(robot.NUM_JOINTS)
         with self.torch.inference_mode():
             for i, w in enumerate(weights):
                 if w > 0:
-                    action += w * self.policies[GAIT_NAMES[i]].module(x)[0].numpy().astype(float)
+                    pol = self.policies[GAIT_NAMES[i]]
+                    action += w * pol.module(x_freq if pol.frequency_input else x)[0].numpy().astype(float)
         self.phase.step(cfg.control_dt, gait.theta)
         if not np.all(np.isfinite(action)):
             self.last_action[:] = 0.0

@@ -5,7 +5,7 @@ records, per control step, the critic's inputs and the velocity error twice: as 
 scores it (low-passed when ``env.reward.velocity_filter_periods`` > 0) and instantaneous (eq. 10
 as printed). For each error it forms the return of the velocity kernel over ``--horizon`` steps,
 discounted by the run's gamma, and fits it with an MLP from the critic's inputs without and with
-the velocity filter's state (env.REWARD_STATE_LAYOUT), trained on three quarters of the
+the velocity filter's state (critic_layout.REWARD_STATE_LAYOUT), trained on three quarters of the
 environments and scored (R^2) on the rest.
 
     python -m multigait_control.evaluation.critic_inputs walk --set env.reward.velocity_filter_periods=1.0 \\
@@ -23,10 +23,13 @@ from pathlib import Path
 import numpy as np
 import torch
 
+from multigait_control.core.observation import PROPRIO_DIM
 from multigait_control.evaluation import training_power
 from multigait_control.evaluation.training_power import load_run
 from multigait_control.training import rewards as R
-from multigait_control.training.env import REWARD_STATE_DIM
+from multigait_control.training.critic_layout import CRITIC_SHARED_DIM, PRIVILEGED_DIM, REWARD_STATE_DIM
+
+REWARD_STATE_START = PROPRIO_DIM + CRITIC_SHARED_DIM + PRIVILEGED_DIM
 
 
 def horizon_returns(r: np.ndarray, done: np.ndarray, time_out: np.ndarray, gamma: float,
@@ -106,7 +109,9 @@ def record(runner, steps: int) -> dict[str, np.ndarray]:
         with torch.inference_mode():
             for _ in range(steps):
                 critic = obs["critic"].numpy()
-                rec["critic"].append(critic[:, : critic.shape[1] - (REWARD_STATE_DIM if filtered else 0)].copy())
+                if filtered:  # the reward's state comes after the privileged segments (training.critic_layout)
+                    critic = np.delete(critic, np.s_[REWARD_STATE_START:REWARD_STATE_START + REWARD_STATE_DIM], axis=1)
+                rec["critic"].append(critic.copy())
                 rec["filter"].append(env.vel_filtered.copy())
                 obs, _, dones, extras = env.step(alg.act(obs))
                 rec["error"].append(extras["eval"]["errors"]["velocity"].copy())

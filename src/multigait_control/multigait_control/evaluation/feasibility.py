@@ -28,6 +28,7 @@ from __future__ import annotations
 import argparse
 import json
 import time
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -68,7 +69,7 @@ def evaluate_commands(module, gait: str, frequency: float, commands: np.ndarray,
                       command_noise: float = 0.1, seed: int = 0, nthread: int = 2,
                       physics_dt: float = EnvConfig.physics_dt, settle: float = 1.0,
                       joint: JointDynamics = JointDynamics(), obs_noise: bool = False,
-                      target_margin: float = 0.0) -> dict:
+                      target_margin: float = 0.0, frequency_input: bool = False) -> dict:
     """Run each command as one environment; returns per-command metric arrays.
 
     ``joint``: the passive joint dynamics of the model (give the policy's trained ones,
@@ -77,6 +78,8 @@ def evaluate_commands(module, gait: str, frequency: float, commands: np.ndarray,
     command is noisy); True: the observations carry the training noise
     (core.observation.ObservationConfig). ``target_margin``: how far (rad) beyond the joint
     range the PD targets may lie (give the policy's, core.policy_file.trained_target_margin).
+    ``frequency_input``: the policy's observation carries the gait frequency
+    (core.policy_file.trained_frequency_input).
 
     Errors, contacts and CoT are taken after the first ``settle`` seconds.
     """
@@ -86,7 +89,8 @@ def evaluate_commands(module, gait: str, frequency: float, commands: np.ndarray,
     cfg = EnvConfig(gait=gait, num_envs=n, num_models=1, nthread=nthread, randomize=False, curriculum=False,
                     projectile_rate=0.0, episode_length_s=duration + 1.0, zero_command_prob=0.0, seed=seed,
                     physics_dt=physics_dt, init_noise=0.0, joint=joint, pd=PDConfig(target_margin=target_margin),
-                    obs=ObservationConfig() if obs_noise else ObservationConfig().noiseless(),
+                    obs=replace(ObservationConfig() if obs_noise else ObservationConfig().noiseless(),
+                                frequency_input=frequency_input),
                     flat_size=max(60.0, flat_ground_size(commands, duration + 1.0)))
     env = GaitEnv(cfg)
     env.fixed_command = np.stack([commands, np.zeros(n), np.zeros(n)], axis=1)
@@ -247,7 +251,8 @@ def main(argv=None) -> int:
     for freq in GAITS[a.gait].eval_frequencies:
         r = evaluate_commands(policy.module, a.gait, freq, commands, a.duration, nthread=a.nthread, joint=joint,
                               physics_dt=a.physics_dt, obs_noise=a.obs_noise,
-                              target_margin=trained_target_margin(policy.metadata))
+                              target_margin=trained_target_margin(policy.metadata),
+                              frequency_input=policy.frequency_input)
         results[str(freq)] = r
         rng = feasible_range(r)
         at = {f"rmse_at_{v}": r["tracking_rmse"][r["command"].index(v)] for v in TABLE6_SPEEDS}

@@ -101,7 +101,8 @@ def check(gait: str, speed: float, frequency: float, duration: float = 40.0, pol
     stack_rmse = metrics.tracking_rmse(v[sel], np.full(sel.sum(), speed))
     batched = evaluate_commands(policy.module, gait, frequency, np.array([speed]), duration, command_noise=0.0,
                                 nthread=1, settle=SETTLE, joint=joint,
-                                target_margin=trained_target_margin(policy.metadata))
+                                target_margin=trained_target_margin(policy.metadata),
+                                frequency_input=policy.frequency_input)
     b_rmse = batched["tracking_rmse"][0]
     ok = (not fell) and batched["failure_rate"][0] == 0 and abs(stack_rmse - b_rmse) <= tolerance
     return {"gait": gait, "speed": speed, "frequency": frequency, "duration_s": duration, "fell": fell,

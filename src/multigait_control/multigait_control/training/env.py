@@ -41,6 +41,7 @@ from multigait_control.core.observation import (
 from multigait_control.training import rewards as R
 from multigait_control.training import sampling as S
 from multigait_control.training import terminations as TM
+from multigait_control.training.critic_layout import CRITIC_SHARED_DIM
 from multigait_msgs_py import robot
 from multigait_msgs_py.gait_table import GAITS
 from multigait_sim import terrain as T
@@ -151,24 +152,6 @@ class EnvConfig:
     pd: PDConfig = field(default_factory=PDConfig)
     joint: JointDynamics = field(default_factory=JointDynamics)
     reward: R.RewardConfig = field(default_factory=R.RewardConfig)
-
-
-#: The critic's privileged segments after the actor's (clean) policy observation, in order
-#: (name, size): body-frame linear velocity (m/s, x 2), foot contacts (0/1), trunk height
-#: minus its target (m), and the randomised payload (kg / 4), friction (- 1), motor
-#: strength (- 1) and PD factor (- 1).
-PRIVILEGED_LAYOUT: tuple[tuple[str, int], ...] = (
-    ("base_lin_vel", 3), ("foot_contact", 4), ("height_error", 1),
-    ("payload", 1), ("friction", 1), ("motor_strength", 1), ("pd_factor", 1),
-)
-PRIVILEGED_DIM = sum(n for _, n in PRIVILEGED_LAYOUT)
-#: Appended to the critic's observation when ``reward.velocity_filter_periods`` > 0: the
-#: filter's state, (v_x, v_y) (m/s) and yaw rate (rad/s). The filtered reward depends on a
-#: stride of history that the other inputs do not hold; without it the critic cannot value
-#: what an action adds to the filtered speed beyond GAE's horizon (1 / (1 - gamma lambda):
-#: 18 steps at 0.995 and 0.95, where a 0.8 Hz stride is 62).
-REWARD_STATE_LAYOUT: tuple[tuple[str, int], ...] = (("velocity_filter", 3),)
-REWARD_STATE_DIM = sum(n for _, n in REWARD_STATE_LAYOUT)
 
 
 class GaitEnv:
@@ -394,17 +377,19 @@ class GaitEnv:
         s_noisy = proprio_state(grav, qvel[:, 3:6], q, qd, cfg.obs, self.rng)
         s_clean = proprio_state(grav, qvel[:, 3:6], q, qd, cfg.obs)
         g = self.phase.signal()
-        actor = self.obs_builder.build(s_noisy, self.command, g, self.last_action)
+        freq = 1.0 / self.theta[:, 8]  # theta[:, 8:12]: the gait period (s)
+        actor = self.obs_builder.build(s_noisy, self.command, g, self.last_action, freq)
         split = cfg.obs.policy_dim
         lin_vel_b = vector_in_body(qpos[:, 3:7], qvel[:, 0:3])
         params = self.model_params[self.model_of_env]
         priv = np.concatenate(
             [
-                s_clean, actor[:, PROPRIO_DIM:split],
+                s_clean, actor[:, PROPRIO_DIM:PROPRIO_DIM + CRITIC_SHARED_DIM],
                 lin_vel_b * 2.0, (contact > robot.CONTACT_FORCE_N).astype(float),
                 height[:, None] - cfg.reward.height_target,
                 params[:, 0:1] / 4.0, params[:, 1:2] - 1.0, params[:, 2:4] - 1.0,
-            ] + ([self.vel_filtered] if cfg.reward.velocity_filter_periods > 0 else []),
+            ] + ([self.vel_filtered] if cfg.reward.velocity_filter_periods > 0 else [])
+            + ([freq[:, None]] if cfg.obs.frequency_input else []),  # appended last: a checkpoint widens
             axis=1,
         )
         to_t = lambda a: torch.as_tensor(a, dtype=torch.float32)  # noqa: E731

@@ -143,33 +143,62 @@ class _JitEstimatorActor(nn.Module):
         pass
 
 
-def widen_critic_inputs(state: dict, n_inputs: int) -> int:
+def widen_critic_inputs(state: dict, n_inputs: int, mean=(), var=()) -> int:
     """Pad a checkpoint's critic (``state`` as EstimatorPPO.save writes it, changed in place)
     to ``n_inputs`` observation inputs, the new ones appended last; returns how many were added.
 
-    The new inputs get zero weights, normaliser mean 0 and variance 1, and zero Adam moments,
-    so the widened critic computes what the saved one did until training moves them: a policy
-    trained without the reward's state (env.REWARD_STATE_LAYOUT) can be fine-tuned with it.
+    The new inputs get zero weights, zero Adam moments and normaliser statistics ``mean`` and
+    ``var`` (one per new input; by default mean 0 and variance 1), so the widened critic
+    computes what the saved one did until training moves them: a policy trained without the
+    optional critic segments (training.critic_layout) can be fine-tuned with them.
     """
-    critic = state["critic_state_dict"]
-    w = critic["mlp.0.weight"]
-    extra = n_inputs - w.shape[1]
+    n_old = state["critic_state_dict"]["mlp.0.weight"].shape[1]
+    if n_inputs < n_old:
+        raise ValueError(f"the checkpoint's critic has {n_old} inputs, more than the {n_inputs} asked for")
+    return _widen_first_layer(state, "critic_state_dict", n_inputs - n_old, n_old, n_old, mean, var)
+
+
+def widen_actor_inputs(state: dict, policy_dim: int, obs_dim: int, mean=(), var=()) -> int:
+    """Pad a checkpoint's actor (changed in place) to a policy group of ``policy_dim`` inputs and
+    an observation of ``obs_dim`` (policy group then history), the new inputs appended to the
+    policy group (core.observation: the gait frequency after the last action); returns how many.
+
+    As ``widen_critic_inputs``: zero weights (the policy group is the last part of the MLP's
+    input, after z and v_hat), zero Adam moments, normaliser statistics ``mean`` / ``var``, so
+    the widened actor acts exactly as the saved one until training moves them.
+    """
+    n_old = state["actor_state_dict"]["obs_normalizer._mean"].shape[1]
+    extra = obs_dim - n_old
     if extra < 0:
-        raise ValueError(f"the checkpoint's critic has {w.shape[1]} inputs, more than the {n_inputs} asked for")
+        raise ValueError(f"the checkpoint's actor has {n_old} inputs, more than the {obs_dim} asked for")
+    cols = state["actor_state_dict"]["mlp.0.weight"].shape[1]
+    return _widen_first_layer(state, "actor_state_dict", extra, policy_dim - extra, cols, mean, var)
+
+
+def _widen_first_layer(state: dict, key: str, extra: int, norm_at: int, col_at: int, mean, var) -> int:
+    """Insert ``extra`` inputs at ``norm_at`` of the normaliser and ``col_at`` of mlp.0's columns."""
     if extra == 0:
         return 0
-    critic["mlp.0.weight"] = torch.cat([w, w.new_zeros(w.shape[0], extra)], dim=1)
-    for key, fill in (("_mean", 0.0), ("_var", 1.0), ("_std", 1.0)):
-        k = f"obs_normalizer.{key}"
-        if k in critic:
-            critic[k] = torch.cat([critic[k], critic[k].new_full((critic[k].shape[0], extra), fill)], dim=1)
+    sd = state[key]
+    w = sd["mlp.0.weight"]
+    stats = {"_mean": list(mean) or [0.0] * extra, "_var": list(var) or [1.0] * extra}
+    stats["_std"] = [v**0.5 for v in stats["_var"]]
+    if any(len(v) != extra for v in stats.values()):
+        raise ValueError(f"give one mean and one variance per new input ({extra})")
+    sd["mlp.0.weight"] = torch.cat([w[:, :col_at], w.new_zeros(w.shape[0], extra), w[:, col_at:]], dim=1)
+    for name, fill in stats.items():
+        k = f"obs_normalizer.{name}"
+        if k in sd:
+            t = sd[k]
+            sd[k] = torch.cat([t[:, :norm_at], t.new_tensor([fill]), t[:, norm_at:]], dim=1)
     moments = [p for p in state.get("optimizer_state_dict", {}).get("state", {}).values()
                if p.get("exp_avg") is not None and p["exp_avg"].shape == w.shape]
     if len(moments) != 1:
-        raise ValueError(f"expected one optimiser entry shaped like the critic's first layer {tuple(w.shape)}, "
+        raise ValueError(f"expected one optimiser entry shaped like the {key}'s first layer {tuple(w.shape)}, "
                          f"found {len(moments)}")
     for k in ("exp_avg", "exp_avg_sq"):
-        moments[0][k] = torch.cat([moments[0][k], moments[0][k].new_zeros(w.shape[0], extra)], dim=1)
+        m = moments[0][k]
+        moments[0][k] = torch.cat([m[:, :col_at], m.new_zeros(m.shape[0], extra), m[:, col_at:]], dim=1)
     return extra
 
 

@@ -19,7 +19,8 @@ import numpy as np
 import torch
 
 from multigait_control.training.config import build, git_commit, make_env_config, recipe_of
-from multigait_control.training.model import widen_critic_inputs
+from multigait_control.training.critic_layout import REWARD_STATE_DIM
+from multigait_control.training.model import widen_actor_inputs, widen_critic_inputs
 
 
 def rollout(env, alg, obs, num_steps: int, threads: int, on_step=None):
@@ -117,19 +118,40 @@ class Runner:
                        "wall_time_s": 0.0, "commits": []}
 
     # ------------------------------------------------------------ checkpoints
+    def _widen(self, state: dict) -> dict[str, int]:
+        """Widen a checkpoint trained without this config's optional inputs (the reward's state,
+        the gait frequency), in place; returns how many inputs the actor and the critic gained.
+        The frequency's normaliser starts at the mean and variance of a uniform draw over
+        ``freq_range``; the reward's state at mean 0, variance 1 (it is a velocity)."""
+        cfg = self.env.cfg
+        lo, hi = cfg.freq_range
+        freq_stats = ((lo + hi) / 2, max((hi - lo) ** 2 / 12, 1e-4))
+        extras = [(0.0, 1.0)] * (REWARD_STATE_DIM if cfg.reward.velocity_filter_periods > 0 else 0)
+        extras += [freq_stats] if cfg.obs.frequency_input else []
+        actor, critic = self.alg.actor.state_dict(), self.alg.critic.state_dict()
+        n_actor = actor["obs_normalizer._mean"].shape[1] - state["actor_state_dict"]["obs_normalizer._mean"].shape[1]
+        n_critic = critic["mlp.0.weight"].shape[1] - state["critic_state_dict"]["mlp.0.weight"].shape[1]
+        if n_critic > len(extras) or n_actor > (1 if cfg.obs.frequency_input else 0):
+            raise ValueError(f"the checkpoint {self.latest} has {n_actor} actor / {n_critic} critic inputs fewer "
+                             "than this config's, more than its optional inputs account for")
+        tail = extras[len(extras) - n_critic:] if n_critic > 0 else []
+        return {"actor": widen_actor_inputs(state, cfg.obs.policy_dim, cfg.obs.obs_dim, *zip(*[freq_stats] * n_actor)),
+                "critic": widen_critic_inputs(state, critic["mlp.0.weight"].shape[1], *zip(*tail))}
+
     def load(self) -> None:
         """Resume from latest.pt (algorithm, record, curricula) if there is one, and note the
         commit and any config change in the record."""
         env, record = self.env, self.record
         if self.latest.exists():
             state = torch.load(self.latest, weights_only=False)
-            added = widen_critic_inputs(state, self.alg.critic.state_dict()["mlp.0.weight"].shape[1])
+            added = self._widen(state)
             self.alg.load(state, None, strict=True)
             if self.record_path.exists():
                 record = self.record = json.loads(self.record_path.read_text())
-            if added:
-                print(f"critic widened by {added} inputs (the reward's state, env.REWARD_STATE_LAYOUT)")
-                record.setdefault("critic_widened", []).append({"iteration": record["iterations"], "inputs": added})
+            for part, n in added.items():
+                if n:
+                    print(f"{part} widened by {n} inputs (training.critic_layout, core.observation)")
+                    record.setdefault(f"{part}_widened", []).append({"iteration": record["iterations"], "inputs": n})
             print(f"resumed from {self.latest} at iteration {record['iterations']}")
             if "curriculum" in state:
                 try:

@@ -93,37 +93,40 @@ assert len(PROPRIO) == PROPRIO_DIM and len(COMMAND) == COMMAND_DIM and len(ACTIO
 
 @lru_cache(maxsize=8)
 def group_mirrors(history_length: int = ObservationConfig().history_length,
-                  reward_state: bool = False) -> dict[str, SignedPermutation]:
+                  reward_state: bool = False, frequency: bool = False) -> dict[str, SignedPermutation]:
     """The mirror of each observation group of training.env.GaitEnv, keyed by group name, for
-    a history of ``history_length`` states; ``reward_state``: the critic ends with
-    env.REWARD_STATE_LAYOUT (the velocity filter's (v_x, v_y, yaw rate), mirrored as a command)."""
-    policy = PROPRIO.then(COMMAND, PHASE, ACTIONS)
-    # env.PRIVILEGED_LAYOUT: linear velocity, contacts, height error, payload, friction,
+    a history of ``history_length`` states; ``reward_state``: the critic carries
+    critic_layout.REWARD_STATE_LAYOUT (the velocity filter's (v_x, v_y, yaw rate), mirrored as a
+    command); ``frequency``: the policy group and the critic end with the gait frequency (kept)."""
+    shared = PROPRIO.then(COMMAND, PHASE, ACTIONS)
+    extra = [SCALAR] if frequency else []
+    # critic_layout.PRIVILEGED_LAYOUT: linear velocity, contacts, height error, payload, friction,
     # motor strength, PD factor (the last five are per robot, not per side).
-    privileged = POLAR.then(CONTACTS, *([SCALAR] * 5), *([COMMAND] if reward_state else []))
+    privileged = POLAR.then(CONTACTS, *([SCALAR] * 5), *([COMMAND] if reward_state else []), *extra)
     return {
-        "policy": policy,
+        "policy": shared.then(*extra),
         "history": PROPRIO.repeat(history_length),
-        "critic": policy.then(privileged),
+        "critic": shared.then(privileged),
         "estimator_target": POLAR.then(PROPRIO),
     }
 
 
 def mirror_observations(obs: TensorDict, history_length: int = ObservationConfig().history_length,
-                        reward_state: bool = False) -> TensorDict:
+                        reward_state: bool = False, frequency: bool = False) -> TensorDict:
     """Every group of ``obs`` (B, ...) mirrored; a group without a mirror is an error."""
-    mirrors = group_mirrors(history_length, reward_state)
+    mirrors = group_mirrors(history_length, reward_state, frequency)
     missing = set(obs.keys()) - set(mirrors)
     if missing:
         raise KeyError(f"no mirror for observation groups {sorted(missing)}")
     return TensorDict({k: mirrors[k](v) for k, v in obs.items()}, batch_size=obs.batch_size)
 
 
-def _layout(env) -> tuple[int, bool]:
-    """(history length, whether the critic carries the reward's state) of a GaitEnv, or the defaults."""
+def _layout(env) -> tuple[int, bool, bool]:
+    """(history length, whether the critic carries the reward's state, whether the observations
+    carry the gait frequency) of a GaitEnv, or the defaults."""
     if env is None:
-        return ObservationConfig().history_length, False
-    return env.cfg.obs.history_length, env.cfg.reward.velocity_filter_periods > 0
+        return ObservationConfig().history_length, False, False
+    return env.cfg.obs.history_length, env.cfg.reward.velocity_filter_periods > 0, env.cfg.obs.frequency_input
 
 
 def data_augmentation(env=None, obs: TensorDict | None = None, actions: torch.Tensor | None = None):
