@@ -46,11 +46,10 @@ class ObservationConfig:
         noise_ang_vel: noise std on angular velocity (rad/s, before scaling).
         noise_joint_pos: noise std on joint positions (rad).
         noise_joint_vel: noise std on joint velocities (rad/s, before scaling).
-        frequency_input: give the actor the gait frequency (Hz) after last_action. Off by
-            default, as the paper (the phase signal alone): measured on the committed walk, the
-            frequency is in its full observation (an MLP fit explains 93 % of its variance) but
-            only 61 % of it in what the actor's MLP sees (the estimator's z, v_hat and the
-            policy group; residual 0.14 Hz over the walk's 0.8-1.6 Hz).
+        frequency_input: give the actor the gait frequency (Hz) after last_action (and the
+            critic at its end, training.critic_layout). Off by default, as in the paper (the
+            phase signal alone); why it exists and what it did: README, "Does the walk know
+            its gait frequency?".
     """
 
     history_length: int = 25

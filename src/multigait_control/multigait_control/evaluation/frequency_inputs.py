@@ -14,7 +14,8 @@ environment's gait frequency from:
     python -m multigait_control.evaluation.frequency_inputs walk [--run-dir runs/walk] --json out.json
 
 If the whole observation explains the frequency but the actor's MLP input does not, the
-estimator drops what tells one frequency from another, and the actor cannot fit a speed to it.
+estimator drops what tells one frequency from another, and the actor can fit its stride to the
+frequency only as far as its MLP input holds it.
 """
 
 from __future__ import annotations
