@@ -201,6 +201,18 @@ def test_guarded_fsm_is_table5_where_the_guard_has_nothing_to_do():
     assert _gf(fsm.select(0.0, 0.7, measured=1.4)) == ("trot", 1.2)
 
 
+def test_speed_window_covers_a_stamp_once_its_samples_reach_a_window_back():
+    w = SpeedWindow(0.5)
+    assert not w.covers(1.0)
+    for t in (0.7, 0.8, 0.9, 1.0):
+        w.add(t, 0.3)
+    assert not w.covers(1.0)  # the few samples of a listener that just started
+    w = SpeedWindow(0.5)
+    for t in (0.5, 0.7, 1.0):
+        w.add(t, 0.3)
+    assert w.covers(1.0) and not w.covers(0.9)
+
+
 def test_speed_window_means_the_last_half_second_up_to_a_stamp():
     w = SpeedWindow(0.5)
     assert w.mean(1.0) is None and w.latest is None

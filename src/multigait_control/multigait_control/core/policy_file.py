@@ -98,7 +98,8 @@ def read_metadata(path: Path) -> tuple[object, dict]:
 def trained_frequency_input(meta: dict) -> bool:
     """Whether the policy's observation carries the gait frequency (core.observation's
     ``frequency_input``; False for files exported before it existed)."""
-    return bool(meta.get("observation", {}).get("frequency_input", False))
+    obs = meta.get("observation")
+    return isinstance(obs, dict) and obs.get("frequency_input") is True
 
 
 def check_metadata(meta: dict, config: PolicyConfig, path: Path | str = "policy") -> None:

@@ -323,6 +323,11 @@ class SpeedWindow:
         """The newest sample's speed (m/s), None before the first."""
         return self.samples[-1][1] if self.samples else None
 
+    def covers(self, until: float, eps: float = 1e-6) -> bool:
+        """Whether the samples reach back a whole window before ``until`` (s), so that ``mean``
+        averages over strides, not over the few samples a just-started listener has."""
+        return bool(self.samples) and self.samples[0][0] <= until - self.window_s + eps
+
     def mean(self, until: float, eps: float = 1e-6) -> float | None:
         """Mean speed (m/s) over samples stamped in (until - window_s, until]; None if there are none."""
         v = [x for t, x in self.samples if until - self.window_s + eps < t <= until + eps]

@@ -212,10 +212,17 @@ class SelectorNode:
         publisher = self.node.count_publishers(topics.CMD_VEL) + self.node.count_publishers(topics.CMD_VEL_STAMPED)
         return waited < (4 * STARTUP_WAIT_S if publisher else STARTUP_WAIT_S)
 
-    def _waiting_for_odom(self) -> bool:
-        """At start out of lock-step, with the guard: no /odom yet (at most STARTUP_WAIT_S), so the
-        first slewed command can start from the robot's speed."""
-        return self.speed_guard and self.speeds.latest is None and time.monotonic() - self.started_wall < STARTUP_WAIT_S
+    def _waiting_for_odom(self, t: float) -> bool:
+        """At start out of lock-step, with the guard: /odom does not yet cover the guard's window
+        before the tick at ``t`` (STARTUP_WAIT_S, or up to 4x that while an /odom publisher is on
+        the graph), so the first slewed command starts from the robot's mean speed. Why the whole
+        window: on a loaded machine a selector restarted under a robot trotting at 0.42 m/s took
+        its first few samples for its speed, slewed from below the trot's band and switched the
+        robot to the walk for a second."""
+        if not self.speed_guard or self.speeds.covers(self._guard_until(t)):
+            return False
+        waited = time.monotonic() - self.started_wall
+        return waited < (4 * STARTUP_WAIT_S if self.node.count_publishers(topics.ODOM) else STARTUP_WAIT_S)
 
     def _tick(self, t: float) -> None:
         command = self.stamped.at(t)
@@ -226,13 +233,18 @@ class SelectorNode:
             self.fsm.reset()
         self._last_t = t
         if self.mode != "fixed" and not self.lockstep and self.current is None and (
-                self._waiting_for_command() or self._waiting_for_odom()):
+                self._waiting_for_command() or self._waiting_for_odom(t)):
             return
         measured = self.speeds.mean(self._guard_until(t)) if self.speed_guard else None
         # The gait follows the slewed speed the policy is given, not the raw step; a selector
         # restarted under a moving robot slews from the robot's speed, not from standing (from
         # standing, Table 5 would switch a trotting robot to the walk).
+        first = self.current is None
         command = self.slew.apply(command, t, start=measured if measured is not None else self.speeds.latest_speed)
+        if first and not self.lockstep:
+            self.log.info(f"t={t:.2f} s: first tick, v*={command[0]:.2f} m/s (measured "
+                          f"{'-' if measured is None else f'{measured:.2f}'} m/s, waited "
+                          f"{time.monotonic() - self.started_wall:.1f} s)")
         if self.mode == "fixed":
             cmd = self.fixed
         elif self.mode == "fsm":
