@@ -216,9 +216,9 @@ class SelectorNode:
         """At start out of lock-step, with the guard: /odom does not yet cover the guard's window
         before the tick at ``t`` (STARTUP_WAIT_S, or up to 4x that while an /odom publisher is on
         the graph), so the first slewed command starts from the robot's mean speed. Why the whole
-        window: on a loaded machine a selector restarted under a robot trotting at 0.42 m/s took
-        its first few samples for its speed, slewed from below the trot's band and switched the
-        robot to the walk for a second."""
+        window: on a loaded machine a selector restarted under a robot trotting at 0.42 m/s
+        switched it to the walk for a second, most likely by slewing from its first few samples,
+        which within a stride can lie below the trot's band (0.38 m/s)."""
         if not self.speed_guard or self.speeds.covers(self._guard_until(t)):
             return False
         waited = time.monotonic() - self.started_wall
