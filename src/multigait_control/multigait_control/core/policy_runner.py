@@ -54,6 +54,7 @@ class PolicyRunner:
         # The observation without the gait frequency; tick() inserts it for the policies trained with it.
         self.obs_builder = ObservationBuilder(1, replace(config.obs, frequency_input=False))
         self._freq_at = self.obs_builder.config.policy_dim
+        self._any_frequency_input = any(p.frequency_input for p in policies.values())
         self.phase = None
         self.last_action = np.zeros((1, robot.NUM_JOINTS))
         self.started = False
@@ -118,7 +119,8 @@ class PolicyRunner:
         obs = self.obs_builder.build(s, np.asarray(command, float)[None], signal, self.last_action)
         x = self.torch.as_tensor(obs, dtype=self.torch.float32)
         k = self._freq_at
-        x_freq = self.torch.cat([x[:, :k], self.torch.tensor([[1.0 / float(gait.theta[8])]]), x[:, k:]], dim=1)
+        x_freq = (self.torch.cat([x[:, :k], self.torch.tensor([[1.0 / float(gait.theta[8])]]), x[:, k:]], dim=1)
+                  if self._any_frequency_input else None)
         weights = self.blend_weights(gait.weights)
         action = np.zeros(robot.NUM_JOINTS)
         with self.torch.inference_mode():

@@ -56,7 +56,7 @@ def main(argv: list[str] | None = None) -> int:
     a, run_dir = training_power.parse_run_args(argv, ap=ap)
     with load_run(a.gait, run_dir, a.set) as (runner, rec_json):
         data = record(runner, a.steps - a.warmup, a.warmup)
-        zv = runner.alg.get_policy().get_latent(runner.env.get_observations()).shape[-1] - data["policy"].shape[-1]
+    zv = data["latent"].shape[-1] - data["policy"].shape[-1]  # z and v_hat come before the policy group
     f, valid = data["frequency"], np.ones(data["frequency"].shape, bool)
     inputs = {"policy group": data["policy"],
               "policy group + history": np.concatenate([data["policy"], data["history"]], -1),
