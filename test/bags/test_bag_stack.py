@@ -45,9 +45,10 @@ def test_recorder_captures_every_joint_state_of_the_stack(tmp_path):
                                  "-p", "joint_state_rate:=500.0"])
         # why: the run lasts about 7 s of wall time, and on a loaded machine the recorder has discovered the
         # sim's publisher seconds after the probe did (CI: an empty bag); count the run from the recorder's match
-        matched = f"{topics.JOINT_STATES}: 1 publisher"
-        ros.spin_for(120, until=lambda: bt.saw_line(procs["record"], matched))
-        assert bt.saw_line(procs["record"], matched), "the recorder did not match the sim's /joint_states in 120 s"
+        # (and the selector's /gait_command, which the analysis below needs)
+        matched = [f"{topics.JOINT_STATES}: 1 publisher", f"{topics.GAIT_COMMAND}: 1 publisher"]
+        ros.spin_for(120, until=lambda: all(bt.saw_line(procs["record"], m) for m in matched))
+        assert all(bt.saw_line(procs["record"], m) for m in matched), f"the recorder did not match {matched} in 120 s"
         # then until the probe has seen 3 s more of sim time (1500 messages at 500 Hz) or 90 s of wall time
         n0 = len(probe)
         ros.spin_for(90, until=lambda: len(probe) >= n0 + 1500)
