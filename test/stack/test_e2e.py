@@ -9,6 +9,7 @@ import pytest
 
 from multigait_control.stack.bringup import Stack
 from multigait_control.stack.config import StackConfig
+from multigait_control.stack.cpu import CpuMeter
 from multigait_control.testing.untrained import write_policy_dir
 from multigait_msgs_py import topics
 from multigait_msgs_py.codec import gait_command_from_msg, labelled_msg
@@ -40,6 +41,25 @@ def wall_rate(entries):
     return (len(t) - 1) / (t[-1] - t[0])
 
 
+def least_delayed(entries, lo, hi):
+    """Of the entries received in wall time [lo, hi], the one with the least wall - stamp: the
+    probe got it soonest after it was sent (a probe that was not scheduled for a while gets its
+    backlog in one burst, whose first stamps are old)."""
+    return min((e for e in entries if lo <= e[0] <= hi), key=lambda e: e[0] - e[1])
+
+
+def sim_window(entries, edge_s=1.0):
+    """The least-delayed stamped entries of the first and the last ``edge_s`` of wall time."""
+    w0, w1 = entries[0][0], entries[-1][0]
+    return least_delayed(entries, w0, w0 + edge_s), least_delayed(entries, w1 - edge_s, w1)
+
+
+def stamped_rate(entries, a, b):
+    """Messages per wall second whose stamps lie between those of entries ``a`` and ``b``."""
+    n = sum(1 for e in entries if a[1] <= e[1] <= b[1])
+    return (n - 1) / (b[0] - a[0])
+
+
 def test_realtime_rates_fsm_switching_and_bad_input(policy_dir, probe, tmp_path):
     cfg = StackConfig(mode="realtime", selector="fsm", policy_dir=policy_dir, joint_state_rate=200.0)
     stack = Stack(cfg, log_dir=str(tmp_path / "logs"))
@@ -52,23 +72,33 @@ def test_realtime_rates_fsm_switching_and_bad_input(policy_dir, probe, tmp_path)
             probe.send_cmd_vel(0.0)
             time.sleep(0.1)
         probe.clear()
+        probe.wait_for(lambda: probe.get(topics.JOINT_STATES), 10, "/joint_states")
+        pids = {n: p.pid for n, p in stack.procs.items()}
+        meter = CpuMeter()
+        meter.start(pids, probe.latest_stamp())
         t_end = time.monotonic() + 4.0
         while time.monotonic() < t_end:
             probe.send_cmd_vel(0.0)
             time.sleep(0.1)
+        cpu = meter.stop(pids, probe.latest_stamp())
         js, jc, gc = (probe.get(t) for t in (topics.JOINT_STATES, topics.JOINT_COMMAND, topics.GAIT_COMMAND))
         # All three nodes run on sim time, so each wall rate is its nominal rate times the sim's
         # real-time factor. The sim is paced to the wall clock and never runs ahead of it; when
         # the CPU cannot keep up (on this VM the host took 30 % of it as steal time at times) it
-        # drops the debt and says so in its log, which is the only excuse for falling short.
-        rtf = (js[-1][1] - js[0][1]) / (js[-1][0] - js[0][0])
-        print(f"real-time factor {rtf:.3f}, /joint_states {wall_rate(js):.1f} Hz")
+        # drops the debt and says so in its log. The nodes' own CPU need per sim second must fit
+        # the machine with room to spare; falling far short is then only allowed to a machine
+        # that had no CPU left to give (stack.cpu).
+        a, b = sim_window(js)
+        rtf = (b[1] - a[1]) / (b[0] - a[0])
+        print(f"real-time factor {rtf:.3f}, /joint_states {stamped_rate(js, a, b):.1f} Hz, CPU {cpu}")
+        assert 0 < cpu["per_sim_s"]["sim"] < 0.5, cpu
+        assert sum(cpu["per_sim_s"].values()) < 0.5 * cpu["cores"], cpu
         assert rtf < 1.02, rtf
         if rtf < 0.95:
             assert "real-time overrun" in (tmp_path / "logs" / "sim.log").read_text(), rtf
-            assert rtf > 0.8, rtf
-        assert wall_rate(js) == pytest.approx(200.0 * rtf, rel=0.05)
-        assert wall_rate(jc) == pytest.approx(50.0 * rtf, rel=0.05)
+            assert rtf > 0.8 or cpu["saturated"], (rtf, cpu)
+        assert stamped_rate(js, a, b) == pytest.approx(200.0 * rtf, rel=0.05)
+        assert stamped_rate(jc, a, b) == pytest.approx(50.0 * rtf, rel=0.05)
         assert wall_rate(gc) == pytest.approx(5.0 * rtf, rel=0.05)
         # In sim time the rates are exact: stamps on the 5 ms, 20 ms grids.
         js_stamps = np.array([e[1] for e in js])

@@ -37,17 +37,28 @@ def test_one_minute_soak_reports_rates_memory_recorder_and_real_time(tmp_path):
     assert 0.95 < res["minutes"] < 1.2
     assert sum(res["nan"].values()) == 0 and res["rejected"] == 0
     assert set(res["rates"]) == {"sim /joint_states", "sim /odom", "policy /joint_command", "selector /gait_command"}
-    # nominal 200, 50, 50 and 5 Hz; a loaded 2-core machine may lose some, never most
-    assert res["rates"]["sim /joint_states"]["median"] > 150 and res["rates"]["selector /gait_command"]["min"] > 2
     assert set(res["rss_mb"]) == {"sim", "policy", "selector", "record", "soak"}
     assert all(a > 10 and b > 10 for a, b in res["rss_mb"].values())
-    assert 0.8 < res["real_time_factor"] <= 1.02
+    # The stack's own CPU need, per second of sim time, fits the machine with room to spare
+    # (2-core VM: sim 0.20, all five processes 0.80 CPU s per sim s). Whether it then keeps real
+    # time is the machine's doing too: below 0.8 the machine must have had no CPU left to give.
+    cpu, rtf = res["cpu"], res["real_time_factor"]
+    assert set(cpu["per_sim_s"]) == {"sim", "policy", "selector", "record", "soak"}, cpu
+    assert 0 < cpu["per_sim_s"]["sim"] < 0.5, cpu
+    assert sum(cpu["per_sim_s"].values()) < 0.7 * cpu["cores"], cpu
+    assert 0.25 < rtf <= 1.02, cpu
+    assert rtf > 0.8 or cpu["saturated"], (rtf, cpu)
+    # what the run's streams and counts promise, at the sim time it had (nominal 200 and 5 Hz)
+    k = min(rtf, 1.0)
+    rates = res["rates"]
+    assert rates["sim /joint_states"]["median"] > 150 * k and rates["selector /gait_command"]["min"] > 2 * k
     rec = res["recorder"]
-    assert rec["joint_states_recorded"] > 8000 and rec["joint_states_missing"] <= rec["joint_states_recorded"] // 100
-    assert rec["messages"]["/tf"] > 2000 and rec["messages"]["/cmd_vel"] > 500
-    assert "falls" in r.stdout and "real-time factor" in r.stdout
+    assert rec["joint_states_recorded"] > 8000 * k
+    assert rec["joint_states_missing"] <= rec["joint_states_recorded"] // 100
+    assert rec["messages"]["/tf"] > 2000 * k and rec["messages"]["/cmd_vel"] > 500
+    assert "falls" in r.stdout and "real-time factor" in r.stdout and "CPU s per sim s" in r.stdout
     # the sim's one-second timing reports: 50 control periods each, once the policy has started
     late = res["late_commands"]
-    assert 40 <= late["seconds"] <= 62 and late["periods"] == pytest.approx(50 * late["seconds"], abs=50)
+    assert 40 * k <= late["seconds"] <= 62 and late["periods"] == pytest.approx(50 * late["seconds"], abs=50)
     assert 0 <= late["periods_missed"] < late["periods"] // 2
     assert all("periods_missed_3s" in f for f in res["fall_log"])

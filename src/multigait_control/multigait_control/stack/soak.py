@@ -30,6 +30,10 @@ What it prints (and writes as JSON):
                     safe-stance entries and the wall time the sim held for late commands;
                     each fall also carries ``periods_missed_3s`` and ``delay_ms_max_3s``, the
                     same figures over the 3 s of sim time before it (a late policy, or not)
+    cpu             from 10 s on (stack.cpu.CpuMeter): each process's CPU seconds per second of sim
+                    time, and the machine's busy, steal and idle shares of all CPUs; ``saturated``
+                    says the machine had no CPU left (a real-time factor under 1 is then the
+                    machine's, if the stack's own need fits it)
 Exit status 0 when the run completed, whatever it measured; 1 if a process died.
 """
 
@@ -51,6 +55,7 @@ import numpy as np
 from multigait_control.core.policy_file import load_policy_dir
 from multigait_control.stack.bringup import Stack
 from multigait_control.stack.config import StackConfig
+from multigait_control.stack.cpu import CpuMeter
 from multigait_control.stack.demo import default_policy_dir, start_recorder, stop_recorder
 
 WINDOW_S = 10.0
@@ -338,6 +343,14 @@ def _summary_lines(res: dict) -> list[str]:
         lines.append(f"  {stream:24s} min {r['min']:7.1f} Hz  median {r['median']:7.1f} Hz (10 s windows)")
     for name, (a, b) in res["rss_mb"].items():
         lines.append(f"  RSS {name:10s} {a:7.1f} MB at start -> {b:7.1f} MB at end")
+    cpu = res.get("cpu")
+    if cpu:
+        per = ", ".join(f"{n} {'-' if v is None else f'{v:.2f}'}" for n, v in cpu["per_sim_s"].items())
+        lines.append(f"  CPU s per sim s: {per}")
+        m = cpu["machine"]
+        if m:
+            lines.append(f"  machine ({cpu['cores']} CPUs): busy {m['busy']:.0%}, stolen by the host {m['steal']:.0%}, "
+                         f"idle {m['idle']:.0%}{' (saturated)' if cpu['saturated'] else ''}")
     rec = res.get("recorder")
     if rec:
         lines.append(f"  recorder: {rec['joint_states_recorded']} /joint_states, "
@@ -363,6 +376,10 @@ def run(minutes: float, seed: int, out_dir: Path, bag: str | None, reset_after: 
     os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
     watcher = Watcher(schedule)
     code, rss0 = 0, {}
+    meter, cpu = CpuMeter(), None
+
+    def pids() -> dict[str, int]:
+        return {**{n: p.pid for n, p in stack.procs.items()}, "record": recorder.pid, "soak": os.getpid()}
     print(f"soak: {minutes:g} min on ROS_DOMAIN_ID={stack.env['ROS_DOMAIN_ID']}, {len(schedule)} commands, "
           f"logs in {out_dir / 'logs'}", flush=True)
     t0 = time.monotonic()
@@ -377,6 +394,7 @@ def run(minutes: float, seed: int, out_dir: Path, bag: str | None, reset_after: 
                 if not rss0:
                     rss0 = {n: rss_mb(p.pid) for n, p in {**stack.procs, "record": recorder}.items()}
                     rss0["soak"] = rss_mb(os.getpid())
+                    meter.start(pids(), watcher.clock_s)
                 if int(now - t0) % 60 < WINDOW_S:
                     print(f"  {now - t0:6.0f} s: falls {watcher.falls}, sim time {watcher.clock_s:.0f} s", flush=True)
             if watcher.down_for() > reset_after:
@@ -392,6 +410,8 @@ def run(minutes: float, seed: int, out_dir: Path, bag: str | None, reset_after: 
         wall = time.monotonic() - t0
         rss1 = {n: rss_mb(p.pid) for n, p in {**stack.procs, "record": recorder}.items()}
         rss1["soak"] = rss_mb(os.getpid())
+        if meter.started:
+            cpu = meter.stop(pids(), watcher.clock_s)
     finally:
         stack.stop()
         stop_recorder(recorder, bag, who="soak")
@@ -403,7 +423,7 @@ def run(minutes: float, seed: int, out_dir: Path, bag: str | None, reset_after: 
         "sim_restarts": watcher.sim_restarts, "nan": dict(watcher.nan), "rejected": watcher.rejected,
         "rates": rates, "rss_mb": {n: (rss0.get(n) or 0.0, rss1.get(n) or 0.0) for n in rss1},
         "real_time_factor": watcher.real_time_factor(), "loop_nice": cfg.loop_nice,
-        "late_commands": dict(watcher.late),
+        "late_commands": dict(watcher.late), "cpu": cpu,
     }
     try:
         res["recorder"] = bag_figures(bag)
