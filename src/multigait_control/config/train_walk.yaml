@@ -16,9 +16,17 @@
 # stage below replays that). 2,000 iterations: CoT_avg 1.18 / 1.44 at 0.8 / 1.6 Hz (recipe 2:
 # 1.28 / 1.57), ranges 0.0-0.6 / 0.0-0.9 m/s (0.0-0.5 / 0.0-0.8), RMSE at 0.375 m/s 0.138 /
 # 0.080 (0.110 / 0.086); the 0.8 Hz walk falls short of commands above 0.3 m/s (75 % at 0.5).
+#
+# The committed walk (since 2026-12-22): recipe 3 to iteration 2,000, then, from the stage at
+# 2,000, eq. 10's error on the stride-filtered velocity (env.reward.velocity_filter_periods 1.0:
+# a low-pass over one gait period, whose state the critic sees, training.critic_layout) at
+# velocity beta 40, to 3,495 (stopped there; run as runs/ablation/walk_vfilter_critic). Why:
+# recipe 3's 0.8 Hz walk reached 66-76 % of 0.1-0.6 m/s, marching in place under a kernel that
+# scores the speed at every step; this one reaches 94-110 % of 0.2-0.5 m/s (item 4), at CoT_avg
+# 1.14 / 1.45 against 1.05 / 1.35, and overshoots at 1.6 Hz (1.09-1.44x of 0.2-0.6 m/s).
 gait: walk
 seed: 1
-iterations: 2000
+iterations: 3495
 env:
   num_envs: 256
   nthread: 2
@@ -36,3 +44,4 @@ runner:
   update_threads: 2
 stages:
   - {from: 599, set: {model.encoder_bf16: false}}
+  - {from: 2000, set: {env.reward.velocity_filter_periods: 1.0, env.reward.beta.velocity: 40}}
