@@ -5,8 +5,22 @@ criterion); ROS-free 1 kHz core, the policy's trained joint dynamics."""
 import pytest
 from conftest import REPO
 
-from multigait_control.core.policy_file import load_policy, trained_joint_dynamics
-from multigait_control.evaluation.power import rise_time, run_policy
+from multigait_control.core.policy_file import load_policy
+from multigait_control.evaluation.step_response import commands_in, missed, respond
+
+
+def test_commands_cover_the_feasible_range_on_the_step_grid_from_the_lowest_command():
+    assert commands_in((0.0, 0.7), 0.1, 0.1) == [0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7]
+    assert commands_in((1.5, 2.0), 0.1, 0.1) == [1.5, 1.6, 1.7, 1.8, 1.9, 2.0]
+    assert commands_in((0.25, 0.55), 0.1, 0.1) == [0.3, 0.4, 0.5]
+    assert commands_in((0.0, 0.05), 0.1, 0.1) == [] and commands_in(None, 0.1, 0.1) == []
+
+
+def test_missed_are_the_commands_slower_than_3_s_never_reached_or_fallen():
+    row = {"t90_s": 1.0, "fell": False, "held": 0.3, "held_ratio": 1.0}
+    rows = [{**row, "command": 0.1}, {**row, "command": 0.2, "t90_s": 3.2}, {**row, "command": 0.3, "t90_s": None},
+            {**row, "command": 0.4, "fell": True}, {**row, "command": 0.5, "t90_s": 3.0}]
+    assert missed(rows) == [0.2, 0.3, 0.4]
 
 
 # The 0.8 Hz walk at 0.4 m/s is the case the walk committed until 2026-12-22 failed (it never
@@ -20,12 +34,9 @@ def test_step_command_from_standstill_reaches_90_percent_within_3_s(gait, freque
     policy = load_policy(path, gait=gait)
     if "joint_dynamics" not in policy.metadata:
         pytest.skip("a first-recipe policy (damped joints): the step-response target is the retrained ones'")
-    run = run_policy(policy, gait, frequency, speed, 6.0, trained_joint_dynamics(policy.metadata))
-    assert not run["fell"]
-    t90 = rise_time(run["t"], run["v"], speed)
-    assert t90 <= 3.0, t90
-    held = run["v"][run["t"] > 3.0].mean()  # 3 s: 2.4 strides of the slowest gait, 0.8 Hz
-    assert held >= 0.8 * speed, held
+    r = respond(policy, gait, frequency, speed, 6.0)
+    assert not missed([r]), r
+    assert r["held_ratio"] >= 0.8, r
 
 
 def test_random_command_steps_on_the_core_are_survived_with_the_slew():
