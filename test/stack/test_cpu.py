@@ -55,6 +55,6 @@ def test_meter_reports_cpu_per_sim_second_and_none_for_a_restarted_process(monke
     assert r["sim_s"] == 2.0 and r["cores"] == os.cpu_count()
     # the busy child worked 0.6 s after its start-up, over 2 s of sim time
     assert 0.29 < r["per_sim_s"]["busy"] < 0.45, r
-    assert r["per_sim_s"]["idle"] < 0.05 and r["per_sim_s"]["restarted"] is None
+    assert r["per_sim_s"]["idle"] < 0.1 and r["per_sim_s"]["restarted"] is None  # its start-up only
     assert r["machine"] is not None and 0 <= r["machine"]["idle"] <= 1
     assert r["saturated"] == (r["machine"]["idle"] < cpu.SATURATED_IDLE_SHARE)

@@ -44,8 +44,10 @@ def test_one_minute_soak_reports_rates_memory_recorder_and_real_time(tmp_path):
     # time is the machine's doing too: below 0.8 the machine must have had no CPU left to give.
     cpu, rtf = res["cpu"], res["real_time_factor"]
     assert set(cpu["per_sim_s"]) == {"sim", "policy", "selector", "record", "soak"}, cpu
-    assert 0 < cpu["per_sim_s"]["sim"] < 0.5, cpu
-    assert sum(cpu["per_sim_s"].values()) < 0.7 * cpu["cores"], cpu
+    per = {n: v for n, v in cpu["per_sim_s"].items() if v is not None}  # a restarted sim has none
+    assert "sim" in per or res["sim_restarts"] > 0, cpu
+    assert 0 < per.get("sim", 0.1) < 0.5, cpu
+    assert sum(per.values()) < 0.7 * cpu["cores"], cpu
     assert 0.25 < rtf <= 1.02, cpu
     assert rtf > 0.8 or cpu["saturated"], (rtf, cpu)
     # what the run's streams and counts promise, at the sim time it had (nominal 200 and 5 Hz)
