@@ -215,9 +215,12 @@ def test_switch_blend_cross_fades_the_weights_per_tick_and_restarts_from_where_i
     np.testing.assert_allclose(mid, 0.75 * np.array([0.25, 0.75, 0.0]) + 0.25 * gallop)
     runner.reset()
     assert np.array_equal(runner.blend_weights(gallop), gallop)
-    plain = PolicyRunner(pols)
+    plain = PolicyRunner(pols, PolicyConfig(switch_blend_s=0.0))
     plain.blend_weights(walk)
-    assert np.array_equal(plain.blend_weights(trot), trot)  # default 0: the paper's discrete switch
+    assert np.array_equal(plain.blend_weights(trot), trot)  # 0: the paper's discrete switch
+    default = PolicyRunner(pols)  # 0.3 s: 15 ticks of the fade
+    default.blend_weights(walk)
+    np.testing.assert_allclose(default.blend_weights(trot), [15 / 16, 1 / 16, 0])
 
 
 def test_switch_blend_runs_both_policies_in_the_fade(tmp_path):
@@ -225,7 +228,7 @@ def test_switch_blend_runs_both_policies_in_the_fade(tmp_path):
     q, z = robot.DEFAULT_JOINT_POS.copy(), np.zeros(3)
     quat, cmd = np.array([1.0, 0, 0, 0]), np.array([0.5, 0, 0])
     cfg = PolicyConfig(start_ramp_s=0.0, switch_blend_s=0.04)
-    a, b = PolicyRunner(pols, cfg), PolicyRunner(pols, PolicyConfig(start_ramp_s=0.0))
+    a, b = PolicyRunner(pols, cfg), PolicyRunner(pols, PolicyConfig(start_ramp_s=0.0, switch_blend_s=0.0))
     walk, trot = GaitCommand.for_gait("walk"), GaitCommand.for_gait("trot")
     for r in (a, b):
         r.tick(q, np.zeros(12), quat, z, cmd, walk)
@@ -233,7 +236,7 @@ def test_switch_blend_runs_both_policies_in_the_fade(tmp_path):
     faded = a.tick(q, np.zeros(12), quat, z, cmd, trot).action
     hard = b.tick(q, np.zeros(12), quat, z, cmd, trot).action
     assert not np.allclose(faded, hard)
-    c = PolicyRunner(pols, PolicyConfig(start_ramp_s=0.0))
+    c = PolicyRunner(pols, PolicyConfig(start_ramp_s=0.0, switch_blend_s=0.0))
     c.tick(q, np.zeros(12), quat, z, cmd, walk)
     mixed = GaitCommand(np.array([2 / 3, 1 / 3, 0.0]), trot.theta)
     np.testing.assert_allclose(faded, c.tick(q, np.zeros(12), quat, z, cmd, mixed).action, rtol=1e-6, atol=1e-9)

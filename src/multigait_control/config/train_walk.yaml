@@ -9,7 +9,7 @@
 # at beta 8 a 0.15 m/s shortfall cost 16 % of the velocity kernel, at 12 it costs 24 %,
 # more than a stride's energy term can give back at these speeds.
 #
-# Recipe 3 (issue 8, this file): recipe 2 plus, from iteration 0, jointvel (eq. 17) alpha 0.5
+# Recipe 3 (issue 8, the committed walk until 2026-12-22): recipe 2 plus, from iteration 0, jointvel (eq. 17) alpha 0.5
 # and beta 1/288 (steepest at 12 rad/s; the trot's alpha 1.0 with the walk's beta 1/98 held
 # the 0.8 Hz walk under 0.28 m/s: runs/ablation/walk_jointvel) and the bfloat16 encoder, which
 # the run switched off at iteration 599 when it moved to a CPU without native bfloat16 (the
@@ -17,31 +17,38 @@
 # 1.28 / 1.57), ranges 0.0-0.6 / 0.0-0.9 m/s (0.0-0.5 / 0.0-0.8), RMSE at 0.375 m/s 0.138 /
 # 0.080 (0.110 / 0.086); the 0.8 Hz walk falls short of commands above 0.3 m/s (75 % at 0.5).
 #
-# The committed walk (since 2026-12-22): recipe 3 to iteration 2,000, then, from the stage at
-# 2,000, eq. 10's error on the stride-filtered velocity (env.reward.velocity_filter_periods 1.0:
-# a low-pass over one gait period, whose state the critic sees, training.critic_layout) at
-# velocity beta 40, to 3,495 (stopped there; run as runs/ablation/walk_vfilter_critic). Why:
-# recipe 3's 0.8 Hz walk reached 66-76 % of 0.1-0.6 m/s, marching in place under a kernel that
-# scores the speed at every step; this one reaches 94-110 % of 0.2-0.5 m/s (item 4), at CoT_avg
-# 1.14 / 1.45 against 1.05 / 1.35, and overshoots at 1.6 Hz (1.09-1.44x of 0.2-0.6 m/s).
+# Recipe 3 fine-tuned (committed for a few hours on 2026-12-22, runs/ablation/walk_vfilter_critic):
+# from recipe 3's 2,000, eq. 10's error on the stride-filtered velocity at beta 40 to 3,495 gave
+# item 4 (94-110 % of 0.2-0.5 m/s at 0.8 Hz) at CoT_avg 1.14 / 1.45, overshooting at 1.6 Hz.
+#
+# The committed walk (this file, since 2026-12-22): the knee-free walk (results/ablation/
+# walk_knee_free: a thigh or the trunk on the ground ends the episode, free PD targets,
+# env.pd.target_margin 2.5, the history encoder in float32) trained from scratch to 2,000, then
+# the same fine-tune (the stage at 2,000: the stride-filtered velocity, one gait period, whose
+# state the critic sees, at velocity beta 40) to 3,000 (runs/ablation/walk_kf_ft, which went on
+# to 3,200). At 2,000 it ran 65-79 % of 0.2-0.6 m/s at 0.8 Hz at CoT_avg 0.63 / 0.89; at 3,000
+# 87-109 % of 0.2-0.6 m/s, CoT_avg 0.59 / 0.75, no body contact at any feasible command. Handed a
+# trotting robot at once it falls (7 in 22 handoffs over a trot stride), so the runner's
+# cross-fade of the gait weights (PolicyConfig.switch_blend_s) is 0.3 s by default.
 gait: walk
 seed: 1
-iterations: 3495
+iterations: 3000
 env:
   num_envs: 256
   nthread: 2
   vx_range: [0.0, 0.6]
   yaw_range: [-0.4, 0.4]
   freq_range: [0.8, 1.6]
+  terminate_on_body_contact: true
+  pd: {target_margin: 2.5}
   reward:
     alpha: {velocity: 4.0, energy: 1.0, swing: 2.0, stance: 2.0, jointvel: 0.5}
     beta: {velocity: 12.0, energy: 0.5, swing: 0.0016, jointvel: 0.0034722}
 model:
-  encoder_bf16: true
+  encoder_bf16: false
 ppo:
   entropy_coef: 0.001
 runner:
   update_threads: 2
 stages:
-  - {from: 599, set: {model.encoder_bf16: false}}
   - {from: 2000, set: {env.reward.velocity_filter_periods: 1.0, env.reward.beta.velocity: 40}}

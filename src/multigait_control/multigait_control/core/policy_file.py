@@ -43,7 +43,9 @@ class PolicyConfig:
         switch_blend_s: when the gait weights change, the runner cross-fades from the
             weights in use to the new ones over this time (s), linearly per tick, on the new
             command's phase (eq. 5's blend; measured by evaluation.handoff); 0 switches at
-            once, as the paper's selector and FSM do.
+            once, as the paper's selector and FSM do. Default 0.3 since the knee-free walk
+            (2026-12-22): handed a trotting robot at once it fell in 5-7 of 22 handoffs over
+            a trot stride, with the cross-fade in none (results/ablation/switch_blend/).
     """
 
     control_dt: float = 0.02
@@ -51,7 +53,7 @@ class PolicyConfig:
     pd: PDConfig = field(default_factory=PDConfig)
     gait_delay: float = 0.02
     start_ramp_s: float = 0.5
-    switch_blend_s: float = 0.0
+    switch_blend_s: float = 0.3
 
     def expected_metadata(self) -> dict:
         return {

@@ -55,7 +55,7 @@ def _round(x: float | None) -> float | None:
 
 
 def run(minutes: float, seed: int, accel: float, policies: str, guard: bool = True,
-        schedule: list[tuple[float, float, float]] | None = None, blend_s: float = 0.0) -> dict:
+        schedule: list[tuple[float, float, float]] | None = None, blend_s: float = PolicyConfig.switch_blend_s) -> dict:
     """``minutes`` of sim time under ``schedule`` (default: the soak's random one for ``seed``)."""
     pols = load_policy_dir(policies)
     sim = Simulator(SimConfig(seed=seed, joint=trained_joint_dynamics(pols["trot"].metadata)))
@@ -107,7 +107,7 @@ def main(argv=None) -> int:
     ap.add_argument("--no-speed-guard", action="store_true", help="the FSM on the command alone (Table 5)")
     ap.add_argument("--step-ups", action="store_true",
                     help="step_up_schedule instead of the random one (--minutes ignored)")
-    ap.add_argument("--blend", type=float, default=0.0,
+    ap.add_argument("--blend", type=float, default=PolicyConfig.switch_blend_s,
                     help="the runner's switch_blend_s: cross-fade the gait weights on a switch (s; 0: at once)")
     ap.add_argument("--json", help="write the result here")
     a = ap.parse_args(argv)

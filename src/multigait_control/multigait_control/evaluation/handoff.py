@@ -115,7 +115,7 @@ def handoff(runner: PolicyRunner, sim: Simulator, speed: float, switch_t: float,
 
 def run(policies: dict, from_gait: str, from_hz: float, to_gait: str, to_hz: float, speeds: list[float],
         switch_at: float, points: int, after_s: float, accel: float, trace: bool, seed: int = 0,
-        blend_s: float = 0.0) -> dict:
+        blend_s: float = PolicyConfig.switch_blend_s) -> dict:
     """Every handoff for every speed; the result as ``main`` writes it (JSON-ready)."""
     sim = Simulator(SimConfig(seed=seed, joint=trained_joint_dynamics(policies[to_gait].metadata)))
     runner = PolicyRunner(policies, PolicyConfig(switch_blend_s=blend_s))
@@ -146,7 +146,7 @@ def main(argv=None) -> int:
     ap.add_argument("--policy-dir", default=str(policy_dir()))
     ap.add_argument("--to-policy", default=None, help="the second gait's policy file instead of the folder's")
     ap.add_argument("--seed", type=int, default=0)
-    ap.add_argument("--blend", type=float, default=0.0,
+    ap.add_argument("--blend", type=float, default=PolicyConfig.switch_blend_s,
                     help="the runner's switch_blend_s: cross-fade the gait weights over this long (s; 0: at once)")
     ap.add_argument("--trace", action="store_true", help="keep the ticks of each handoff that fell")
     ap.add_argument("--json", help="write the result here")

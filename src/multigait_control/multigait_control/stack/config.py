@@ -42,7 +42,7 @@ class StackConfig:
         cmd_accel: the policy's and the selector's forward-command slew (m/s^2; 0: raw steps;
             core.selection.CommandLimits.accel).
         switch_blend_s: the policy's cross-fade of the gait weights on a switch (s;
-            core.policy_file.PolicyConfig.switch_blend_s; 0: switch at once, as the paper).
+            core.policy_file.PolicyConfig.switch_blend_s, default 0.3; 0: switch at once, as the paper).
         profile: command profile name or YAML path ('' = none).
         domain: ROS_DOMAIN_ID for every process (None: from this process's id).
         wait_subscribers: lock-step only: the sim holds t = 0 until /joint_states has this
