@@ -44,8 +44,9 @@ class PolicyConfig:
             weights in use to the new ones over this time (s), linearly per tick, on the new
             command's phase (eq. 5's blend; measured by evaluation.handoff); 0 switches at
             once, as the paper's selector and FSM do. Default 0.3 since the knee-free walk
-            (2026-12-22): handed a trotting robot at once it fell in 5-7 of 22 handoffs over
-            a trot stride, with the cross-fade in none (results/ablation/switch_blend/).
+            (2026-12-22): handed a trotting robot at once it fell in 2 of 22 handoffs over
+            a trot stride (the knee-free walks before it 5-7), with the cross-fade in none
+            (results/handoff_trot_walk*, results/ablation/switch_blend/).
     """
 
     control_dt: float = 0.02
