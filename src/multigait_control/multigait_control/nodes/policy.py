@@ -31,7 +31,8 @@ non-finite policy output is never published (the measured joint positions instea
 Parameters: policy_dir, gaits (comma list of the policies to load, default all three),
 lockstep, state_timeout, cmd_timeout, gait_delay, lockstep_wait_s, selector_period,
 stamped_commands, lockstep_wait_subscribers, cmd_accel (m/s^2: the forward command reaches the
-policy slewed at most this fast on sim time, core.selection.CommandSlew; default CommandLimits.accel, 1.0; 0: steps pass),
+policy slewed at most this fast on sim time, core.selection.CommandSlew; default
+CommandLimits.accel, 1.0; 0: steps pass),
 switch_blend_s (s: cross-fade the gait weights over this long when they change,
 PolicyConfig.switch_blend_s; default 0.3; 0: switch at once, as the paper).
 """
