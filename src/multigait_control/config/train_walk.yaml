@@ -25,8 +25,8 @@
 # walk_knee_free: a thigh or the trunk on the ground ends the episode, free PD targets,
 # env.pd.target_margin 2.5, the history encoder in float32) trained from scratch to 2,000, then
 # the same fine-tune (the stage at 2,000: the stride-filtered velocity, one gait period, whose
-# state the critic sees, at velocity beta 40) to 3,000 (runs/ablation/walk_kf_ft, which went on
-# to 3,200). At 2,000 it ran 65-79 % of 0.2-0.6 m/s at 0.8 Hz at CoT_avg 0.63 / 0.89; at 3,000
+# state the critic sees, at velocity beta 40) to 3,000 (runs/ablation/walk_kf_ft, stopped
+# at 3,091). At 2,000 it ran 65-79 % of 0.2-0.6 m/s at 0.8 Hz at CoT_avg 0.63 / 0.89; at 3,000
 # 87-109 % of 0.2-0.6 m/s, CoT_avg 0.59 / 0.75, no body contact at any feasible command. Handed a
 # trotting robot at once it falls (2 in 22 handoffs over a trot stride; 7 at 2,800), so the
 # runner's cross-fade of the gait weights (PolicyConfig.switch_blend_s) is 0.3 s by default.

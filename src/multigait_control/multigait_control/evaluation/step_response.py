@@ -1,6 +1,6 @@
 """Step responses from standstill over a policy's whole feasible range (issue 8, item 6).
 
-    python -m multigait_control.evaluation.step_response walk --json results/step_response_walk.json
+    python -m multigait_control.evaluation.step_response walk --json results/step_response/walk.json
 
 For each of the gait's two evaluation frequencies (Table 4) and each command on a ``--step``
 grid inside the feasible range that ``results/feasibility_<gait>.json`` found (the paper's
