@@ -85,8 +85,9 @@ def main(argv: list[str] | None = None) -> int:
     for key, s in sweep["summary"].items():
         rng = s["feasible_range"]
         rows = [respond(policy, a.gait, float(key), c, a.seconds) for c in commands_in(rng, a.min, a.step)]
-        out["frequencies"][key] = {"feasible_range": rng, "responses": rows, "missed": missed(rows)}
-        print(f"{a.gait} {key} Hz, feasible {rng}: t90 over 3 s or a fall at {missed(rows) or 'no command'}")
+        late = missed(rows)
+        out["frequencies"][key] = {"feasible_range": rng, "responses": rows, "missed": late}
+        print(f"{a.gait} {key} Hz, feasible {rng}: t90 over 3 s or a fall at {late or 'no command'}")
         for r in rows:
             t90 = "never" if r["t90_s"] is None else f"{r['t90_s']:.2f} s"
             print(f"  {r['command']:4.2f} m/s  t90 {t90:>7s}  held {r['held']:.3f} m/s ({r['held_ratio']:.2f})"

@@ -379,6 +379,7 @@ def run(minutes: float, seed: int, out_dir: Path, bag: str | None, reset_after: 
     meter, cpu = CpuMeter(), None
 
     def pids() -> dict[str, int]:
+        """The processes measured (memory, CPU): the stack's, the recorder and this one."""
         return {**{n: p.pid for n, p in stack.procs.items()}, "record": recorder.pid, "soak": os.getpid()}
     print(f"soak: {minutes:g} min on ROS_DOMAIN_ID={stack.env['ROS_DOMAIN_ID']}, {len(schedule)} commands, "
           f"logs in {out_dir / 'logs'}", flush=True)
@@ -392,8 +393,7 @@ def run(minutes: float, seed: int, out_dir: Path, bag: str | None, reset_after: 
                 watcher.roll_window()
                 next_window += WINDOW_S
                 if not rss0:
-                    rss0 = {n: rss_mb(p.pid) for n, p in {**stack.procs, "record": recorder}.items()}
-                    rss0["soak"] = rss_mb(os.getpid())
+                    rss0 = {n: rss_mb(pid) for n, pid in pids().items()}
                     meter.start(pids(), watcher.clock_s)
                 if int(now - t0) % 60 < WINDOW_S:
                     print(f"  {now - t0:6.0f} s: falls {watcher.falls}, sim time {watcher.clock_s:.0f} s", flush=True)
@@ -408,8 +408,7 @@ def run(minutes: float, seed: int, out_dir: Path, bag: str | None, reset_after: 
                 break
             time.sleep(0.05)
         wall = time.monotonic() - t0
-        rss1 = {n: rss_mb(p.pid) for n, p in {**stack.procs, "record": recorder}.items()}
-        rss1["soak"] = rss_mb(os.getpid())
+        rss1 = {n: rss_mb(pid) for n, pid in pids().items()}
         if meter.started:
             cpu = meter.stop(pids(), watcher.clock_s)
     finally:
