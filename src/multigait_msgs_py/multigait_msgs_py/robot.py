@@ -30,6 +30,10 @@ FALL_GEOMS: tuple[str, ...] = ("trunk",) + tuple(f"{leg}_thigh" for leg in LEGS)
 #: FALL_GEOMS's order), and their indices in OFF_FOOT_TOUCH_SENSORS.
 FALL_TOUCH_SENSORS: tuple[str, ...] = tuple(f"{leg}_thigh_touch" for leg in LEGS) + ("trunk_touch",)
 FALL_TOUCH_INDEX: tuple[int, ...] = tuple(OFF_FOOT_TOUCH_SENSORS.index(s) for s in FALL_TOUCH_SENSORS)
+#: The calves' touch sensors (FR, FL, RR, RL): a calf on the ground is a leg swept flat, which
+#: the body-contact criterion counts beside the FALL_GEOMS; their indices in OFF_FOOT_TOUCH_SENSORS.
+CALF_TOUCH_SENSORS: tuple[str, ...] = tuple(f"{leg}_calf_touch" for leg in LEGS)
+CALF_TOUCH_INDEX: tuple[int, ...] = tuple(OFF_FOOT_TOUCH_SENSORS.index(s) for s in CALF_TOUCH_SENSORS)
 #: Normal force (N) over which a touch sensor's zone counts as on the ground (feet and body alike).
 CONTACT_FORCE_N = 1.0
 

@@ -108,6 +108,8 @@ class EnvConfig:
         terminate_on_body_contact: a thigh or the trunk on the ground (robot.FALL_GEOMS, the
             touch zones of robot.FALL_TOUCH_INDEX) ends the episode as a fall. Off in recipes 1
             to 3, whose gallops and walks learned to rest on their knees.
+        body_contact_calves: a calf on the ground (robot.CALF_TOUCH_SENSORS) counts as body
+            contact too, in the logged metric and, with terminate_on_body_contact, as a fall.
         seed: RNG seed.
     """
 
@@ -147,6 +149,7 @@ class EnvConfig:
     projectile_speed: float = 40.0
     init_noise: float = 0.1
     terminate_on_body_contact: bool = False
+    body_contact_calves: bool = False
     seed: int = 1
     obs: ObservationConfig = field(default_factory=ObservationConfig)
     pd: PDConfig = field(default_factory=PDConfig)
@@ -166,6 +169,7 @@ class GaitEnv:
         self.max_episode_length = int(round(cfg.episode_length_s / cfg.control_dt))
         self.rng = np.random.default_rng(cfg.seed)
         self.gait = GAITS[cfg.gait]
+        self._body_touch_sensors = robot.FALL_TOUCH_SENSORS + (robot.CALF_TOUCH_SENSORS if cfg.body_contact_calves else ())
 
         spec = load_spec()
         if cfg.curriculum:
@@ -481,8 +485,8 @@ class GaitEnv:
             "sub_qvel": states[:, :, 1 + self.nq : 1 + self.nq + self.nv][:, :, ids.dof_adr],
             "torque_sub": torque_sub, "torque": torque_sub[:, -1],
             "foot_force": np.stack([sd(s)[..., 0] for s in robot.TOUCH_SENSORS], axis=-1),
-            # A thigh or the trunk on the ground at any substep of the control step.
-            "body_contact": np.any(np.stack([sd(s)[..., 0] for s in robot.FALL_TOUCH_SENSORS], axis=-1)
+            # A thigh or the trunk (and, where configured, a calf) on the ground at any substep.
+            "body_contact": np.any(np.stack([sd(s)[..., 0] for s in self._body_touch_sensors], axis=-1)
                                    > robot.CONTACT_FORCE_N, axis=(1, 2)),
             "foot_vel": np.stack([sd(s) for s in robot.FOOTVEL_SENSORS], axis=-2),
         }

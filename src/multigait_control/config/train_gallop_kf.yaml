@@ -1,0 +1,38 @@
+# Candidate gallop recipe (issue 29): the committed walk's recipe on the gallop. It replaces
+# train_gallop.yaml only if its policy beats the committed gallop on the measured table.
+# - Knee-free from iteration 0: a thigh, a calf or the trunk on the ground ends the episode (the
+#   committed gallop has body contact at every command), free PD targets (target_margin 2.5).
+# - Half of the episodes at 2.0 Hz exactly from iteration 0 (env.freq_low_share 0.5, the committed
+#   gallop's stage from 2,000, which gave the 2.0 Hz gallop its range), the encoder in float32,
+#   and the default command curriculum (256 episodes pooled per decision, which took
+#   runs/ablation/gallop_pooled's range to 3.0 m/s) with the 0.5 m/s error threshold.
+# - From 2,000: the stride-filtered velocity error, velocity beta tripled (3 -> 10), against the
+#   committed gallop's overshoot (1.35-1.5 m/s for 1.2 m/s at 2.4 Hz).
+gait: gallop
+seed: 1
+iterations: 3000
+env:
+  num_envs: 256
+  nthread: 2
+  vx_range: [0.6, 3.0]
+  yaw_range: [-0.4, 0.4]
+  zero_command_prob: 0.0
+  freq_range: [2.0, 3.2]
+  freq_low_share: 0.5
+  command_curriculum: true
+  command_curriculum_start: 0.6
+  command_curriculum_error: 0.5
+  terminate_on_body_contact: true
+  body_contact_calves: true
+  pd: {target_margin: 2.5}
+  reward:
+    alpha: {velocity: 4.0, energy: 1.0, swing: 1.0, stance: 1.0, jointvel: 1.0}
+    beta: {velocity: 3.0, energy: 0.5, jointvel: 0.00125}
+model:
+  encoder_bf16: false
+ppo:
+  entropy_coef: 0.001
+runner:
+  update_threads: 2
+stages:
+  - {from: 2000, set: {env.reward.velocity_filter_periods: 1.0, env.reward.beta.velocity: 10}}

@@ -1,0 +1,32 @@
+# Candidate trot recipe (issue 29): the committed walk's recipe on the trot. It replaces
+# train_trot.yaml only if its policy beats the committed trot on the measured table.
+# - Knee-free from iteration 0: a thigh, a calf or the trunk on the ground ends the episode
+#   (the committed trot lands a front calf in 7 % of samples at 2.4 Hz and 1.0 m/s), and the PD
+#   targets are free (target_margin 2.5), as the walk that stopped resting on its knees.
+# - From 2,000: eq. 10's error on the stride-filtered velocity (one gait period), whose state the
+#   critic sees, with velocity beta tripled (5 -> 15, the walk went 12 -> 40): the knee-free trot
+#   without it overshot at 2.4 Hz (1.12 m/s at 0.9) and fell short at 1.2 Hz (0.72 at 1.0).
+# Rewards otherwise those of train_trot.yaml; the history encoder in float32.
+gait: trot
+seed: 1
+iterations: 3000
+env:
+  num_envs: 256
+  nthread: 2
+  vx_range: [0.0, 1.6]
+  yaw_range: [-0.5, 0.5]
+  freq_range: [1.2, 2.4]
+  terminate_on_body_contact: true
+  body_contact_calves: true
+  pd: {target_margin: 2.5}
+  reward:
+    alpha: {velocity: 4.0, energy: 1.0, jointvel: 1.0}
+    beta: {velocity: 5.0, energy: 0.5, jointvel: 0.0030864}
+model:
+  encoder_bf16: false
+ppo:
+  entropy_coef: 0.001
+runner:
+  update_threads: 2
+stages:
+  - {from: 2000, set: {env.reward.velocity_filter_periods: 1.0, env.reward.beta.velocity: 15}}
