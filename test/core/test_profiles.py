@@ -3,8 +3,8 @@
 import numpy as np
 import pytest
 
+from multigait_control.core.commands import StampedCommands
 from multigait_control.core.profiles import DECAY, END_OF_STREAM, HOLD_AFTER_END, StampedSchedule, VelocityProfile
-from multigait_control.core.selection import StampedCommands
 
 
 def test_stamped_schedule_covers_every_tick_ahead_of_the_clock_and_ends_standing():

@@ -11,7 +11,7 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from multigait_control.core.selection import CommandFilter, CommandLimits, StampedCommands, validate_command
+from multigait_control.core.commands import CommandFilter, CommandLimits, StampedCommands, validate_command
 from multigait_msgs_py.codec import (
     GAIT_SEGMENTS,
     CodecError,

@@ -8,7 +8,7 @@
 The stack's loop in one process: the Simulator at 1 kHz, the PolicyRunner at 50 Hz with the
 committed policies, the FSM (Table 5) every 10 ticks, and the soak's seeded random schedule
 (stack.soak.random_schedule: 0-2.5 m/s, the trained yaw range, held 2-10 s) on sim time. The
-forward command goes through core.selection.CommandSlew at ``--accel`` m/s^2 before both the
+forward command goes through core.commands.CommandSlew at ``--accel`` m/s^2 before both the
 FSM and the policy, as in the nodes, and the FSM's switches down go by the measured speed
 (core.selection.GuardedFsm on a SpeedWindow, as the selector node does on /odom) unless
 ``--no-speed-guard``; ``--blend`` cross-fades the gait weights on each switch
@@ -27,10 +27,11 @@ import sys
 
 import numpy as np
 
+from multigait_control.core.commands import CommandLimits, CommandSlew
 from multigait_control.core.paths import policy_dir
 from multigait_control.core.policy_file import PolicyConfig, load_policy_dir, trained_joint_dynamics
 from multigait_control.core.policy_runner import PolicyRunner
-from multigait_control.core.selection import CommandLimits, CommandSlew, GuardedFsm, SpeedWindow, fsm_select
+from multigait_control.core.selection import GuardedFsm, SpeedWindow, fsm_select
 from multigait_control.stack.soak import FallCheck, random_schedule, tilt_deg, trained_yaw_range
 from multigait_sim.core import SimConfig, Simulator
 

@@ -25,10 +25,11 @@ import sys
 
 import numpy as np
 
+from multigait_control.core.commands import CommandLimits, CommandSlew
 from multigait_control.core.paths import policy_dir
 from multigait_control.core.policy_file import PolicyConfig, load_policy, load_policy_dir, trained_joint_dynamics
 from multigait_control.core.policy_runner import PolicyRunner
-from multigait_control.core.selection import CommandLimits, CommandSlew, fixed_select
+from multigait_control.core.selection import fixed_select
 from multigait_control.stack.soak import FallCheck, tilt_deg
 from multigait_msgs_py import robot
 from multigait_msgs_py.gait_table import GAIT_NAMES

@@ -31,7 +31,7 @@ non-finite policy output is never published (the measured joint positions instea
 Parameters: policy_dir, gaits (comma list of the policies to load, default all three),
 lockstep, state_timeout, cmd_timeout, gait_delay, lockstep_wait_s, selector_period,
 stamped_commands, lockstep_wait_subscribers, cmd_accel (m/s^2: the forward command reaches the
-policy slewed at most this fast on sim time, core.selection.CommandSlew; default
+policy slewed at most this fast on sim time, core.commands.CommandSlew; default
 CommandLimits.accel, 1.0; 0: steps pass),
 switch_blend_s (s: cross-fade the gait weights over this long when they change,
 PolicyConfig.switch_blend_s; default 0.3; 0: switch at once, as the paper).
@@ -43,10 +43,10 @@ import time
 
 import numpy as np
 
+from multigait_control.core.commands import CommandFilter, CommandLimits, CommandSlew, StampedCommands
 from multigait_control.core.paths import policy_dir as policy_dir_default
 from multigait_control.core.policy_file import PolicyConfig, PolicyIncompatible, load_policy_dir
 from multigait_control.core.policy_runner import PolicyRunner, hold_pose
-from multigait_control.core.selection import CommandFilter, CommandLimits, CommandSlew, StampedCommands
 from multigait_msgs_py import robot, topics
 from multigait_msgs_py.codec import CodecError, gait_command_from_msg, labelled_msg
 from multigait_msgs_py.gait_table import GAIT_NAMES

@@ -13,7 +13,7 @@ With ``use_sim_time`` (what bring-up and the launch file set) a tick is due when
 crosses a multiple of ``period`` (0.2 s); the sim publishes /clock at every control
 boundary, so in lock-step the tick falls exactly on the slot. Without it (a real robot, or
 beside another simulator; no /clock) a wall-clock timer ticks at 1 / ``period``. /cmd_vel is
-validated by multigait_control.core.selection.CommandFilter (NaN/inf rejected, range
+validated by multigait_control.core.commands.CommandFilter (NaN/inf rejected, range
 clamped with a warning, a stale command decays to standing). Once /cmd_vel_stamped
 arrives (a command profile, a re-drive), the tick at t takes the command stamped at or
 before t instead; with ``stamped_commands`` (a lock-step profile) it expects that stream
@@ -37,19 +37,10 @@ from pathlib import Path
 
 import numpy as np
 
+from multigait_control.core.commands import CommandFilter, CommandLimits, CommandSlew, StampedCommands
 from multigait_control.core.paths import policy_dir as default_policy_dir
 from multigait_control.core.policy_file import PolicyConfig
-from multigait_control.core.selection import (
-    CommandFilter,
-    CommandLimits,
-    CommandSlew,
-    GuardedFsm,
-    LearnedSelector,
-    SpeedWindow,
-    StampedCommands,
-    fixed_select,
-    fsm_select,
-)
+from multigait_control.core.selection import GuardedFsm, LearnedSelector, SpeedWindow, fixed_select, fsm_select
 from multigait_msgs_py import robot, topics
 from multigait_msgs_py.codec import gait_command_msg
 from multigait_msgs_py.rosutil import diagnostic, require, run_node, stamp_to_sec

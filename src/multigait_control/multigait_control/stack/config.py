@@ -10,8 +10,8 @@ from __future__ import annotations
 import argparse
 from dataclasses import MISSING, dataclass, field, fields
 
+from multigait_control.core.commands import CommandLimits
 from multigait_control.core.policy_file import PolicyConfig
-from multigait_control.core.selection import CommandLimits
 from multigait_msgs_py.gait_table import GAIT_NAMES
 
 
@@ -40,7 +40,7 @@ class StackConfig:
         policy_dir: folder of walk.pt, trot.pt, gallop.pt ('' = the repo's policies/).
         gaits: the policies the policy node loads (comma list).
         cmd_accel: the policy's and the selector's forward-command slew (m/s^2; 0: raw steps;
-            core.selection.CommandLimits.accel).
+            core.commands.CommandLimits.accel).
         switch_blend_s: the policy's cross-fade of the gait weights on a switch (s;
             core.policy_file.PolicyConfig.switch_blend_s, default 0.3; 0: switch at once, as the paper).
         profile: command profile name or YAML path ('' = none).
