@@ -6,6 +6,14 @@ MuJoCo at every step. A new joint target takes effect ``latency_ms`` after
 ``set_target`` (multigait_sim.pd.delayed_targets, the same code the training uses).
 With no target yet received, the robot holds the nominal standing pose.
 
+``set_command`` also takes joint torques (DESIGN.md, /joint_command's effort): with targets, a
+feed-forward torque added to the PD law; without, the torque applied as it is, the PD off.
+Both go through the same position servos, whose force is gain x ctrl + b0 + b1 q + b2 q_dot:
+the feed-forward torque is the constant bias b0, and pure torque is gain = b1 = b2 = 0 with
+b0 the torque. So the servo's force range clips the total at robot.TORQUE_LIMIT, the
+``actuatorfrc`` sensors (Readings.tau) read what was applied, and the latency holds torques
+as it holds targets.
+
 A diverging simulation (NaN or |q_dot| beyond ``max_joint_speed``, or MuJoCo's
 bad-acceleration warning) raises ``SimulationDiverged`` from ``step`` before any
 reading of the bad state can be taken; ``reset`` restores a clean standing state.
@@ -23,6 +31,9 @@ from multigait_sim import terrain as T
 from multigait_sim.dynamics import JointDynamics, apply_joint_dynamics
 from multigait_sim.model import RobotIds, load_spec
 from multigait_sim.pd import TARGET_MARGIN_FREE, PDConfig, apply_pd_gains, clip_target, delayed_targets, substeps
+
+#: Command modes of the servos (Simulator.set_command): PD, PD + feed-forward torque, torque only.
+MODE_PD, MODE_FEEDFORWARD, MODE_TORQUE = "pd", "pd+effort", "effort"
 
 _BADQPOS = int(mujoco.mjtWarning.mjWARN_BADQPOS)
 _BADQVEL = int(mujoco.mjtWarning.mjWARN_BADQVEL)
@@ -174,6 +185,8 @@ class Simulator:
         self._qpos_sl = self._as_slice(self.ids.qpos_adr)
         self._qvel_sl = self._as_slice(self.ids.dof_adr)
         self._ctrl_sl = self._as_slice(self.ids.actuator)
+        self._pd_gain = m.actuator_gainprm[self._ctrl_sl, 0].copy()
+        self._pd_bias = m.actuator_biasprm[self._ctrl_sl, 0:3].copy()
         self.reset()
 
     @staticmethod
@@ -200,6 +213,9 @@ class Simulator:
         self.has_command = False
         self.in_stance = False
         self._apply_gains(self.config.pd.kd)
+        self.mode = MODE_PD
+        self.effort = np.zeros(12)
+        self._pending_servo: tuple[int, np.ndarray, np.ndarray] | None = None
         self._next_projectile = self.config.projectile_interval
         mujoco.mj_forward(m, d)
 
@@ -207,16 +223,47 @@ class Simulator:
         """New joint position targets (12,) rad, clamped to the joint range widened by
         multigait_sim.pd.TARGET_MARGIN_FREE (what a motor driver takes; the policy side clips to
         its own margin, PDConfig.target_margin); effective after the latency."""
-        q_target = np.asarray(q_target, float)
-        if q_target.shape != (12,) or not np.all(np.isfinite(q_target)):
-            raise ValueError(f"joint target must be 12 finite numbers, got {q_target!r}")
-        new = clip_target(q_target, TARGET_MARGIN_FREE)
+        self.set_command(q_target, None)
+
+    def set_command(self, q_target: np.ndarray | None = None, effort: np.ndarray | None = None) -> None:
+        """A joint command, effective after the latency (module docstring).
+
+        q_target (12,) rad as in ``set_target``; effort (12,) N m, clipped to
+        robot.TORQUE_LIMIT and scaled by ``motor_strength``. Targets only: the PD law. Both:
+        the PD law plus the effort (the sum clipped at the torque limit). Effort only: the
+        effort as it is, no PD (``target`` keeps the last target). Leaves the safe stance.
+        """
+        if q_target is None and effort is None:
+            raise ValueError("a joint command needs targets, effort or both")
+        if q_target is not None:
+            q_target = np.asarray(q_target, float)
+            if q_target.shape != (12,) or not np.all(np.isfinite(q_target)):
+                raise ValueError(f"joint target must be 12 finite numbers, got {q_target!r}")
+        if effort is not None:
+            effort = np.asarray(effort, float)
+            if effort.shape != (12,) or not np.all(np.isfinite(effort)):
+                raise ValueError(f"joint effort must be 12 finite numbers, got {effort!r}")
+            effort = np.clip(effort, -robot.TORQUE_LIMIT, robot.TORQUE_LIMIT)
         if self.in_stance:
             self.in_stance = False
             self._apply_gains(self.config.pd.kd)
-        self._schedule = delayed_targets(self.target, new, self.delay_steps, self.delay_steps + 1)[0]
-        self._sched_i = 0
-        self.target = new
+            self.mode = MODE_PD
+        mode = MODE_PD if effort is None else MODE_TORQUE if q_target is None else MODE_FEEDFORWARD
+        if mode != MODE_PD or self.mode != MODE_PD:
+            gain, bias = self._pd_gain.copy(), self._pd_bias.copy()
+            if mode == MODE_TORQUE:
+                gain[:] = 0.0
+                bias[:] = 0.0
+            if effort is not None:
+                bias[:, 0] = self.config.motor_strength * effort
+            self._pending_servo = (self.delay_steps, gain, bias)
+        self.mode = mode
+        self.effort = np.zeros(12) if effort is None else effort
+        if q_target is not None:
+            new = clip_target(q_target, TARGET_MARGIN_FREE)
+            self._schedule = delayed_targets(self.target, new, self.delay_steps, self.delay_steps + 1)[0]
+            self._sched_i = 0
+            self.target = new
         self.has_command = True
 
     def enter_stance(self) -> None:
@@ -232,6 +279,8 @@ class Simulator:
         self._stance_t0 = float(self.data.time)
         self._stance_pose = self.config.stance_pose()
         self._schedule = np.zeros((0, 12))
+        self._pending_servo = None
+        self.mode, self.effort = MODE_PD, np.zeros(12)
         self._apply_gains(self.config.stance_kd, self.config.stance_kp)
 
     def _apply_gains(self, kd: float, kp: float | None = None) -> None:
@@ -251,6 +300,14 @@ class Simulator:
             # The schedule holds the previous target for the latency, then the new one.
             d.ctrl[self._ctrl_sl] = self._schedule[self._sched_i]
             self._sched_i += 1
+        if self._pending_servo is not None:
+            wait, gain, bias = self._pending_servo
+            if wait <= 0:
+                m.actuator_gainprm[self._ctrl_sl, 0] = gain
+                m.actuator_biasprm[self._ctrl_sl, 0:3] = bias
+                self._pending_servo = None
+            else:
+                self._pending_servo = (wait - 1, gain, bias)
         if self.config.projectile_interval > 0 and d.time >= self._next_projectile:
             self._projectile()
             self._next_projectile += self.config.projectile_interval
