@@ -368,12 +368,9 @@ class Simulator:
         """World positions (4, 3) m of the foot centres, FR, FL, RR, RL."""
         return self.data.geom_xpos[self.ids.foot_geoms].copy()
 
-    def height_map(self, xs: np.ndarray, ys: np.ndarray) -> np.ndarray:
-        """Ground height (m) under body-frame grid offsets xs (nx,), ys (ny,), relative to the trunk, (ny, nx)."""
+    def height_map(self, xs: np.ndarray = T.HEIGHT_MAP_XS, ys: np.ndarray = T.HEIGHT_MAP_YS) -> np.ndarray:
+        """Trunk height (m) above the ground at body-frame grid offsets xs (nx,), ys (ny,), (ny, nx):
+        multigait_sim.terrain.height_map for this robot."""
         d = self.data
         yaw = 2.0 * np.arctan2(d.qpos[6], d.qpos[3])
-        X, Y = np.meshgrid(xs, ys)
-        wx = d.qpos[0] + np.cos(yaw) * X - np.sin(yaw) * Y
-        wy = d.qpos[1] + np.sin(yaw) * X + np.cos(yaw) * Y
-        ground = np.zeros_like(wx) if self.terrain is None else self.terrain.height_at(wx, wy)
-        return d.qpos[2] - ground
+        return T.height_map(self.terrain, d.qpos[None, 0:3], np.array([yaw]), xs, ys)[0]

@@ -82,9 +82,6 @@ from multigait_sim.dynamics import JointDynamics
 from multigait_sim.frames import FrameTree
 from multigait_sim.timing import CommandTiming
 
-HEIGHT_XS = np.linspace(-0.5, 0.7, 13)
-HEIGHT_YS = np.linspace(-0.3, 0.3, 7)
-
 
 class SimNode:
     """Owns the ROS node, publishers and the stepping thread; the physics is in Simulator."""
@@ -439,7 +436,7 @@ class SimNode:
             self._publish_odom(r, stamp)
             self.pub_contacts.publish(labelled_msg([("force", r.foot_force), ("contact", r.contact.astype(float))]))
             if k % self.hm_every == 0:
-                hm = self.sim.height_map(HEIGHT_XS, HEIGHT_YS)
+                hm = self.sim.height_map()  # multigait_sim.terrain.HEIGHT_MAP_XS / _YS
                 self.pub_hm.publish(labelled_msg([("height", hm.ravel())]))
             if k % (self.sim.steps_per_control * 50) == 0:
                 self._report_running()

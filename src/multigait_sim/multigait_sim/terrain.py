@@ -19,6 +19,26 @@ import numpy as np
 
 KINDS: tuple[str, ...] = ("fractal", "platforms", "slope", "gaps")
 
+#: The height map's grid (m, body-frame x forward and y left, about the trunk): 13 x 7 points
+#: from 0.5 m behind to 0.7 m ahead and 0.3 m to each side. The sim node publishes it on
+#: /height_map and the learned gait selector observes it (eq. 1's H).
+HEIGHT_MAP_XS = np.linspace(-0.5, 0.7, 13)
+HEIGHT_MAP_YS = np.linspace(-0.3, 0.3, 7)
+
+
+def height_map(terrain: Terrain | None, base_pos: np.ndarray, yaw: np.ndarray,
+               xs: np.ndarray = HEIGHT_MAP_XS, ys: np.ndarray = HEIGHT_MAP_YS) -> np.ndarray:
+    """Trunk height (m) above the ground at the body-frame grid offsets xs (nx,), ys (ny,)
+    around each trunk: base_pos (N, 3) world position, yaw (N,) rad -> (N, ny, nx); the
+    grid turns with the heading only (not roll or pitch). ``terrain`` None is flat ground at 0."""
+    pos = np.atleast_2d(np.asarray(base_pos, float))
+    yaw = np.atleast_1d(np.asarray(yaw, float))[:, None, None]
+    X, Y = np.meshgrid(xs, ys)
+    wx = pos[:, 0, None, None] + np.cos(yaw) * X - np.sin(yaw) * Y
+    wy = pos[:, 1, None, None] + np.sin(yaw) * X + np.cos(yaw) * Y
+    ground = np.zeros_like(wx) if terrain is None else terrain.height_at(wx, wy)
+    return pos[:, 2, None, None] - ground
+
 
 @dataclass(frozen=True)
 class TerrainParams:
