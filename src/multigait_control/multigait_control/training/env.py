@@ -160,7 +160,10 @@ class EnvConfig:
 class GaitEnv:
     """rsl_rl VecEnv over N MuJoCo robots for one gait."""
 
-    def __init__(self, cfg: EnvConfig, device: str = "cpu"):
+    def __init__(self, cfg: EnvConfig, device: str = "cpu", terrain: T.Terrain | None = None):
+        """``terrain``: a height field to run on instead of the curriculum or the flat ground
+        (an evaluation's test course, evaluation.courses); place the robots on it with
+        ``spawn_pose``."""
         self.cfg = cfg
         self.device = device
         self.num_envs = n = cfg.num_envs
@@ -172,7 +175,9 @@ class GaitEnv:
         self._body_touch_sensors = robot.FALL_TOUCH_SENSORS + (robot.CALF_TOUCH_SENSORS if cfg.body_contact_calves else ())
 
         spec = load_spec()
-        if cfg.curriculum:
+        if terrain is not None:
+            self.terrain = terrain
+        elif cfg.curriculum:
             self.terrain = T.curriculum_terrain(
                 cfg.gait, cfg.terrain_levels, cfg.tile_size, cfg.terrain_resolution, seed=cfg.seed
             )
@@ -216,6 +221,9 @@ class GaitEnv:
         #: Wall time inside step() and inside the physics call, and env steps taken (benchmarks).
         self.timing = {"step_s": 0.0, "physics_s": 0.0, "steps": 0}
         self.fixed_frequency: np.ndarray | None = None
+        #: Set by an evaluation: per-env spawn x, y (m) and yaw (rad), (N, 3), used at every reset
+        #: instead of the curriculum's tile or the random spot and heading of the flat ground.
+        self.spawn_pose: np.ndarray | None = None
 
         # Per-env randomisation draws (model pool entries carry friction, mass, gains).
         self.model_of_env = np.arange(n) if cfg.num_models <= 0 else self.rng.integers(0, cfg.num_models, n)
@@ -314,9 +322,11 @@ class GaitEnv:
             xy = self.terrain.tile_centre(self.level[env_ids], self.kind[env_ids])
         else:
             xy = self.rng.uniform(-1.0, 1.0, (n, 2))
+        yaw = self.rng.uniform(-np.pi, np.pi, n) if not cfg.curriculum else self.rng.uniform(-0.3, 0.3, n)
+        if self.spawn_pose is not None:
+            xy, yaw = self.spawn_pose[env_ids, 0:2], self.spawn_pose[env_ids, 2]
         self.spawn_xy[env_ids] = xy
         ground = self.terrain.height_at(xy[:, 0], xy[:, 1])
-        yaw = self.rng.uniform(-np.pi, np.pi, n) if not cfg.curriculum else self.rng.uniform(-0.3, 0.3, n)
         for j, e in enumerate(env_ids):
             d = self.scratch
             mujoco.mj_resetData(self.base_model, d)
