@@ -9,7 +9,7 @@ from conftest import REPO
 from multigait_control.core.policy_file import load_policy, load_policy_dir
 from multigait_control.evaluation.handoff import roll_pitch_deg, run
 
-KNEE_FREE_WALK = REPO / "results/ablation/walk_knee_free/walk.pt"
+KNEE_FREE_WALK = REPO / "test/data/walk_knee_free.pt"  # falls at a one-hot trot-to-walk handoff
 
 
 def test_roll_and_pitch_of_hand_made_rotations():
@@ -35,7 +35,7 @@ def test_trot_to_walk_handoff_jumps_the_targets_and_a_cross_fade_smooths_them():
     assert np.allclose(starts, [3.0, 3.0 + 0.5 / 1.2], atol=1e-3)  # half a trot stride apart
 
 
-@pytest.mark.skipif(not KNEE_FREE_WALK.exists(), reason="the knee-free walk ablation is not in this checkout")
+@pytest.mark.skipif(not KNEE_FREE_WALK.exists(), reason="test/data/walk_knee_free.pt is missing")
 def test_a_handoff_that_falls_is_timed_and_traced():
     pols = load_policy_dir(REPO / "policies", gaits=("walk", "trot"))
     pols["walk"] = load_policy(KNEE_FREE_WALK, gait="walk")
