@@ -4,7 +4,8 @@ The default is the paper's simulator (Isaac Gym with the legged_gym-family A1
 description, whose URDF joints carry ``<dynamics damping="0" friction="0"/>``): the PD
 law (kp 20, kd 0.5) is the only joint damping and there is no joint friction. A small
 rotor armature stays: at the 5 ms training step it keeps the light calf joints stable
-(measured, see the README's energy section). A user who models a real drivetrain sets
+(a randomised gallop env under random actions reached 53 rad/s without it and 34 with it;
+docs/DECISIONS.md, "Joint dynamics"). A user who models a real drivetrain sets
 non-zero damping and friction loss here (sim node parameters ``joint_damping``,
 ``joint_frictionloss``, ``joint_armature``; training ``env.joint.*``), and training may
 randomise the damping (``EnvConfig.joint_damping_range``).
