@@ -12,8 +12,8 @@ forward command goes through core.commands.CommandSlew at ``--accel`` m/s^2 befo
 FSM and the policy, as in the nodes, and the FSM's switches down go by the measured speed
 (core.selection.GuardedFsm on a SpeedWindow, as the selector node does on /odom) unless
 ``--no-speed-guard``; ``--blend`` cross-fades the gait weights on each switch
-(PolicyConfig.switch_blend_s). A fall (tilt over 60 deg, or the trunk under 0.15 m for
-1 s) is logged with the gait and the commands around it, and the robot is reset standing.
+(PolicyConfig.switch_blend_s). A fall (core.falls.FallCheck: tilt over 60 deg, or the trunk
+under 0.15 m for 1 s) is logged with the gait and the commands around it, and the robot is reset standing.
 Prints the falls per minute; ``--json`` writes them. ``--step-ups`` replaces the random
 schedule with step_up_schedule: 45 steps from a walk to a gallop's speed.
 """
@@ -28,11 +28,12 @@ import sys
 import numpy as np
 
 from multigait_control.core.commands import CommandLimits, CommandSlew
+from multigait_control.core.falls import FallCheck, gravity_z
 from multigait_control.core.paths import policy_dir
 from multigait_control.core.policy_file import PolicyConfig, load_policy_dir, trained_joint_dynamics
 from multigait_control.core.policy_runner import PolicyRunner
 from multigait_control.core.selection import GuardedFsm, SpeedWindow, fsm_select
-from multigait_control.stack.soak import FallCheck, random_schedule, tilt_deg, trained_yaw_range
+from multigait_control.stack.soak import random_schedule, trained_yaw_range
 from multigait_sim.core import SimConfig, Simulator
 
 #: step_up_schedule's phases (s): walking before each step, and the step held
@@ -84,7 +85,7 @@ def run(minutes: float, seed: int, accel: float, policies: str, guard: bool = Tr
         sim.step_control()
         r = sim.readings()
         speeds.add(t + dt, r.lin_vel_b[0])
-        if fall_check.update(t, r.base_pos[2], tilt_deg(*r.base_quat)):
+        if fall_check.update(t, r.base_pos[2], gravity_z(r.base_quat)):
             falls.append({"t": round(t, 2), "gait": gait.label,
                           "vx_cmd": round(sched[seg][1], 3), "vx_before": round(sched[seg - 1][1], 3) if seg else None,
                           "since_change_s": round(t - sched[seg][0], 2), "vx_applied": round(float(command[0]), 3),

@@ -11,10 +11,11 @@ switches to ``--to`` at ``--to-frequency`` (one-hot, as the FSM sends it; the ru
 phase, observation history and last action, as the policy node does, and cross-fades the
 weights over ``--blend`` s, PolicyConfig.switch_blend_s). T takes ``--points``
 values spread over one stride of the first gait from ``--switch-at`` s, so every phase of the
-stride is handed over once. A fall is the soak's: tilt over 60 deg, or the trunk under 0.15 m
-for 1 s; it is timed from the switch. ``--trace`` keeps, for each handoff that fell, every
-control tick from the switch to the fall: trunk height (m), tilt (deg), forward speed (m/s),
-the feet in contact and the body zones on the ground (robot.OFF_FOOT_TOUCH_SENSORS).
+stride is handed over once. A fall is the soak's (core.falls.FallCheck): tilt over 60 deg, or
+the trunk under 0.15 m for 1 s; it is timed from the switch. ``--trace`` keeps, for each
+handoff that fell, every control tick from the switch to the fall: trunk height (m), tilt
+(deg), forward speed (m/s), the feet in contact and the body zones on the ground
+(robot.OFF_FOOT_TOUCH_SENSORS).
 """
 
 from __future__ import annotations
@@ -26,11 +27,11 @@ import sys
 import numpy as np
 
 from multigait_control.core.commands import CommandLimits, CommandSlew
+from multigait_control.core.falls import FallCheck, gravity_z, tilt_deg
 from multigait_control.core.paths import policy_dir
 from multigait_control.core.policy_file import PolicyConfig, load_policy, load_policy_dir, trained_joint_dynamics
 from multigait_control.core.policy_runner import PolicyRunner
 from multigait_control.core.selection import fixed_select
-from multigait_control.stack.soak import FallCheck, tilt_deg
 from multigait_msgs_py import robot
 from multigait_msgs_py.gait_table import GAIT_NAMES
 from multigait_sim.core import SimConfig, Simulator
@@ -93,7 +94,7 @@ def handoff(runner: PolicyRunner, sim: Simulator, speed: float, switch_t: float,
                              "body": [s.removesuffix("_touch") for s, f in zip(robot.OFF_FOOT_TOUCH_SENSORS,
                                                                                r.off_foot_force)
                                       if f > robot.CONTACT_FORCE_N]})
-        if fall_check.update(t, r.base_pos[2], tilt):
+        if fall_check.update(t, r.base_pos[2], gravity_z(r.base_quat)):
             if t >= switch_t - 1e-9:
                 fell = round(t + dt - switch_t, 2)
             else:

@@ -24,11 +24,10 @@ import json
 import mujoco
 import numpy as np
 
-from multigait_control.core import gait_fidelity, metrics
+from multigait_control.core import falls, gait_fidelity, metrics
 from multigait_control.core.paths import policy_file
 from multigait_control.core.policy_file import load_policy, trained_joint_dynamics, trained_target_margin
 from multigait_control.core.policy_runner import PolicyRunner
-from multigait_control.training import terminations as TM
 from multigait_msgs_py import robot
 from multigait_msgs_py.codec import GaitCommand
 from multigait_msgs_py.gait_table import GAITS
@@ -85,7 +84,7 @@ def run_policy(policy, gait: str, frequency: float, speed: float, seconds: float
                              ("foot_force", r.foot_force), ("off_foot_force", r.off_foot_force),
                              ("foot", sim.foot_positions()), ("base", r.base_pos), ("yaw", np.arctan2(up[3], up[0]))):
                 out[key].append(val)
-            fell |= r.base_pos[2] < TM.FALL_HEIGHT or -np.cos(tilt) > TM.FALL_GRAVITY_Z
+            fell |= bool(falls.fell(-up[8], r.base_pos[2]))  # training's rule, at once
     res = {k: np.asarray(v) for k, v in out.items()}
     # World foot positions to the heading frame in one pass, not per physics step.
     res["foot"] = gait_fidelity.heading_frame(res["foot"], res.pop("base"), res.pop("yaw"))

@@ -52,6 +52,7 @@ from pathlib import Path
 
 import numpy as np
 
+from multigait_control.core.falls import FallCheck, gravity_z, tilt_deg
 from multigait_control.core.policy_file import load_policy_dir
 from multigait_control.stack.bringup import Stack
 from multigait_control.stack.config import StackConfig
@@ -60,36 +61,7 @@ from multigait_control.stack.demo import default_policy_dir, start_recorder, sto
 
 WINDOW_S = 10.0
 LATE_LOOKBACK_S = 3.0
-FALL_HEIGHT, FALL_TILT_DEG, FALL_LOW_S = 0.15, 60.0, 1.0
 UP_HEIGHT, UP_TILT_DEG = 0.20, 30.0
-
-
-class FallCheck:
-    """The fall rule on a stream of samples in sim time (the soak and the ROS-free evaluations):
-    the trunk tilted over FALL_TILT_DEG, or under FALL_HEIGHT (m) for FALL_LOW_S (s).
-
-    ``dipped`` is True after the sample that ends a stay under FALL_HEIGHT shorter than
-    FALL_LOW_S (a low stride, not a fall).
-    """
-
-    def __init__(self) -> None:
-        self.low_since: float | None = None
-        self.dipped = False
-
-    def update(self, t: float, height: float, tilt_deg: float) -> bool:
-        """One sample at ``t`` s: trunk ``height`` (m) and ``tilt_deg``; True once it counts as a fall."""
-        self.dipped = False
-        if height >= FALL_HEIGHT:
-            self.dipped = self.low_since is not None and t - self.low_since < FALL_LOW_S
-            self.low_since = None
-        elif self.low_since is None:
-            self.low_since = t
-        return tilt_deg > FALL_TILT_DEG or (self.low_since is not None and t - self.low_since >= FALL_LOW_S)
-
-
-def tilt_deg(w: float, x: float, y: float, z: float) -> float:
-    """Angle (deg) between the body's z axis and the world's, from a unit quaternion."""
-    return math.degrees(2.0 * math.asin(min(1.0, math.hypot(x, y))))
 
 
 def random_schedule(minutes: float, seed: int, yaw_range: tuple[float, float],
@@ -184,7 +156,7 @@ class Watcher:
             tilt = tilt_deg(q.w, q.x, q.y, q.z)
             t = stamp_to_sec(m.header.stamp)
             with self.lock:
-                fell = self.fall_check.update(t, p.z, tilt)
+                fell = self.fall_check.update(t, p.z, gravity_z((q.w, q.x, q.y, q.z)))
                 if self.down_since is None and self.fall_check.dipped:
                     self.dips += 1
                 if self.down_since is None and fell:

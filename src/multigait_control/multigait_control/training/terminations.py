@@ -4,11 +4,13 @@ from __future__ import annotations
 
 import numpy as np
 
-#: Trunk tilt beyond which an episode ends as a fall: the z component of gravity in the
-#: body frame above -0.5 means a tilt over 60 deg.
-FALL_GRAVITY_Z = -0.5
-#: Trunk height above the ground (m) under which an episode ends as a fall.
-FALL_HEIGHT = 0.12
+from multigait_control.core import falls
+from multigait_control.core.falls import FALL_GRAVITY_Z, TRAINING_FALL_HEIGHT
+
+__all__ = ["FALL_GRAVITY_Z", "FALL_HEIGHT", "diverged", "fell", "off_grid", "time_out"]
+
+#: Trunk height above the ground (m) under which an episode ends as a fall (core.falls).
+FALL_HEIGHT = TRAINING_FALL_HEIGHT
 #: |q_dot| (rad/s or m/s) beyond which the physics counts as diverged.
 DIVERGED_SPEED = 1e3
 
@@ -21,9 +23,8 @@ def diverged(state: np.ndarray, qvel: np.ndarray) -> np.ndarray:
 def fell(gravity_z: np.ndarray, height: np.ndarray, diverged_: np.ndarray,
          body_contact: np.ndarray | None = None) -> np.ndarray:
     """(N,) the robot is down: tilted past 60 deg, trunk under FALL_HEIGHT m, diverged, or
-    (where ``body_contact`` is given) a thigh or the trunk on the ground."""
-    down = (gravity_z > FALL_GRAVITY_Z) | (height < FALL_HEIGHT) | diverged_
-    return down if body_contact is None else down | body_contact
+    (where ``body_contact`` is given) a body zone on the ground; core.falls.fell at once."""
+    return falls.fell(gravity_z, height, diverged_, body_contact)
 
 
 def off_grid(xy: np.ndarray, origin: tuple[float, float], size: tuple[float, float], margin: float = 1.0
