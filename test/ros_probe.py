@@ -6,6 +6,8 @@ import threading
 import time
 from collections import defaultdict
 
+import numpy as np
+
 from multigait_msgs_py import topics
 from multigait_msgs_py.rosutil import SpinningNode, stamp_to_sec
 
@@ -100,3 +102,39 @@ def standing_state(stamp):
     js.velocity = [0.0] * 12
     js.effort = [0.0] * 12
     return imu, js
+
+
+# What the probe received, read without the probe's own delays: a probe that was not scheduled
+# for a while (a whole-process stall of 0.74 s was seen beside a training) gets its backlog in
+# one burst, so the receipt times near a stall are late by up to the stall.
+
+def least_delayed(entries, lo, hi):
+    """Of the stamped entries received in wall time [lo, hi], the one with the least wall - stamp:
+    the probe got it soonest after it was sent."""
+    return min((e for e in entries if lo <= e[0] <= hi), key=lambda e: e[0] - e[1])
+
+
+def sim_window(entries, edge_s=1.0):
+    """The least-delayed stamped entries of the first and the last ``edge_s`` of wall time."""
+    w0, w1 = entries[0][0], entries[-1][0]
+    return least_delayed(entries, w0, w0 + edge_s), least_delayed(entries, w1 - edge_s, w1)
+
+
+def stamped_rate(entries, a, b):
+    """Messages per wall second whose stamps lie between those of entries ``a`` and ``b``."""
+    n = sum(1 for e in entries if a[1] <= e[1] <= b[1])
+    return (n - 1) / (b[0] - a[0])
+
+
+def median_rate(entries):
+    """Messages per wall second of a periodic, unstamped stream: 1 / the median gap between
+    receipts. A stall adds one long gap and a few near 0, which move the median little; the
+    first and last receipt times, which a late burst moves by up to the stall, are not used."""
+    t = np.array([e[0] for e in entries])
+    return 1.0 / float(np.median(np.diff(t)))
+
+
+def received_between(entries, a, b):
+    """How many entries arrived in wall time (``a[0]``, ``b[0]``], ``a`` and ``b`` being
+    least-delayed stamped entries of another stream (the probe had no backlog at either)."""
+    return sum(1 for e in entries if a[0] < e[0] <= b[0])

@@ -13,7 +13,7 @@ from multigait_control.stack.cpu import CpuMeter
 from multigait_control.testing.untrained import write_policy_dir
 from multigait_msgs_py import topics
 from multigait_msgs_py.codec import gait_command_from_msg, labelled_msg
-from ros_probe import Probe
+from ros_probe import Probe, median_rate, received_between, sim_window, stamped_rate
 
 #: Multi-process ROS tests: `pytest -m "not ros"` skips them for a fast loop.
 pytestmark = pytest.mark.ros
@@ -34,30 +34,6 @@ def probe():
 def gait_of(entry):
     cmd = gait_command_from_msg(entry[2])
     return cmd.active_gait, round(cmd.frequency, 3)
-
-
-def wall_rate(entries):
-    t = np.array([e[0] for e in entries])
-    return (len(t) - 1) / (t[-1] - t[0])
-
-
-def least_delayed(entries, lo, hi):
-    """Of the entries received in wall time [lo, hi], the one with the least wall - stamp: the
-    probe got it soonest after it was sent (a probe that was not scheduled for a while gets its
-    backlog in one burst, whose first stamps are old)."""
-    return min((e for e in entries if lo <= e[0] <= hi), key=lambda e: e[0] - e[1])
-
-
-def sim_window(entries, edge_s=1.0):
-    """The least-delayed stamped entries of the first and the last ``edge_s`` of wall time."""
-    w0, w1 = entries[0][0], entries[-1][0]
-    return least_delayed(entries, w0, w0 + edge_s), least_delayed(entries, w1 - edge_s, w1)
-
-
-def stamped_rate(entries, a, b):
-    """Messages per wall second whose stamps lie between those of entries ``a`` and ``b``."""
-    n = sum(1 for e in entries if a[1] <= e[1] <= b[1])
-    return (n - 1) / (b[0] - a[0])
 
 
 def test_realtime_rates_fsm_switching_and_bad_input(policy_dir, probe, tmp_path):
@@ -90,7 +66,8 @@ def test_realtime_rates_fsm_switching_and_bad_input(policy_dir, probe, tmp_path)
         # that had no CPU left to give (stack.cpu).
         a, b = sim_window(js)
         rtf = (b[1] - a[1]) / (b[0] - a[0])
-        print(f"real-time factor {rtf:.3f}, /joint_states {stamped_rate(js, a, b):.1f} Hz, CPU {cpu}")
+        print(f"real-time factor {rtf:.3f}, /joint_states {stamped_rate(js, a, b):.1f} Hz, "
+              f"/gait_command {median_rate(gc):.2f} Hz, CPU {cpu}")
         assert 0 < cpu["per_sim_s"]["sim"] < 0.5, cpu
         assert sum(cpu["per_sim_s"].values()) < 0.5 * cpu["cores"], cpu
         assert rtf < 1.02, rtf
@@ -99,7 +76,10 @@ def test_realtime_rates_fsm_switching_and_bad_input(policy_dir, probe, tmp_path)
             assert rtf > 0.8 or cpu["saturated"], (rtf, cpu)
         assert stamped_rate(js, a, b) == pytest.approx(200.0 * rtf, rel=0.05)
         assert stamped_rate(jc, a, b) == pytest.approx(50.0 * rtf, rel=0.05)
-        assert wall_rate(gc) == pytest.approx(5.0 * rtf, rel=0.05)
+        # /gait_command has no stamp: its rate is read from the gaps between receipts, and the
+        # count between the probe's two least-delayed instants says no tick went missing.
+        assert median_rate(gc) == pytest.approx(5.0 * rtf, rel=0.05)
+        assert abs(received_between(gc, a, b) - 5.0 * (b[1] - a[1])) <= 1.0
         # In sim time the rates are exact: stamps on the 5 ms, 20 ms grids.
         js_stamps = np.array([e[1] for e in js])
         np.testing.assert_allclose(np.diff(js_stamps)[np.diff(js_stamps) < 0.01], 0.005, atol=1e-6)
