@@ -5,15 +5,16 @@
     python -m multigait_control.evaluation.command_steps --minutes 2 --seed 1 --no-speed-guard  # Table 5 alone
     python -m multigait_control.evaluation.command_steps --step-ups --accel 0                # walk -> fast steps
 
-The stack's loop in one process: the Simulator at 1 kHz, the PolicyRunner at 50 Hz with the
-committed policies, the FSM (Table 5) every 10 ticks, and the soak's seeded random schedule
-(stack.soak.random_schedule: 0-2.5 m/s, the trained yaw range, held 2-10 s) on sim time. The
-forward command goes through core.commands.CommandSlew at ``--accel`` m/s^2 before both the
-FSM and the policy, as in the nodes, and the FSM's switches down go by the measured speed
-(core.selection.GuardedFsm on a SpeedWindow, as the selector node does on /odom) unless
-``--no-speed-guard``; ``--blend`` cross-fades the gait weights on each switch
+The stack's loop in one process (evaluation.rollout): the Simulator at 1 kHz, the PolicyRunner
+at 50 Hz with the committed policies, the FSM (Table 5) every 10 ticks, and the soak's seeded
+random schedule (stack.soak.random_schedule: 0-2.5 m/s, the trained yaw range, held 2-10 s) on
+sim time. The forward command goes through core.commands.CommandSlew at ``--accel`` m/s^2
+before both the FSM and the policy, as in the nodes, and the FSM's switches down go by the
+measured speed (core.selection.GuardedFsm on a SpeedWindow, as the selector node does on /odom)
+unless ``--no-speed-guard``; ``--blend`` cross-fades the gait weights on each switch
 (PolicyConfig.switch_blend_s). A fall (core.falls.FallCheck: tilt over 60 deg, or the trunk
-under 0.15 m for 1 s) is logged with the gait and the commands around it, and the robot is reset standing.
+under 0.15 m for 1 s) is logged with the gait and the commands around it, and the robot is
+reset standing.
 Prints the falls per minute; ``--json`` writes them. ``--step-ups`` replaces the random
 schedule with step_up_schedule: 45 steps from a walk to a gallop's speed.
 """
@@ -33,6 +34,7 @@ from multigait_control.core.paths import policy_dir
 from multigait_control.core.policy_file import PolicyConfig, load_policy_dir, trained_joint_dynamics
 from multigait_control.core.policy_runner import PolicyRunner
 from multigait_control.core.selection import GuardedFsm, SpeedWindow, fsm_select
+from multigait_control.evaluation.rollout import Rollout
 from multigait_control.stack.soak import random_schedule, trained_yaw_range
 from multigait_sim.core import SimConfig, Simulator
 
@@ -62,6 +64,7 @@ def run(minutes: float, seed: int, accel: float, policies: str, guard: bool = Tr
     pols = load_policy_dir(policies)
     sim = Simulator(SimConfig(seed=seed, joint=trained_joint_dynamics(pols["trot"].metadata)))
     runner, slew = PolicyRunner(pols, PolicyConfig(switch_blend_s=blend_s)), CommandSlew(accel)
+    loop = Rollout(sim, runner)
     sched = schedule if schedule is not None else random_schedule(minutes, seed, trained_yaw_range(policies))
     dt = sim.config.control_period
     falls, seg, fall_check, gait = [], 0, FallCheck(), fsm_select(0.0)
@@ -80,18 +83,14 @@ def run(minutes: float, seed: int, accel: float, policies: str, guard: bool = Tr
                                  "vx_applied": round(float(command[0]), 3), "vx_measured": _round(measured),
                                  "table5": fsm_select(command[0]).label})
             gait = new
-        r = sim.readings()
-        sim.set_target(runner.tick(r.q, r.qd, r.base_quat, r.ang_vel_b, command, gait).target)
-        sim.step_control()
-        r = sim.readings()
+        _, r = loop.step(command, gait)
         speeds.add(t + dt, r.lin_vel_b[0])
         if fall_check.update(t, r.base_pos[2], gravity_z(r.base_quat)):
             falls.append({"t": round(t, 2), "gait": gait.label,
                           "vx_cmd": round(sched[seg][1], 3), "vx_before": round(sched[seg - 1][1], 3) if seg else None,
                           "since_change_s": round(t - sched[seg][0], 2), "vx_applied": round(float(command[0]), 3),
                           "last_switch": switches[-1] if switches else None})
-            sim.reset()
-            runner.reset()
+            loop.reset()
             slew.reset()
             speeds, fall_check = SpeedWindow(), FallCheck()
             fsm.reset()

@@ -32,6 +32,7 @@ from multigait_control.core.paths import policy_dir
 from multigait_control.core.policy_file import PolicyConfig, load_policy, load_policy_dir, trained_joint_dynamics
 from multigait_control.core.policy_runner import PolicyRunner
 from multigait_control.core.selection import fixed_select
+from multigait_control.evaluation.rollout import Rollout
 from multigait_msgs_py import robot
 from multigait_msgs_py.gait_table import GAIT_NAMES
 from multigait_sim.core import SimConfig, Simulator
@@ -58,10 +59,10 @@ def handoff(runner: PolicyRunner, sim: Simulator, speed: float, switch_t: float,
     "target_step_before_rad" (the largest tick-to-tick target change over the stride before
     the switch, for scale), "trace" (per-tick dicts, only when ``trace`` and it fell)}.
     """
-    sim.reset()
-    runner.reset()
+    loop = Rollout(sim, runner)
+    loop.reset()
     slew = CommandSlew(accel)
-    dt = sim.config.control_period
+    dt = loop.dt
     rows, speeds, fall_check, fell = [], [], FallCheck(), None
     target_prev, steps_before, jump, qd_after = None, [], None, []
     for k in range(int(round((switch_t + after_s) / dt))):
@@ -69,8 +70,8 @@ def handoff(runner: PolicyRunner, sim: Simulator, speed: float, switch_t: float,
         after = t >= switch_t - 1e-9
         gait = gaits[1] if after else gaits[0]
         command = slew.apply(np.array([speed, 0.0, 0.0]), t)
-        r = sim.readings()
-        target = runner.tick(r.q, r.qd, r.base_quat, r.ang_vel_b, command, gait).target
+        res, r = loop.step(command, gait)
+        target = res.target
         if target_prev is not None:
             step = np.abs(target - target_prev)
             if not after:
@@ -78,9 +79,6 @@ def handoff(runner: PolicyRunner, sim: Simulator, speed: float, switch_t: float,
             elif jump is None:
                 jump = (float(step.max()), robot.JOINT_NAMES[int(step.argmax())])
         target_prev = target
-        sim.set_target(target)
-        sim.step_control()
-        r = sim.readings()
         tilt = tilt_deg(*r.base_quat)
         if after:
             speeds.append(float(r.lin_vel_b[0]))

@@ -28,6 +28,7 @@ from multigait_control.core import falls, gait_fidelity, metrics
 from multigait_control.core.paths import policy_file
 from multigait_control.core.policy_file import load_policy, trained_joint_dynamics, trained_target_margin
 from multigait_control.core.policy_runner import PolicyRunner
+from multigait_control.evaluation.rollout import Rollout
 from multigait_msgs_py import robot
 from multigait_msgs_py.codec import GaitCommand
 from multigait_msgs_py.gait_table import GAITS
@@ -55,6 +56,7 @@ def run_policy(policy, gait: str, frequency: float, speed: float, seconds: float
     """
     sim = Simulator(SimConfig(seed=seed, joint=joint))
     runner = PolicyRunner({gait: policy})
+    loop = Rollout(sim, runner)
     cmd = GaitCommand.for_gait(gait, frequency)
     n_ticks = int(round(seconds / sim.config.control_period))
     out = {k: [] for k in ("t", "q", "qd", "tau", "v", "height", "tilt", "pitch", "contact", "foot_force",
@@ -64,16 +66,12 @@ def run_policy(policy, gait: str, frequency: float, speed: float, seconds: float
     for k in range(n_ticks):
         t = k * sim.config.control_period
         v_cmd = speed if ramp <= 0 else speed * min(t / ramp, 1.0)
-        r = sim.readings()
         clock.append(float(runner.phase.clock[0, 0]) if runner.phase is not None else 0.0)
-        res = runner.tick(r.q, r.qd, r.base_quat, r.ang_vel_b, np.array([v_cmd, 0.0, 0.0]), cmd)
-        sim.set_target(res.target)
+        res = loop.tick(np.array([v_cmd, 0.0, 0.0]), cmd)
         actions.append(res.action)
         commands.append(v_cmd)
         swing.append(np.asarray(res.swing, float).reshape(-1) > 0.5)
-        for _ in range(sim.steps_per_control):
-            sim.step()
-            r = sim.readings()
+        for r in loop.physics():
             up = np.empty(9)
             mujoco.mju_quat2Mat(up, r.base_quat)
             tilt = float(np.arccos(np.clip(up[8], -1.0, 1.0)))
