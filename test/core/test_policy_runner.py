@@ -133,7 +133,7 @@ def test_non_finite_policy_output_holds_the_measured_joints(tmp_path):
     runner = PolicyRunner(pols)
     q = robot.DEFAULT_JOINT_POS + 0.1  # mid-stride, away from the nominal pose
     q[0] = np.nan  # a NaN observation makes the network output NaN
-    res = runner.tick(q, np.zeros(12), np.array([1.0, 0, 0, 0]), np.zeros(3), np.zeros(3),
+    res = runner.tick(q, np.zeros(12), np.array([1.0, 0, 0, 0]), np.zeros(3), np.array([0.5, 0.0, 0.0]),
                       GaitCommand.for_gait("trot"))
     assert res.safe and "not finite" in res.reason
     expected = robot.DEFAULT_JOINT_POS + 0.1

@@ -47,6 +47,16 @@ class PolicyConfig:
             (2026-12-22): handed a trotting robot at once it fell in 2 of 22 handoffs over
             a trot stride (the knee-free walks before it 5-7), with the cross-fade in none
             (results/handoff_trot_walk*, results/ablation/switch_blend/).
+        stand_command: a command whose |v_x|, |v_y| (m/s) and |omega_z| (rad/s) are all at most
+            this is "stand still".
+        stand_after_s: once the command has been "stand still" this long (s), the runner stops
+            running the policy and blends the joint targets into the nominal stance
+            (robot.DEFAULT_JOINT_POS) over ``stand_blend_s``, freezing the gait phase; the first
+            command above ``stand_command`` restarts the policy on a fresh observation history
+            from the stance, through the start ramp, with the phase resumed where it stopped.
+            The gait policies drift at a zero command (the 0.8 Hz walk at 0.09-0.13 m/s), so
+            standing is the stack's job. 0 turns it off (the policy runs at every command).
+        stand_blend_s: time (s) of the blend into the stance.
     """
 
     control_dt: float = 0.02
@@ -55,6 +65,9 @@ class PolicyConfig:
     gait_delay: float = 0.02
     start_ramp_s: float = 0.5
     switch_blend_s: float = 0.3
+    stand_command: float = 0.02
+    stand_after_s: float = 0.3
+    stand_blend_s: float = 0.5
 
     def expected_metadata(self) -> dict:
         return {

@@ -35,6 +35,7 @@ class TickResult:
     signal: np.ndarray
     safe: bool = False
     reason: str = ""
+    standing: bool = False
 
 
 class PolicyRunner:
@@ -64,6 +65,13 @@ class PolicyRunner:
         self._blend_ticks = int(round(config.switch_blend_s / config.control_dt))
         self._w_use = self._w_from = self._w_to = None
         self._k = 0
+        # standing still (config.stand_after_s): ticks with a still command, whether the
+        # runner stands, the targets the blend into the stance started from, ticks into it
+        self._still_ticks = 0
+        self.standing = False
+        self._stand_from = None
+        self._stand_k = 0
+        self._last_target = None
 
     def reset(self) -> None:
         self.started = False
@@ -71,6 +79,36 @@ class PolicyRunner:
         self.phase = None
         self.last_action[:] = 0.0
         self._w_use = None
+        self._still_ticks = 0
+        self.standing = False
+        self._last_target = None
+
+    def _still(self, command: np.ndarray) -> bool:
+        return bool(np.all(np.abs(np.asarray(command, float)) <= self.config.stand_command))
+
+    def _stand_tick(self, q: np.ndarray) -> TickResult:
+        """One tick of standing: the targets blend from the last policy targets into the
+        nominal stance over config.stand_blend_s, the phase frozen, no policy run."""
+        cfg = self.config
+        if not self.standing:
+            self.standing = True
+            self._stand_from = self._last_target if self._last_target is not None else hold_pose(q)
+            self._stand_k = 0
+        self._stand_k += 1
+        n = max(1, int(round(cfg.stand_blend_s / cfg.control_dt)))
+        target = self._stand_from + min(1.0, self._stand_k / n) * (robot.DEFAULT_JOINT_POS - self._stand_from)
+        self._last_target = target
+        return TickResult(target, np.zeros(robot.NUM_JOINTS), self.phase.phase()[0], self.phase.swing()[0],
+                          self.phase.signal()[0], standing=True)
+
+    def _leave_stand(self, s: np.ndarray) -> None:
+        """Back to walking from the stance: a fresh observation history and last action (the
+        policy did not run while standing) and the start ramp from the stance; the phase goes on."""
+        self.standing = False
+        self.obs_builder.reset(np.array([0]), s)
+        self.last_action[:] = 0.0
+        self._ramp_from = self._last_target.copy()
+        self.ticks = 0
 
     def blend_weights(self, commanded: np.ndarray) -> np.ndarray:
         """The gait weights (3,) to run this tick, given the ``commanded`` ones (3,) convex:
@@ -113,6 +151,14 @@ class PolicyRunner:
             # The start ramp begins where the joints are (a standing robot, or the sim's crouched
             # safe stance), so a (re)start never jumps the targets.
             self._ramp_from = hold_pose(q)
+        n_ramp = int(round(cfg.start_ramp_s / cfg.control_dt))
+        self._still_ticks = self._still_ticks + 1 if self._still(command) else 0
+        # A still command stands at once from a (re)start, after stand_after_s while walking.
+        if cfg.stand_after_s > 0 and self._still_ticks > 0 and (
+                self.standing or self.ticks == 0 or self._still_ticks * cfg.control_dt >= cfg.stand_after_s):
+            return self._stand_tick(q)
+        if self.standing:
+            self._leave_stand(s)
         signal = self.phase.signal()
         phi = self.phase.phase()
         swing = self.phase.swing()
@@ -138,7 +184,7 @@ class PolicyRunner:
         action, target = action_to_target(action, cfg.pd, margin)
         self.last_action[0] = action
         self.ticks += 1
-        n_ramp = int(round(cfg.start_ramp_s / cfg.control_dt))
         if self.ticks <= n_ramp:
             target = self._ramp_from + self.ticks / n_ramp * (target - self._ramp_from)
+        self._last_target = target
         return TickResult(target, action, phi[0], swing[0], signal[0])

@@ -14,8 +14,8 @@ counted as a fall.
 Per command: failure rate (falls per second of the trial: the paper's "failures in a
 time period divided by the length of the episode"), tracking RMSE of the body-frame
 forward speed after the first second, mean contact-state error (|contact - expected
-stance| averaged over feet and steps), CoT, and the share of steps with a thigh or the
-trunk on the ground. The feasible range is the longest run of consecutive commands meeting
+stance| averaged over feet and steps), CoT, and the share of steps with a thigh, a calf or
+the trunk on the ground. The feasible range is the longest run of consecutive commands meeting
 all three thresholds (failure 0.05, tracking 0.3 m/s, contact 0.3); the summary also gives
 it with our speed criterion (SPEED_RATIO), with our body-contact one (BODY_CONTACT_MAX), and
 with both.
@@ -49,9 +49,9 @@ THRESHOLDS = {"failure_rate": 0.05, "tracking_rmse": 0.3, "contact_error": 0.3}
 #: "track" a small command by marching in place within the 0.3 m/s RMSE threshold.
 SPEED_RATIO = 0.8
 MIN_COMMAND = 0.1
-#: The fifth criterion (ours): a thigh or the trunk on the ground (robot.FALL_GEOMS: a knee
-#: carrying the robot, which would wear a real A1's knees and which the CoT does not charge) in
-#: at most this share of the control steps.
+#: The fifth criterion (ours): a thigh, a calf or the trunk on the ground (robot.FALL_GEOMS and
+#: robot.CALF_TOUCH_SENSORS: a knee carrying the robot or a leg swept flat, which would wear a
+#: real A1's knees and which the CoT does not charge) in at most this share of the control steps.
 BODY_CONTACT_MAX = 0.01
 SWEEPS = {"walk": (0.0, 1.0), "trot": (0.0, 2.5), "gallop": (0.0, 3.0)}
 #: Section 4.2.1: RMSE(dv_L), RMSE(dv_M), RMSE(dv_H) are taken at these commands (m/s).
@@ -88,6 +88,7 @@ def evaluate_commands(module, gait: str, frequency: float, commands: np.ndarray,
     n = len(commands)
     cfg = EnvConfig(gait=gait, num_envs=n, num_models=1, nthread=nthread, randomize=False, curriculum=False,
                     projectile_rate=0.0, episode_length_s=duration + 1.0, zero_command_prob=0.0, seed=seed,
+                    body_contact_calves=True,
                     physics_dt=physics_dt, init_noise=0.0, joint=joint, pd=PDConfig(target_margin=target_margin),
                     obs=replace(ObservationConfig() if obs_noise else ObservationConfig().noiseless(),
                                 frequency_input=frequency_input),
@@ -148,7 +149,7 @@ def evaluate_commands(module, gait: str, frequency: float, commands: np.ndarray,
         "contact_error": (contact_err.mean(axis=1) / count).tolist(),
         # the same per leg: which leg is off its schedule (core.gait_fidelity splits it further)
         "contact_error_per_leg": np.round(contact_err / count[:, None], 4).tolist(),
-        # share of the measured control steps with a thigh or the trunk on the ground (robot.FALL_GEOMS)
+        # share of the measured control steps with a thigh, a calf or the trunk on the ground
         "body_contact_share": (body_contact / count).tolist(),
         "cot": (power["abs"] / count / mgv).tolist(),
         # eq. 24 as printed, |q_dot^T tau| / (m g v): for comparison with the paper only.
@@ -175,8 +176,8 @@ def feasible_range(result: dict, thresholds: dict = THRESHOLDS, speed_ratio: flo
                    body_contact: float | None = None) -> tuple[float, float] | None:
     """Longest run of consecutive commands meeting every threshold, as (low, high) m/s; with
     ``speed_ratio``, commands of at least MIN_COMMAND must also reach that share of the command;
-    with ``body_contact``, a thigh or the trunk may be on the ground in at most that share of
-    the steps (results without ``body_contact_share``, from before it was measured, fail it)."""
+    with ``body_contact``, a thigh, a calf or the trunk may be on the ground in at most that share
+    of the steps (results without ``body_contact_share``, from before it was measured, fail it)."""
     ok = np.ones(len(result["command"]), bool)
     for key, limit in thresholds.items():
         ok &= np.asarray(result[key]) < limit
