@@ -23,8 +23,8 @@ def test_missed_are_the_commands_slower_than_3_s_never_reached_or_fallen():
     assert missed(rows) == [0.2, 0.3, 0.4]
 
 
-# The 0.8 Hz walk at 0.4 m/s is the case the walk committed until 2026-12-22 failed (it never
-# reached 90 % and ran 75 % of the command, marching in place; results/step_response_walk.txt).
+# The 0.8 Hz walk at 0.4 m/s is where a walk that marches in place fails (recipe 3's never reached
+# 90 % and ran 75 % of the command; docs/experiments/2026-12-17-pd-rate-sim2sim-step-response.md).
 @pytest.mark.parametrize("gait, frequency, speed", [("walk", 0.8, 0.4), ("walk", 1.6, 0.3), ("trot", 2.4, 1.0),
                                                     ("gallop", 3.2, 2.0)])
 def test_step_command_from_standstill_reaches_90_percent_within_3_s(gait, frequency, speed):

@@ -1,7 +1,7 @@
 """Bad input at scale (hypothesis): every codec and validator gives a clear error or a clean value, never a crash.
 
-Each property runs ``max_examples`` random cases (see the settings); the README's reliability
-section reports the counts.
+Each property runs ``max_examples`` random cases (see the settings); docs/experiments/
+2026-12-15-reliability-faults.md reports the counts.
 """
 
 import math
