@@ -167,16 +167,30 @@ def fixed_select(gait: str, frequency: float | None) -> GaitCommand:
     return GaitCommand.for_gait(gait, frequency if frequency and frequency > 0 else None)
 
 
-class LearnedSelector:
-    """The RL gait selector psi (eq. 1) from a TorchScript file with metadata.
+#: The metadata format of an exported selector (training.selector_runner.export_selector).
+SELECTOR_FORMAT = "multigait-selector/1"
 
-    Input (metadata "observation"): [height map (91), command (3), proprio history (h x 30),
-    previous theta periods (3 gaits)]; output: logits over the gaits (3) and one
-    period per gait (3, s). Offsets and duty follow Table 4 (paper's ablation).
+
+def _file_sha256(path: Path) -> str:
+    import hashlib
+
+    return hashlib.sha256(path.read_bytes()).hexdigest()
+
+
+class LearnedSelector:
+    """The RL gait selector psi (eq. 1) from a TorchScript file with metadata (format SELECTOR_FORMAT).
+
+    Input: the observation of core.selector_observation (layout in the metadata, checked
+    against SelectorObsConfig's); output: [gait logits (3), frequency per gait (3, Hz)].
+    ``select(obs)`` -> the GaitCommand of the arg-max gait at its frequency (offsets and duty
+    from Table 4). ``gait_policy_mismatch(policy_dir)`` names the gait policy files whose
+    sha256 differs from those the selector was trained over ("" when all match).
     """
 
     def __init__(self, path: Path | str):
         import torch
+
+        from multigait_control.core.selector_observation import SelectorObsConfig
 
         path = Path(path)
         if not path.exists():
@@ -190,18 +204,55 @@ class LearnedSelector:
             self.metadata = json.loads(extra["metadata.json"] or "{}")
         except Exception as exc:  # noqa: BLE001
             raise ValueError(f"{path} is not a TorchScript selector: {exc}") from None
-        if self.metadata.get("format") != "multigait-selector/1":
+        if self.metadata.get("format") != SELECTOR_FORMAT:
             fmt = self.metadata.get("format")
-            raise ValueError(f"{path}: metadata format {fmt!r}, expected 'multigait-selector/1'")
-        self.obs_dim = int(self.metadata["obs_dim"])
+            raise ValueError(f"{path}: metadata format {fmt!r}, expected {SELECTOR_FORMAT!r}")
+        self.config = SelectorObsConfig(history_length=int(self.metadata["observation"]["history_length"]))
+        want = self.config.to_metadata()
+        got = self.metadata["observation"]
+        diffs = [k for k in want if json.loads(json.dumps(want[k])) != got.get(k)]
+        if diffs or int(self.metadata["obs_dim"]) != self.config.obs_dim:
+            raise ValueError(f"{path}: observation differs from core.selector_observation's in {diffs or ['obs_dim']}")
+        self.obs_dim = self.config.obs_dim
+        self.path = path
         self.torch = torch
 
-    def select(self, obs: np.ndarray) -> GaitCommand:
+    def gait_policy_mismatch(self, policy_dir: Path | str) -> str:
+        trained = self.metadata.get("gait_policies", {})
+        bad = []
+        for g in GAIT_NAMES:
+            f = Path(policy_dir) / f"{g}.pt"
+            if g not in trained or not f.exists() or _file_sha256(f) != trained[g]:
+                bad.append(f.name)
+        return ", ".join(bad)
+
+    def outputs(self, obs: np.ndarray) -> np.ndarray:
+        """The module's output (6,) for one observation (obs_dim,)."""
         obs = np.asarray(obs, np.float32)
         if obs.shape != (self.obs_dim,):
             raise ValueError(f"selector observation must have {self.obs_dim} entries, got {obs.shape}")
         with self.torch.inference_mode():
-            out = self.module(self.torch.as_tensor(obs)[None])[0].numpy()
-        gait = GAIT_NAMES[int(np.argmax(out[:3]))]
-        period = float(out[3 + GAIT_NAMES.index(gait)])
-        return GaitCommand.for_gait(gait, 1.0 / period)
+            return self.module(self.torch.as_tensor(obs)[None])[0].numpy()
+
+    def select(self, obs: np.ndarray) -> GaitCommand:
+        from multigait_control.core.selector_observation import gait_command
+
+        out = self.outputs(obs)
+        g = int(np.argmax(out[:3]))
+        return gait_command(g, float(out[3 + g]))
+
+
+def learned_selector_available(policy_dir: Path | str) -> tuple[LearnedSelector | None, str]:
+    """The learned selector at ``<policy_dir>/selector.pt`` when it loads and was trained over
+    the gait policy files installed there, else (None, why not)."""
+    path = Path(policy_dir) / "selector.pt"
+    if not path.exists():
+        return None, f"{path} does not exist"
+    try:
+        sel = LearnedSelector(path)
+    except (ValueError, KeyError) as exc:
+        return None, str(exc)
+    bad = sel.gait_policy_mismatch(policy_dir)
+    if bad:
+        return None, f"{path} was trained over other gait policies than the installed {bad}"
+    return sel, ""

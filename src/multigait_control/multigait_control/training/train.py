@@ -1,4 +1,6 @@
-"""Train one gait policy with PPO: ``python -m multigait_control.training.train trot``.
+"""Train one gait policy with PPO: ``python -m multigait_control.training.train trot``; or the
+learned gait selector over the committed gait policies: ``... train selector``
+(training.selector_runner; ``--export`` writes policies/selector.pt).
 
 Resumes from ``<run_dir>/latest.pt`` when it exists (so an interrupted run continues
 with the same command), writes TensorBoard logs, a CSV learning curve and a
@@ -30,13 +32,14 @@ from multigait_msgs_py.gait_table import GAIT_NAMES
 
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("gait", choices=GAIT_NAMES)
+    ap.add_argument("gait", choices=(*GAIT_NAMES, "selector"))
     ap.add_argument("--config", help="YAML config (default: config/train_<gait>.yaml)")
     ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="override a config entry")
     ap.add_argument("--run-dir", help="checkpoint/log folder (default: runs/<gait>)")
     ap.add_argument("--iterations", type=int, help="train until this many iterations in total")
     ap.add_argument("--max-minutes", type=float, default=None, help="stop (and checkpoint) after this wall time")
-    ap.add_argument("--export", action="store_true", help="export policies/<gait>.pt at the end")
+    ap.add_argument("--export", action="store_true", help="export policies/<gait>.pt (selector.pt) at the end")
+    ap.add_argument("--out", help="with --export, the file to write instead of policies/<gait>.pt")
     ap.add_argument("--torch-threads", type=int, default=None,
                     help="torch threads in every phase (default: runner.collect_threads while collecting, "
                          "runner.update_threads in the PPO update)")
@@ -63,7 +66,10 @@ def main(argv: list[str] | None = None) -> int:
 def train_session(args, cfg: dict, run_dir: Path, max_minutes: float | None) -> str:
     """Train from the latest checkpoint under ``cfg`` until the iteration budget, the next
     stage boundary, ``max_minutes`` or a signal; returns "done", "stage" or "stopped"."""
-    runner = Runner(cfg, run_dir, args.gait,
+    runner_class = Runner
+    if args.gait == "selector":
+        from multigait_control.training.selector_runner import SelectorRunner as runner_class
+    runner = runner_class(cfg, run_dir, args.gait,
                     collect_threads=args.torch_threads or cfg["runner"]["collect_threads"],
                     update_threads=args.torch_threads or cfg["runner"]["update_threads"])
     runner.load()
@@ -79,7 +85,7 @@ def train_session(args, cfg: dict, run_dir: Path, max_minutes: float | None) -> 
         print(f"stage boundary at iteration {end_it}: continuing under the next stage's config")
         return "stage"
     if outcome == "done" and args.export:
-        print(f"exported {runner.export(REPO / 'policies' / f'{args.gait}.pt')}")
+        print(f"exported {runner.export(Path(args.out) if args.out else REPO / 'policies' / f'{args.gait}.pt')}")
     return outcome
 
 

@@ -1,0 +1,48 @@
+# Training configuration for the learned gait selector (issue 26): PPO over the frozen
+# walk, trot and gallop policies (policies/*.pt, their sha256 recorded in the run and the
+# exported file). Keys under env: map to training.selector_env.SelectorEnvConfig (reward:
+# to training.selector_rewards.SelectorRewardConfig, weights under the term names of eqs.
+# 20-24); ppo: to rsl_rl's PPO; runner: as for the gait policies.
+#
+# Reward weights, per selector step (0.2 s): tracking 1.0 at beta 5 (a 0.2 m/s RMS error
+# keeps 0.82, 0.4 m/s 0.45); survival 10 per fall (an episode's tracking is worth up to 100);
+# decision 0.05 per unit of ||theta - theta_prev|| (a gait switch 0.07, a 1 Hz change 0.05);
+# safety 0.005 per rad/s of the step's largest joint speed (the gaits run 10-30 rad/s:
+# 0.05-0.15); cot 0.3 per unit CoT (the gaits' CoT differ by 0.2-1.0 at one speed: 0.06-0.3).
+#
+# Size: one iteration is num_envs x num_steps_per_env selector steps, each 10 control steps
+# (128 x 24 x 10 = 30,720 env steps). The iteration budget is sized to the 3 h limit on this
+# 2-core machine at the measured speed (README / the selector's commit: env steps/s).
+gait: selector
+seed: 1
+iterations: 300
+init_std: 0.5
+env:
+  num_envs: 128
+  nthread: 2
+  decimation: 10
+  episode_length_s: 20.0
+  vx_range: [0.0, 3.0]
+  yaw_range: [-0.3, 0.3]
+  command_noise: 0.1
+  segment_s: [2.0, 6.0]
+  curriculum: true
+  randomize: true
+  reward:
+    weights: {tracking: 1.0, survival: 10.0, decision: 0.05, safety: 0.005, cot: 0.3}
+    tracking_beta: 5.0
+model:
+  hidden_dims: [256, 256, 64]
+ppo:
+  gamma: 0.99
+  lam: 0.95
+  learning_rate: 3.0e-4
+  entropy_coef: 0.01
+  num_learning_epochs: 5
+  num_mini_batches: 4
+runner:
+  num_steps_per_env: 24
+  save_interval: 10
+  collect_threads: 1
+  update_threads: 1  # 2 threads made the update 10x slower on this shared 2-core machine
+stages: []

@@ -1,0 +1,87 @@
+"""Training and export of the learned gait selector: ``train selector`` (training.train) runs this.
+
+``SelectorRunner`` is training.runner.Runner (the same loop, checkpoints, resume, curve.csv,
+TensorBoard, record.json) over a SelectorEnv and rsl_rl's PPO with the selector's network
+(training.selector_model). ``export_selector`` writes the TorchScript selector with its
+metadata inside (format multigait-selector/1, read by core.selection.LearnedSelector): the
+observation layout, the gait order, the frequency ranges, the sha256 of each gait policy
+file it was trained over, and the training record.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+from pathlib import Path
+
+import torch
+
+from multigait_control.core.policy_file import PolicyConfig
+from multigait_control.core.selection import SELECTOR_FORMAT
+from multigait_control.training.runner import Runner
+from multigait_control.training.selector_env import SelectorEnv, config_from_dict
+from multigait_control.training.selector_model import SelectorModule, build_selector
+from multigait_msgs_py.gait_table import GAIT_NAMES
+
+
+class SelectorRunner(Runner):
+    """Runner over a SelectorEnv (gait policies frozen)."""
+
+    def __init__(self, cfg: dict, run_dir: Path, gait: str, collect_threads: int, update_threads: int):
+        self.stages = cfg.pop("stages")
+        torch.manual_seed(cfg.get("seed", 1))
+        self.cfg, self.run_dir, self.gait = cfg, run_dir, gait
+        self.collect_threads, self.update_threads = collect_threads, update_threads
+        self.env_cfg = config_from_dict(cfg.get("env", {}), seed=cfg.get("seed", 1))
+        self.env = SelectorEnv(self.env_cfg)
+        self.alg = build_selector(cfg, self.env)
+        self.latest = run_dir / "latest.pt"
+        self.record_path = run_dir / "record.json"
+        self.record = {"gait": gait, "config": cfg, "seed": cfg.get("seed", 1), "iterations": 0, "steps": 0,
+                       "wall_time_s": 0.0, "commits": [], "gait_policies": self.env.bank.hashes}
+
+    def _widen(self, state: dict) -> dict[str, int]:
+        return {}
+
+    def load(self) -> None:
+        super().load()
+        trained = self.record.get("gait_policies")
+        if trained and trained != self.env.bank.hashes:
+            print(f"warning: resuming over other gait policies than this run began with: {trained} -> "
+                  f"{self.env.bank.hashes}")
+        self.record["gait_policies"] = self.env.bank.hashes
+
+    def export(self, out: Path) -> Path:
+        return export_selector(self.alg.get_policy(), self.env, self.record, out)
+
+
+def selector_metadata(env: SelectorEnv, record: dict) -> dict:
+    cfg = env.cfg
+    return {
+        "format": SELECTOR_FORMAT,
+        "obs_dim": cfg.obs.obs_dim,
+        "observation": cfg.obs.to_metadata(),
+        "output": [["logits", len(GAIT_NAMES)], ["frequency_hz", len(GAIT_NAMES)]],
+        "gait_order": list(GAIT_NAMES),
+        "learned": "gait (one-hot w) and its frequency; phase offsets and duty cycles at Table 4's values",
+        "gait_policies": env.bank.hashes,
+        "policy_switch_blend_s": env.bank.config.switch_blend_s,
+        "policy_control_dt": PolicyConfig().control_dt,
+        "training": {
+            "commits": record.get("commits", []), "seed": record.get("seed"),
+            "iterations": record.get("iterations"), "steps": record.get("steps"),
+            "wall_time_s": record.get("wall_time_s"), "final_metrics": record.get("final_metrics"),
+            "config": record.get("config"),
+            "env_config": json.loads(json.dumps(dataclasses.asdict(cfg), default=list)),
+        },
+    }
+
+
+def export_selector(actor, env: SelectorEnv, record: dict, out: Path) -> Path:
+    """TorchScript of the deterministic selector (SelectorModule) with metadata.json inside."""
+    module = torch.jit.script(SelectorModule(actor).to("cpu").eval())
+    out = Path(out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    meta = selector_metadata(env, record)
+    torch.jit.save(module, str(out), _extra_files={"metadata.json": json.dumps(meta, indent=1)})
+    return out
