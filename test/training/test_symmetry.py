@@ -11,6 +11,7 @@ from multigait_control.training import symmetry as S
 from multigait_control.training.config import algorithm_config, build, load_config
 from multigait_control.training.env import EnvConfig, GaitEnv
 from multigait_msgs_py import robot
+from multigait_msgs_py.gait_table import THETA_PERIOD
 from multigait_sim.core import SimConfig, Simulator
 
 
@@ -123,7 +124,7 @@ def test_the_gait_frequency_input_is_kept_by_the_mirror():
     obs = env._compute_obs(np.zeros((4, 12)), np.zeros((4, 4)), np.zeros(4))
     assert {k: v.shape[-1] for k, v in obs.items()} == {k: len(m) for k, m in S.group_mirrors(25, True, True).items()}
     mirrored = S.data_augmentation(env, obs, None)[0]
-    freq = torch.as_tensor(1.0 / env.theta[:, 8], dtype=torch.float32)
+    freq = torch.as_tensor(1.0 / env.theta[:, THETA_PERIOD], dtype=torch.float32)
     torch.testing.assert_close(mirrored["policy"][4:, 53], freq)
     torch.testing.assert_close(mirrored["critic"][4:, -1], freq)
     torch.testing.assert_close(mirrored["critic"][4:, -4:-1], torch.tensor([[0.3, -0.05, 0.2]]).expand(4, 3))

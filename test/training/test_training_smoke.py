@@ -14,6 +14,7 @@ from multigait_control.training.env import EnvConfig, GaitEnv
 from multigait_control.training.export import export_policy
 from multigait_control.training.rewards import TERMS
 from multigait_control.training.runner import rollout
+from multigait_msgs_py.gait_table import THETA_PERIOD
 
 
 def small_env(**kw):
@@ -474,7 +475,7 @@ def test_with_the_frequency_input_the_actor_and_the_critic_see_the_gait_frequenc
     env = small_env(obs=ObservationConfig(frequency_input=True), reward=R.RewardConfig(velocity_filter_periods=1.0))
     for _ in range(3):
         obs, *_ = env.step(torch.zeros(16, 12))
-    freq = 1.0 / env.theta[:, 8]
+    freq = 1.0 / env.theta[:, THETA_PERIOD]
     assert obs["policy"].shape[-1] == 54 and obs["history"].shape[-1] == 750
     np.testing.assert_allclose(obs["policy"][:, 53].numpy(), freq, rtol=1e-6)
     np.testing.assert_allclose(obs["critic"][:, -1].numpy(), freq, rtol=1e-6)  # after the filter's state

@@ -13,6 +13,12 @@ import numpy as np
 
 GAIT_NAMES: tuple[str, ...] = ("walk", "trot", "gallop")
 
+#: Layout of theta (eq. 7, GaitSpec.theta), (..., 12): per leg (FR, FL, RR, RL) the phase
+#: offsets (rad), the swing shares and the periods (s).
+THETA_OFFSETS, THETA_DUTIES, THETA_PERIODS = slice(0, 4), slice(4, 8), slice(8, 12)
+#: Index of the gait period (s) in theta: the first leg's, which every leg shares.
+THETA_PERIOD = THETA_PERIODS.start
+
 
 @dataclass(frozen=True)
 class GaitSpec:

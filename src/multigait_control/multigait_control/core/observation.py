@@ -30,6 +30,8 @@ COMMAND_DIM = 3
 PHASE_DIM = 8
 ACTION_DIM = NUM_JOINTS
 FREQUENCY_DIM = 1
+#: Where the scaled command sits in the actor observation (ObservationConfig.layout: after s_t).
+COMMAND_SLICE = slice(PROPRIO_DIM, PROPRIO_DIM + COMMAND_DIM)
 
 
 @dataclass(frozen=True)

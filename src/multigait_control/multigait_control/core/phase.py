@@ -27,6 +27,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from multigait_msgs_py.gait_table import THETA_DUTIES, THETA_OFFSETS, THETA_PERIODS
+
 TWO_PI = 2.0 * np.pi
 
 
@@ -35,7 +37,7 @@ def split_theta(theta: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     theta = np.asarray(theta, dtype=float)
     if theta.shape[-1] != 12:
         raise ValueError(f"theta must have 12 entries (4 offsets, 4 duties, 4 periods), got shape {theta.shape}")
-    return theta[..., 0:4], theta[..., 4:8], theta[..., 8:12]
+    return theta[..., THETA_OFFSETS], theta[..., THETA_DUTIES], theta[..., THETA_PERIODS]
 
 
 def phase_from_clock(u: np.ndarray, duty: np.ndarray) -> np.ndarray:

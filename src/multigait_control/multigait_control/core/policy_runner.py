@@ -10,7 +10,7 @@ from multigait_control.core.phase import PhaseGenerator
 from multigait_control.core.policy_file import LoadedPolicy, PolicyConfig, PolicyIncompatible, trained_target_margin
 from multigait_msgs_py import robot
 from multigait_msgs_py.codec import GaitCommand
-from multigait_msgs_py.gait_table import GAIT_NAMES
+from multigait_msgs_py.gait_table import GAIT_NAMES, THETA_PERIOD
 from multigait_sim.pd import action_to_target
 
 
@@ -165,8 +165,10 @@ class PolicyRunner:
         obs = self.obs_builder.build(s, np.asarray(command, float)[None], signal, self.last_action)
         x = self.torch.as_tensor(obs, dtype=self.torch.float32)
         k = self._freq_at
-        x_freq = (self.torch.cat([x[:, :k], self.torch.tensor([[1.0 / float(gait.theta[8])]]), x[:, k:]], dim=1)
-                  if self._any_frequency_input else None)
+        x_freq = None
+        if self._any_frequency_input:
+            freq = self.torch.tensor([[1.0 / float(gait.theta[THETA_PERIOD])]])
+            x_freq = self.torch.cat([x[:, :k], freq, x[:, k:]], dim=1)
         weights = self.blend_weights(gait.weights)
         action = np.zeros(robot.NUM_JOINTS)
         with self.torch.inference_mode():

@@ -35,7 +35,7 @@ import numpy as np
 import torch
 
 from multigait_control.core import metrics
-from multigait_control.core.observation import ObservationConfig
+from multigait_control.core.observation import COMMAND_SLICE, ObservationConfig
 from multigait_control.core.paths import REPO
 from multigait_control.core.policy_file import load_policy, trained_joint_dynamics, trained_target_margin
 from multigait_control.training.env import EnvConfig, GaitEnv
@@ -120,7 +120,7 @@ def evaluate_commands(module, gait: str, frequency: float, commands: np.ndarray,
         # The observation of this step was built with the previous command: rebuild its
         # command segment so the policy sees this step's noisy one.
         x = torch.cat([obs["policy"], obs["history"]], dim=1)
-        x[:, 30:33] = torch.as_tensor(noisy * [cfg.obs.lin_vel_scale, cfg.obs.lin_vel_scale,
+        x[:, COMMAND_SLICE] = torch.as_tensor(noisy * [cfg.obs.lin_vel_scale, cfg.obs.lin_vel_scale,
                                                cfg.obs.yaw_rate_scale], dtype=torch.float32)
         with torch.inference_mode():
             actions = module(x)

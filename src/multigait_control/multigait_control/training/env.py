@@ -43,7 +43,7 @@ from multigait_control.training import sampling as S
 from multigait_control.training import terminations as TM
 from multigait_control.training.critic_layout import CRITIC_SHARED_DIM
 from multigait_msgs_py import robot
-from multigait_msgs_py.gait_table import GAITS
+from multigait_msgs_py.gait_table import GAITS, THETA_PERIOD, THETA_PERIODS
 from multigait_sim import terrain as T
 from multigait_sim.dynamics import JointDynamics, apply_joint_dynamics
 from multigait_sim.model import RobotIds, load_spec
@@ -208,6 +208,9 @@ class GaitEnv:
         self.state_spec = mujoco.mjtState.mjSTATE_FULLPHYSICS
         self.nstate = mujoco.mj_stateSize(base, self.state_spec)
         self.nq, self.nv = base.nq, base.nv
+        # Columns of a mjSTATE_FULLPHYSICS state row: [time, qpos (nq), qvel (nv), act, ...].
+        self.qpos_cols = slice(1, 1 + self.nq)
+        self.qvel_cols = slice(1 + self.nq, 1 + self.nq + self.nv)
         self._roll_state = np.zeros((n, self.nsub, self.nstate))
         self._roll_sens = np.zeros((n, self.nsub, base.nsensordata))
 
@@ -278,7 +281,7 @@ class GaitEnv:
     def _update_curriculum(self, env_ids: np.ndarray) -> None:
         if not self.cfg.curriculum or len(env_ids) == 0:
             return
-        qpos = self.state[env_ids, 1 : 1 + self.nq]
+        qpos = self.state[env_ids, self.qpos_cols]
         dist = np.linalg.norm(qpos[:, 0:2] - self.spawn_xy[env_ids], axis=1)
         commanded = np.abs(self.command[env_ids, 0]) * self.cfg.episode_length_s
         up = dist > np.minimum(self.cfg.tile_size * 0.5, 0.8 * commanded + 0.5)
@@ -353,8 +356,8 @@ class GaitEnv:
         self.last_torque[env_ids] = 0.0
         self.vel_filtered[env_ids] = 0.0
         self.episode_length_buf[torch.as_tensor(env_ids)] = 0
-        qpos = self.state[env_ids, 1 : 1 + self.nq]
-        qvel = self.state[env_ids, 1 + self.nq : 1 + self.nq + self.nv]
+        qpos = self.state[env_ids, self.qpos_cols]
+        qvel = self.state[env_ids, self.qvel_cols]
         s0 = proprio_state(gravity_in_body(qpos[:, 3:7]), qvel[:, 3:6], qpos[:, self.ids.qpos_adr],
                            qvel[:, self.ids.dof_adr], cfg.obs)
         self.obs_builder.reset(env_ids, s0)
@@ -363,7 +366,7 @@ class GaitEnv:
         """The gait parameters (len(env_ids), 12) that ``env_ids`` restart with: this env's gait
         (Table 4) at the drawn frequencies ``freq`` (Hz); a multi-gait env keeps each env's own."""
         theta = np.tile(self.gait.theta(), (len(env_ids), 1))
-        theta[:, 8:12] = (1.0 / freq)[:, None]
+        theta[:, THETA_PERIODS] = (1.0 / freq)[:, None]
         return theta
 
     def _resample_commands(self) -> None:
@@ -380,7 +383,7 @@ class GaitEnv:
             self.command[ids] = np.stack([vx, np.zeros(len(ids)), wz], axis=1)
             if self.cfg.frequency_resample:
                 period = 1.0 / S.draw_frequencies(self.rng, len(ids), self.cfg)
-                self.theta[ids, 8:12] = period[:, None]
+                self.theta[ids, THETA_PERIODS] = period[:, None]
                 self.phase.period[ids] = period[:, None]
 
     # ------------------------------------------------------------------ step
@@ -389,15 +392,15 @@ class GaitEnv:
 
     def _compute_obs(self, torque: np.ndarray, contact: np.ndarray, height: np.ndarray) -> TensorDict:
         n, cfg = self.num_envs, self.cfg
-        qpos = self.state[:, 1 : 1 + self.nq]
-        qvel = self.state[:, 1 + self.nq : 1 + self.nq + self.nv]
+        qpos = self.state[:, self.qpos_cols]
+        qvel = self.state[:, self.qvel_cols]
         grav = gravity_in_body(qpos[:, 3:7])
         q = qpos[:, self.ids.qpos_adr]
         qd = qvel[:, self.ids.dof_adr]
         s_noisy = proprio_state(grav, qvel[:, 3:6], q, qd, cfg.obs, self.rng)
         s_clean = proprio_state(grav, qvel[:, 3:6], q, qd, cfg.obs)
         g = self.phase.signal()
-        freq = 1.0 / self.theta[:, 8]  # theta[:, 8:12]: the gait period (s)
+        freq = 1.0 / self.theta[:, THETA_PERIOD]
         actor = self.obs_builder.build(s_noisy, self.command, g, self.last_action, freq)
         split = cfg.obs.policy_dim
         lin_vel_b = vector_in_body(qpos[:, 3:7], qvel[:, 0:3])
@@ -434,7 +437,7 @@ class GaitEnv:
         ang = self.rng.uniform(-np.pi, np.pi, k)
         mass = self.nominal_trunk_mass + self.model_params[self.model_of_env[hit], 0] + robot.LEG_MASS
         dv = cfg.projectile_mass * cfg.projectile_speed / mass
-        vadr = 1 + self.nq
+        vadr = self.qvel_cols.start
         self.state[hit, vadr] += dv * np.cos(ang)
         self.state[hit, vadr + 1] += dv * np.sin(ang)
 
@@ -488,8 +491,8 @@ class GaitEnv:
         ids = self.ids
         swing = self.phase.swing()  # the schedule during the step just taken
         self.phase.step(self.cfg.control_dt, self.theta)  # integrates: a changed theta never jumps the phase
-        qpos = self.state[:, 1 : 1 + self.nq]
-        qvel = self.state[:, 1 + self.nq : 1 + self.nq + self.nv]
+        qpos = self.state[:, self.qpos_cols]
+        qvel = self.state[:, self.qvel_cols]
         sd = lambda name: ids.sensor(sens, name)  # noqa: E731
         torque_sub = np.concatenate([sd(f"{a}_tau") for a in robot.ACTUATOR_NAMES], axis=-1)
         lin_vel_b = vector_in_body(qpos[:, 3:7], qvel[:, 0:3])
@@ -498,7 +501,7 @@ class GaitEnv:
             "lin_vel_b": lin_vel_b,
             "height": qpos[:, 2] - self.terrain.height_at(qpos[:, 0], qpos[:, 1]),
             "mass": robot.NOMINAL_MASS + self.model_params[self.model_of_env, 0],
-            "sub_qvel": states[:, :, 1 + self.nq : 1 + self.nq + self.nv][:, :, ids.dof_adr],
+            "sub_qvel": states[:, :, self.qvel_cols][:, :, ids.dof_adr],
             "torque_sub": torque_sub, "torque": torque_sub[:, -1],
             "foot_force": np.stack([sd(s)[..., 0] for s in robot.TOUCH_SENSORS], axis=-1),
             # A thigh or the trunk (and, where configured, a calf) on the ground at any substep.
@@ -512,7 +515,7 @@ class GaitEnv:
         cfg, ids = self.cfg, self.ids
         vel, yaw_rate = m["lin_vel_b"], m["qvel"][:, 5]
         if cfg.reward.velocity_filter_periods > 0:
-            tau = cfg.reward.velocity_filter_periods * self.theta[:, 8]  # theta[:, 8:12]: the gait period (s)
+            tau = cfg.reward.velocity_filter_periods * self.theta[:, THETA_PERIOD]
             vel = self.vel_filtered = R.low_pass(self.vel_filtered, np.c_[vel[:, :2], yaw_rate], cfg.control_dt, tau)
             yaw_rate = vel[:, 2]
         m["errors"] = errors = {
@@ -564,7 +567,8 @@ class GaitEnv:
             self.episode_sums[k] += terms[k]
         self.vel_err_sum += np.abs(self.command[:, 0] - m["lin_vel_b"][:, 0])
         extras = {"time_outs": torch.as_tensor(time_out & ~fell), "log": {}}
-        for band, r in metrics.speed_ratio_by_band(m["lin_vel_b"][:, 0], self.command[:, 0], 1.0 / self.theta[:, 8],
+        for band, r in metrics.speed_ratio_by_band(m["lin_vel_b"][:, 0], self.command[:, 0],
+                                                   1.0 / self.theta[:, THETA_PERIOD],
                                                    cfg.freq_range).items():  # before the resets below
             extras["log"][f"/metrics/speed_ratio_{band}"] = r
         done_ids = np.flatnonzero(fell | time_out)
