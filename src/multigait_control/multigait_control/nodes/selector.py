@@ -7,7 +7,13 @@ Modes (parameter ``mode``):
             previous control boundary) is in the lower gait's row (core.selection.GuardedFsm;
             without /odom, Table 5 alone);
     fixed   ``gait`` at ``frequency`` Hz (offsets and duty from Table 4; frequency <= 0: nominal);
-    learned a TorchScript selector at ``<policy_dir>/selector.pt`` (a clear startup error without it).
+    learned the RL selector at ``<policy_dir>/selector.pt`` (core.selection.LearnedSelector, a
+            clear startup error without it) at every tick on the observation of
+            core.selector_observation.LiveSelectorInputs: the last /height_map, the command,
+            the 50 Hz proprioceptive history from /joint_states and /imu, its previous
+            decision; until it has them (0.5 s of states and a height map), the FSM;
+    auto    (default) learned when ``<policy_dir>/selector.pt`` loads and was trained over the
+            gait policy files installed there (their sha256), else fsm with a warning saying why.
 
 With ``use_sim_time`` (what bring-up and the launch file set) a tick is due whenever /clock
 crosses a multiple of ``period`` (0.2 s); the sim publishes /clock at every control
@@ -40,9 +46,18 @@ import numpy as np
 from multigait_control.core.commands import CommandFilter, CommandLimits, CommandSlew, StampedCommands
 from multigait_control.core.paths import policy_dir as default_policy_dir
 from multigait_control.core.policy_file import PolicyConfig
-from multigait_control.core.selection import GuardedFsm, LearnedSelector, SpeedWindow, fixed_select, fsm_select
+from multigait_control.core.selection import (
+    GuardedFsm,
+    LearnedSelector,
+    SpeedWindow,
+    fixed_select,
+    fsm_select,
+    learned_selector_available,
+)
+from multigait_control.core.selector_observation import LiveSelectorInputs
 from multigait_msgs_py import robot, topics
-from multigait_msgs_py.codec import gait_command_msg
+from multigait_msgs_py.codec import gait_command_msg, labelled_from_msg
+from multigait_msgs_py.gait_table import GAIT_NAMES
 from multigait_msgs_py.rosutil import diagnostic, require, run_node, stamp_to_sec
 
 EPS = 1e-6
@@ -66,13 +81,25 @@ class SelectorNode:
                 non_negative=("lockstep_wait_s", "lockstep_wait_subscribers", "cmd_accel"))
         self.mode = params["mode"]
         self.period = params["period"]
+        policy_dir = Path(params["policy_dir"] or default_policy_dir())
         if self.mode == "fixed":
             self.fixed = fixed_select(params["gait"], params["frequency"])
+        elif self.mode == "auto":
+            self.learned, why = learned_selector_available(policy_dir)
+            self.mode = "learned" if self.learned is not None else "fsm"
+            if self.learned is None:
+                self.log.warn(f"selector: no usable learned selector ({why}); running the FSM (Table 5)")
         elif self.mode == "learned":
-            path = Path(params["policy_dir"] or default_policy_dir()) / "selector.pt"
-            self.learned = LearnedSelector(path)
+            self.learned = LearnedSelector(policy_dir / "selector.pt")
+            bad = self.learned.gait_policy_mismatch(policy_dir)
+            if bad:
+                self.log.warn(f"selector: {self.learned.path} was trained over other gait policies than the "
+                              f"installed {bad}; running it as asked (mode:=learned)")
         elif self.mode != "fsm":
-            raise ValueError(f"mode must be learned, fsm or fixed, got {self.mode!r}")
+            raise ValueError(f"mode must be auto, learned, fsm or fixed, got {self.mode!r}")
+        if self.mode == "learned":
+            self.inputs = LiveSelectorInputs(self.learned.config, PolicyConfig.control_dt)
+            self.last_imu = None
         self.filter = CommandFilter(CommandLimits(timeout=params["cmd_timeout"]))
         self.stamped = StampedCommands(CommandLimits(timeout=params["cmd_timeout"]))
         self.slew = CommandSlew(params["cmd_accel"])
@@ -112,8 +139,8 @@ class SelectorNode:
             # Only the learned selector looks at the robot; fsm and fixed need the clock alone,
             # which spares them 500 to 1000 /joint_states callbacks per second.
             node.create_subscription(JointState, topics.JOINT_STATES, self._on_js, topics.sensor_qos())
-            node.create_subscription(Imu, topics.IMU, lambda m: None, topics.sensor_qos())
-            node.create_subscription(Float32MultiArray, topics.HEIGHT_MAP, lambda m: None, topics.sensor_qos())
+            node.create_subscription(Imu, topics.IMU, self._on_imu, topics.sensor_qos())
+            node.create_subscription(Float32MultiArray, topics.HEIGHT_MAP, self._on_height_map, topics.sensor_qos())
         self.log.info(f"selector: mode={self.mode}, ticks on {'/clock' if self.sim_time else 'the wall clock'}")
 
     def _on_cmd_vel(self, msg) -> None:
@@ -167,6 +194,20 @@ class SelectorNode:
     def _on_js(self, msg) -> None:
         if list(msg.name) == list(robot.JOINT_NAMES):
             self.last_js = msg
+            if self.mode == "learned" and self.last_imu is not None:
+                o, w = self.last_imu.orientation, self.last_imu.angular_velocity
+                self.inputs.add_state(stamp_to_sec(msg.header.stamp), msg.position, msg.velocity,
+                                      (o.w, o.x, o.y, o.z), (w.x, w.y, w.z))
+
+    def _on_imu(self, msg) -> None:
+        self.last_imu = msg
+
+    def _on_height_map(self, msg) -> None:
+        try:
+            segments = (("height", self.inputs.config.height_map_size),)
+            self.inputs.set_height_map(labelled_from_msg(msg, segments)["height"])
+        except ValueError as exc:
+            self.log.error(f"rejected {topics.HEIGHT_MAP}: {exc}", throttle_duration_sec=5.0)
 
     def _on_wall_timer(self) -> None:
         # Every timer callback is a tick, at its own time: rounding wall times to slots would
@@ -240,11 +281,12 @@ class SelectorNode:
             cmd = self.fixed
         elif self.mode == "fsm":
             cmd = self.fsm.select(t, command[0], measured)
+        elif self.inputs.ready:
+            cmd = self.learned.select(self.inputs.observation(command))
+            self.inputs.decided(GAIT_NAMES.index(cmd.active_gait), cmd.frequency)
         else:
-            # The learned selector's observation (height map, command, proprioceptive history,
-            # previous theta) is defined by the selector-training issue; until a selector.pt
-            # of that format exists this branch is unreachable (startup refuses the mode).
-            self.log.error("learned selector observation not available; using the FSM", throttle_duration_sec=10.0)
+            self.log.warn("learned selector: waiting for /height_map and 0.5 s of /joint_states and /imu; "
+                          "Table 5 meanwhile", throttle_duration_sec=5.0)
             cmd = fsm_select(command[0])
         if self.current is not None and (
             cmd.active_gait != self.current.active_gait or abs(cmd.frequency - self.current.frequency) > 1e-6
@@ -261,7 +303,7 @@ class SelectorNode:
 
 
 PARAMS = {
-    "mode": "fsm",
+    "mode": "auto",
     "gait": "trot",
     "frequency": 0.0,
     "period": 0.2,

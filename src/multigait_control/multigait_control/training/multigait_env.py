@@ -10,7 +10,7 @@ command, as the policy node does on /gait_command:
 * the frozen policies are loaded from their TorchScript files (core.policy_file) and run by
   ``GaitPolicyBank``: one batched forward per gait over the envs whose blend includes it,
   the actions blended per eq. 5 with PolicyConfig.switch_blend_s's cross-fade after a change
-  of w (the policy runner's rule, core.policy_runner.PolicyRunner.blend_weights, per env),
+  of w (``CrossFade``: the policy runner's rule, PolicyRunner.blend_weights, per env),
   and clipped to the smallest target margin of the gaits in the blend, as the runner does;
 * the phase is core.phase's integrating generator: a new theta changes the clock's rate and
   slews offsets and duties, so a switch never jumps the phase.
@@ -66,13 +66,12 @@ def file_sha256(path: Path | str) -> str:
 
 
 class GaitPolicyBank:
-    """The frozen gait policies, batched over environments, with the runner's cross-fade.
+    """The frozen gait policies, batched over environments (stateless: one bank serves any env).
 
-    ``act(obs, freq, commanded)``: obs (N, obs_dim) float32 tensor (the single-gait actor
-    observation, core.observation, without the frequency), freq (N,) Hz, commanded weights
-    (N, 3) -> blended actions (N, 12) (unclipped) and the weights used (N, 3). A change of an
-    env's commanded weights starts a linear fade from the weights in use over
-    ``config.switch_blend_s`` (0: at once), as PolicyRunner.blend_weights.
+    ``act(obs, freq, weights)``: obs (N, obs_dim) float32 tensor (the single-gait actor
+    observation, core.observation, without the frequency), freq (N,) Hz, the weights in use
+    (N, 3) -> the blended actions (N, 12) of eq. 5 (unclipped). ``blend_ticks``: the runner's
+    cross-fade (``config.switch_blend_s``) in control steps, which CrossFade applies.
     """
 
     def __init__(self, policies: dict[str, LoadedPolicy], config: PolicyConfig = PolicyConfig()):
@@ -85,8 +84,6 @@ class GaitPolicyBank:
         self.freq_at = dataclasses.replace(config.obs, frequency_input=False).policy_dim
         self.blend_ticks = int(round(config.switch_blend_s / config.control_dt))
         self.hashes = {g: file_sha256(p.path) for g, p in policies.items()}
-        self._w_use = self._w_from = self._w_to = None
-        self._k = None
 
     @classmethod
     def from_dir(cls, policy_dir: Path | str, config: PolicyConfig = PolicyConfig()) -> GaitPolicyBank:
@@ -105,39 +102,11 @@ class GaitPolicyBank:
             raise ValueError(f"the gait policies were trained at different physics steps: {dts}")
         return dts.pop()
 
-    def reset(self, env_ids: np.ndarray, weights: np.ndarray, num_envs: int) -> None:
-        """Snap the blend of ``env_ids`` to ``weights`` (len(env_ids), 3): no fade."""
-        if self._w_use is None:
-            self._w_use, self._w_from, self._w_to = (np.zeros((num_envs, 3)) for _ in range(3))
-            self._k = np.full(num_envs, self.blend_ticks + 1)
-        self._w_use[env_ids] = self._w_from[env_ids] = self._w_to[env_ids] = weights
-        self._k[env_ids] = self.blend_ticks + 1
-
-    def blend(self, commanded: np.ndarray) -> np.ndarray:
-        """The weights (N, 3) to run this tick for the ``commanded`` (N, 3) ones (PolicyRunner's rule, per env)."""
-        commanded = np.asarray(commanded, float)
-        if self._w_use is None:
-            self.reset(np.arange(len(commanded)), commanded, len(commanded))
-        n = self.blend_ticks
-        if n == 0:
-            self._w_use[:] = self._w_to[:] = commanded
-            return self._w_use.copy()
-        changed = np.any(commanded != self._w_to, axis=1)
-        self._w_from[changed] = self._w_use[changed]
-        self._w_to[changed] = commanded[changed]
-        self._k[changed] = 0
-        fading = self._k <= n
-        self._k[fading] += 1
-        frac = (self._k[fading] / (n + 1))[:, None]
-        self._w_use[fading] = self._w_from[fading] + frac * (self._w_to[fading] - self._w_from[fading])
-        return self._w_use.copy()
-
     def margin(self, weights: np.ndarray) -> np.ndarray:
         """Per env (N, 1) the smallest target margin (rad) of the gaits in the blend."""
         return np.where(weights > 0, self.margins, np.inf).min(axis=1, keepdims=True)
 
-    def act(self, obs: torch.Tensor, freq: np.ndarray, commanded: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        weights = self.blend(commanded)
+    def act(self, obs: torch.Tensor, freq: np.ndarray, weights: np.ndarray) -> np.ndarray:
         actions = np.zeros((obs.shape[0], robot.NUM_JOINTS))
         k = self.freq_at
         with torch.inference_mode():
@@ -151,7 +120,41 @@ class GaitPolicyBank:
                     f = torch.as_tensor(freq[ids], dtype=torch.float32)[:, None]
                     x = torch.cat([x[:, :k], f, x[:, k:]], dim=1)
                 actions[ids] += weights[ids, i:i + 1] * pol.module(x).numpy().astype(float)
-        return actions, weights
+        return actions
+
+
+class CrossFade:
+    """Per env, the gait weights to run for the commanded ones: after a change a linear fade
+    from the weights in use over ``ticks`` control steps (PolicyRunner.blend_weights's rule;
+    0: at once)."""
+
+    def __init__(self, num_envs: int, ticks: int, weights: np.ndarray):
+        self.ticks = int(ticks)
+        self.use = np.array(weights, float)
+        self.start, self.to = self.use.copy(), self.use.copy()
+        self.k = np.full(num_envs, self.ticks + 1)
+
+    def reset(self, env_ids, weights: np.ndarray) -> None:
+        """Snap ``env_ids`` to ``weights`` (len(env_ids), 3): no fade."""
+        self.use[env_ids] = self.start[env_ids] = self.to[env_ids] = weights
+        self.k[env_ids] = self.ticks + 1
+
+    def blend(self, commanded: np.ndarray) -> np.ndarray:
+        """The weights (N, 3) to run this tick for the ``commanded`` (N, 3) ones."""
+        commanded = np.asarray(commanded, float)
+        n = self.ticks
+        if n == 0:
+            self.use[:] = self.to[:] = commanded
+            return self.use.copy()
+        changed = np.any(commanded != self.to, axis=1)
+        self.start[changed] = self.use[changed]
+        self.to[changed] = commanded[changed]
+        self.k[changed] = 0
+        fading = self.k <= n
+        self.k[fading] += 1
+        frac = (self.k[fading] / (n + 1))[:, None]
+        self.use[fading] = self.start[fading] + frac * (self.to[fading] - self.start[fading])
+        return self.use.copy()
 
 
 def multigait_env_config(bank: GaitPolicyBank, **overrides) -> EnvConfig:
@@ -179,7 +182,7 @@ class MultiGaitEnv(GaitEnv):
         self.gait_theta = np.tile(GAITS[initial_gait].theta(), (n, 1))
         self.command_source = None
         super().__init__(cfg, **kwargs)
-        bank.reset(np.arange(n), self.gait_weights, n)
+        self.fade = CrossFade(n, bank.blend_ticks, self.gait_weights)
         self.blend_weights = self.gait_weights.copy()
 
     # ------------------------------------------------------------- commands
@@ -210,7 +213,7 @@ class MultiGaitEnv(GaitEnv):
     def reset_idx(self, env_ids: np.ndarray, first: bool = False) -> None:
         super().reset_idx(env_ids, first)
         if not first:
-            self.bank.reset(env_ids, self.gait_weights[env_ids], self.num_envs)
+            self.fade.reset(env_ids, self.gait_weights[env_ids])
 
     def _resample_commands(self) -> None:
         if self.command_source is not None:
@@ -236,5 +239,6 @@ class MultiGaitEnv(GaitEnv):
         """One 20 ms control step: every env's policies on its observation, blended, then GaitEnv.step."""
         obs = self.get_observations()
         x = torch.cat([obs["policy"], obs["history"]], dim=1)
-        actions, self.blend_weights = self.bank.act(x, 1.0 / self.theta[:, 8], self.gait_weights)
+        self.blend_weights = self.fade.blend(self.gait_weights)
+        actions = self.bank.act(x, 1.0 / self.theta[:, 8], self.blend_weights)
         return self.step(torch.as_tensor(actions, dtype=torch.float32))

@@ -139,3 +139,14 @@ def build_selector(cfg: dict, env):
 
     return PPO.construct_algorithm(env.get_observations(), env, train_config(cfg, cfg["runner"]["num_steps_per_env"]),
                                    "cpu")
+
+
+def make_actor(obs_dim: int, hidden_dims=(256, 256, 64), init_std: float = 0.5):
+    """The selector's actor alone (rsl_rl MLPModel with GaitChoiceDistribution), untrained, as
+    train_config builds it: for tests and tools that need a selector module without an env."""
+    from rsl_rl.models import MLPModel
+    from tensordict import TensorDict
+
+    obs = TensorDict({"policy": torch.zeros(1, obs_dim)}, batch_size=[1])
+    dist = {"class_name": "multigait_control.training.selector_model:GaitChoiceDistribution", "init_std": init_std}
+    return MLPModel(obs, {"actor": ["policy"]}, "actor", 2, list(hidden_dims), "elu", True, dist)

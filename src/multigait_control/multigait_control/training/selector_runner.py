@@ -18,6 +18,7 @@ import torch
 
 from multigait_control.core.policy_file import PolicyConfig
 from multigait_control.core.selection import SELECTOR_FORMAT
+from multigait_control.core.selector_observation import FREQUENCY_RANGES, SelectorObsConfig
 from multigait_control.training.runner import Runner
 from multigait_control.training.selector_env import SelectorEnv, config_from_dict
 from multigait_control.training.selector_model import SelectorModule, build_selector
@@ -52,36 +53,42 @@ class SelectorRunner(Runner):
         self.record["gait_policies"] = self.env.bank.hashes
 
     def export(self, out: Path) -> Path:
-        return export_selector(self.alg.get_policy(), self.env, self.record, out)
+        env = self.env
+        return export_selector(self.alg.get_policy(), env.cfg.obs, env.bank.hashes, self.record, out,
+                               env_config=env.cfg, switch_blend_s=env.bank.config.switch_blend_s)
 
 
-def selector_metadata(env: SelectorEnv, record: dict) -> dict:
-    cfg = env.cfg
+def selector_metadata(obs_cfg: SelectorObsConfig, gait_policies: dict[str, str], record: dict,
+                      env_config=None, switch_blend_s: float = PolicyConfig().switch_blend_s) -> dict:
+    """What LearnedSelector checks and where the selector came from. ``gait_policies``: per gait
+    the sha256 of the policy file it was trained over; ``env_config`` a SelectorEnvConfig."""
     return {
         "format": SELECTOR_FORMAT,
-        "obs_dim": cfg.obs.obs_dim,
-        "observation": cfg.obs.to_metadata(),
+        "obs_dim": obs_cfg.obs_dim,
+        "observation": obs_cfg.to_metadata(),
         "output": [["logits", len(GAIT_NAMES)], ["frequency_hz", len(GAIT_NAMES)]],
         "gait_order": list(GAIT_NAMES),
+        "frequency_ranges": {g: list(r) for g, r in FREQUENCY_RANGES.items()},
         "learned": "gait (one-hot w) and its frequency; phase offsets and duty cycles at Table 4's values",
-        "gait_policies": env.bank.hashes,
-        "policy_switch_blend_s": env.bank.config.switch_blend_s,
-        "policy_control_dt": PolicyConfig().control_dt,
+        "gait_policies": dict(gait_policies),
+        "policy_switch_blend_s": switch_blend_s,
         "training": {
             "commits": record.get("commits", []), "seed": record.get("seed"),
             "iterations": record.get("iterations"), "steps": record.get("steps"),
             "wall_time_s": record.get("wall_time_s"), "final_metrics": record.get("final_metrics"),
             "config": record.get("config"),
-            "env_config": json.loads(json.dumps(dataclasses.asdict(cfg), default=list)),
+            "env_config": json.loads(json.dumps(dataclasses.asdict(env_config), default=list)) if env_config else None,
         },
     }
 
 
-def export_selector(actor, env: SelectorEnv, record: dict, out: Path) -> Path:
-    """TorchScript of the deterministic selector (SelectorModule) with metadata.json inside."""
+def export_selector(actor, obs_cfg: SelectorObsConfig, gait_policies: dict[str, str], record: dict, out: Path,
+                    **meta) -> Path:
+    """TorchScript of the deterministic selector (SelectorModule over rsl_rl's ``actor``) with
+    metadata.json inside (selector_metadata; ``meta``: its keyword arguments)."""
     module = torch.jit.script(SelectorModule(actor).to("cpu").eval())
     out = Path(out)
     out.parent.mkdir(parents=True, exist_ok=True)
-    meta = selector_metadata(env, record)
+    meta = selector_metadata(obs_cfg, gait_policies, record, **meta)
     torch.jit.save(module, str(out), _extra_files={"metadata.json": json.dumps(meta, indent=1)})
     return out
