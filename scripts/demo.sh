@@ -3,4 +3,5 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/setup.sh
+source scripts/project_env.sh
 exec .venv/bin/python -m multigait_control.demo "$@"

@@ -17,6 +17,7 @@ import numpy as np
 
 from multigait_control.bags.types import NS, STAMP_KEY, cdr_stamp_ns, make_qos, serialize, typestore
 from multigait_control.bags.writer import BagWriter
+from multigait_control.core.process_env import project_env
 from multigait_msgs_py import robot, topics
 from multigait_msgs_py.codec import GaitCommand, encode_gait_command
 
@@ -164,7 +165,7 @@ def write_topic_bag(path: Path, topic_msgs: dict[str, list[tuple[int, bytes]]], 
 
 # ------------------------------------------------------------------ processes
 def env() -> dict:
-    e = dict(os.environ)
+    e = project_env()
     e["PYTHONUNBUFFERED"] = "1"
     return e
 

@@ -1,4 +1,5 @@
-"""Test set-up: a private ROS domain per test process, discovery on localhost only."""
+"""Test set-up: the project's environment, a private ROS domain per test process, discovery on
+localhost only."""
 
 from __future__ import annotations
 
@@ -6,6 +7,11 @@ import os
 import sys
 from pathlib import Path
 
+from multigait_control.core.process_env import reexec_in_project_env
+
+# pytest started by another venv's Python: restart it in this venv's environment, which every
+# process a test starts (they copy os.environ) then inherits.
+reexec_in_project_env()
 # One domain per pytest process so that parallel runs never hear each other.
 os.environ["ROS_DOMAIN_ID"] = str(10 + os.getpid() % 80)
 os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"

@@ -27,6 +27,7 @@ from pathlib import Path
 
 from multigait_control.bags.reader import Bag
 from multigait_control.bags.types import NS, cdr_stamp_ns, header_first
+from multigait_control.core.process_env import project_env, reexec_in_project_env
 from multigait_msgs_py import topics
 
 #: (topic, rate Hz) published besides /joint_states
@@ -96,7 +97,7 @@ def run(seconds: float, js_rate: float, storage: str, out_dir: Path) -> dict:
     bag = out_dir / "bench_bag"
     stats = out_dir / "stats.json"
     rec = subprocess.Popen([sys.executable, "-m", "multigait_control.bags.record", "-o", str(bag), "--storage", storage,
-                            "--stats", str(stats)], stderr=subprocess.PIPE, text=True)
+                            "--stats", str(stats)], stderr=subprocess.PIPE, text=True, env=project_env())
     rclpy.init()
     node = rclpy.create_node("bag_benchmark")
     makers = _messages()
@@ -163,6 +164,8 @@ def run(seconds: float, js_rate: float, storage: str, out_dir: Path) -> dict:
 
 
 def main(argv: list[str] | None = None) -> int:
+    if argv is None:
+        reexec_in_project_env()  # started by another venv's Python: this one's libraries first
     p = argparse.ArgumentParser(prog="bag_benchmark", description=__doc__.split("\n")[0])
     p.add_argument("--seconds", type=float, default=10.0)
     p.add_argument("--js-rate", type=float, default=1000.0)

@@ -16,11 +16,15 @@ import subprocess
 import sys
 import time
 
+from multigait_control.core.process_env import project_env, reexec_in_project_env
 from multigait_control.stack.config import StackConfig
 
 
 def private_env(domain: int | None) -> dict:
-    env = dict(os.environ)
+    """The environment of the stack's processes: the project's (core.process_env, whatever this
+    process's parent had) on ROS domain ``domain`` (None: ROS_DOMAIN_ID, else one from the pid),
+    discovery on this machine only."""
+    env = project_env()
     if domain is None:
         domain = int(env.get("ROS_DOMAIN_ID", 10 + os.getpid() % 80))
     env["ROS_DOMAIN_ID"] = str(domain)
@@ -221,6 +225,8 @@ def parse_args(argv=None):
 
 
 def main(argv=None) -> int:
+    if argv is None:
+        reexec_in_project_env()  # started by another venv's Python: this one's libraries first
     a = parse_args(argv)
     cfg = StackConfig.from_args(a)
     stack = Stack(cfg, log_dir=a.log_dir)

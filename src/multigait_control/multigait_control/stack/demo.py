@@ -32,6 +32,7 @@ from multigait_control.core import metrics
 from multigait_control.core.paths import REPO
 from multigait_control.core.paths import policy_dir as default_policy_dir
 from multigait_control.core.policy_file import PolicyIncompatible, load_policy_dir
+from multigait_control.core.process_env import reexec_in_project_env
 from multigait_control.core.profiles import VelocityProfile
 from multigait_control.stack.bringup import Stack
 from multigait_control.stack.config import StackConfig
@@ -244,6 +245,8 @@ def stop_recorder(p: subprocess.Popen | None, bag: str, who: str = "demo") -> No
 
 
 def main(argv=None) -> int:
+    if argv is None:
+        reexec_in_project_env()  # started by another venv's Python: this one's libraries first
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--profile", default="ramp")
     ap.add_argument("--policy-dir", default="")

@@ -54,6 +54,7 @@ import numpy as np
 
 from multigait_control.core.falls import FallCheck, gravity_z, tilt_deg
 from multigait_control.core.policy_file import load_policy_dir
+from multigait_control.core.process_env import reexec_in_project_env
 from multigait_control.stack.bringup import Stack
 from multigait_control.stack.config import StackConfig
 from multigait_control.stack.cpu import CpuMeter
@@ -412,6 +413,8 @@ def run(minutes: float, seed: int, out_dir: Path, bag: str | None, reset_after: 
 
 
 def main(argv=None) -> int:
+    if argv is None:
+        reexec_in_project_env()  # started by another venv's Python: this one's libraries first
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--minutes", type=float, default=30.0)
     ap.add_argument("--seed", type=int, default=0)
