@@ -149,6 +149,7 @@ class LiveSelectorInputs:
         self.last_slot: int | None = None
         self.height_map: np.ndarray | None = None
         self.prev_gait, self.prev_frequency = 1, GAITS["trot"].frequency
+        self.decisions = 0
 
     def add_state(self, stamp: float, q, qd, quat_wxyz, ang_vel_b) -> None:
         from multigait_control.core.observation import gravity_in_body, proprio_state
@@ -177,6 +178,7 @@ class LiveSelectorInputs:
 
     def decided(self, gait_index: int, frequency: float) -> None:
         self.prev_gait, self.prev_frequency = int(gait_index), float(frequency)
+        self.decisions += 1
 
     def observation(self, command) -> np.ndarray:
         return selector_observation(self.height_map[None], np.asarray(command, float)[None], self.history.states,

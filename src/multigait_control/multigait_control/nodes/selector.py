@@ -283,6 +283,8 @@ class SelectorNode:
             cmd = self.fsm.select(t, command[0], measured)
         elif self.inputs.ready:
             cmd = self.learned.select(self.inputs.observation(command))
+            if self.inputs.decisions == 0:
+                self.log.info(f"t={t:.2f} s: learned selector's first decision: {cmd.label}")
             self.inputs.decided(GAIT_NAMES.index(cmd.active_gait), cmd.frequency)
         else:
             self.log.warn("learned selector: waiting for /height_map and 0.5 s of /joint_states and /imu; "
