@@ -42,7 +42,7 @@ def test_env_step_shapes_and_reward_terms():
     assert "time_outs" in extras
     assert "/metrics/vel_error" in logs
     assert {"/metrics/speed_ratio_low", "/metrics/speed_ratio_high"} <= logs.keys()
-    # the raw errors behind every kernel, for evaluation.reward_kernels
+    # the raw errors behind every kernel, for experiments/reward_kernels.py
     errors = extras["eval"]["errors"]
     assert set(errors) == set(TERMS) and all(np.shape(errors[k]) == (16,) for k in TERMS)
     assert np.all(errors["swing"] >= 0.0) and np.all(np.isfinite(errors["energy"]))

@@ -108,7 +108,7 @@ class RewardConfig:
             0.12-0.16 m/s (std) within a 0.8 Hz stride, more than its mean shortfall, so the
             instantaneous error did not fall as the mean speed reached the command, while the
             stance and orientation terms paid more for the longer step: the reward's optimum
-            was the shortfall (evaluation.overcommand).
+            was the shortfall (experiments/overcommand.py).
         energy_tracking_gate: pay the energy term (eq. 15) only as far as the command is
             tracked, multiplied by exp(-beta_velocity e_v^2). Off (the paper's form) by default.
             Why: a standing robot has next to no joint power, so eq. 15's CoT is near zero and

@@ -8,7 +8,7 @@ discounted by the run's gamma, and fits it with an MLP from the critic's inputs 
 the velocity filter's state (critic_layout.REWARD_STATE_LAYOUT), trained on three quarters of the
 environments and scored (R^2) on the rest.
 
-    python -m multigait_control.evaluation.critic_inputs walk --set env.reward.velocity_filter_periods=1.0 \\
+    python -m experiments.critic_inputs walk --set env.reward.velocity_filter_periods=1.0 \\
         --set env.reward.beta.velocity=40 --steps 700 --horizon 150
 
 If the filter's state adds to the fit of the filtered return but not of the instantaneous one,
@@ -23,11 +23,11 @@ from pathlib import Path
 import numpy as np
 import torch
 
+from experiments import training_power
 from multigait_control.core.observation import PROPRIO_DIM
-from multigait_control.evaluation import training_power
-from multigait_control.evaluation.training_power import load_run
 from multigait_control.training import rewards as R
 from multigait_control.training.critic_layout import CRITIC_SHARED_DIM, PRIVILEGED_DIM, REWARD_STATE_DIM
+from multigait_control.training.run_env import load_run
 
 REWARD_STATE_START = PROPRIO_DIM + CRITIC_SHARED_DIM + PRIVILEGED_DIM
 

@@ -1,10 +1,10 @@
-"""evaluation.reward_kernels: where a kernel is steep and where it is saturated, on hand-made errors."""
+"""experiments.reward_kernels: where a kernel is steep and where it is saturated, on hand-made errors."""
 
 import numpy as np
 import pytest
 
-from multigait_control.evaluation.reward_kernels import SATURATED, relative_slope, term_report
-from multigait_control.evaluation.training_power import kernel_slope
+from experiments.reward_kernels import SATURATED, relative_slope, term_report
+from experiments.training_power import kernel_slope
 
 
 def test_relative_slope_is_the_kernel_slope_over_its_peak():
@@ -43,7 +43,7 @@ def test_a_gated_term_reports_what_was_paid():
 def test_fewer_steps_than_warmup_are_refused_before_the_run_loads(module, capsys):
     import importlib
 
-    main = importlib.import_module(f"multigait_control.evaluation.{module}").main
+    main = importlib.import_module(f"experiments.{module}").main
     with pytest.raises(SystemExit) as e:
         main(["trot", "--run-dir", "/nonexistent", "--steps", "10", "--warmup", "50"])
     assert e.value.code == 2 and "must exceed --warmup" in capsys.readouterr().err

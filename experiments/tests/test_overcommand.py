@@ -1,11 +1,11 @@
-"""evaluation.overcommand: the pairs it deals out, its summary on hand-made records, the
+"""experiments.overcommand: the pairs it deals out, its summary on hand-made records, the
 observation index it writes, and its refusals."""
 
 import numpy as np
 import pytest
 import torch
 
-from multigait_control.evaluation import overcommand as O
+from experiments import overcommand as O
 from multigait_control.training.rewards import TERMS
 
 

@@ -7,7 +7,7 @@ command-speed bin: mean joint power (W), the PD law's own damping kd q_dot^2 (W)
 per-step CoT (eq. 15 over one 20 ms step, as ``GaitEnv`` rewards it) and the slope of the
 energy kernel alpha exp(-beta CoT^2) there, against the kernel's steepest slope.
 
-    python -m multigait_control.evaluation.training_power trot [--run-dir runs/trot] [--steps 200]
+    python -m experiments.training_power trot [--run-dir runs/trot] [--steps 200]
 
 A kernel whose slope is small where the per-step CoT of training lies gives the policy
 little reason to save energy, whatever its weight.
@@ -16,17 +16,14 @@ little reason to save energy, whatever its weight.
 from __future__ import annotations
 
 import argparse
-import contextlib
 import json
-import shutil
-import tempfile
 from pathlib import Path
 
 import numpy as np
-import torch
 
 from multigait_control.core import metrics
 from multigait_control.core.paths import REPO
+from multigait_control.training.run_env import load_run, stepped
 from multigait_msgs_py.gait_table import GAIT_NAMES
 
 #: command-speed bins (m/s) of the report
@@ -36,20 +33,6 @@ BINS = ((0.0, 0.1), (0.1, 0.3), (0.3, 0.6), (0.6, 0.9), (0.9, 1.2), (1.2, 1.6), 
 def kernel_slope(cot: np.ndarray, alpha: float, beta: float) -> np.ndarray:
     """|d/dx alpha exp(-beta x^2)| at x = cot: 2 alpha beta x exp(-beta x^2)."""
     return 2.0 * alpha * beta * cot * np.exp(-beta * np.square(cot))
-
-
-def stepped(runner, steps: int, warmup: int, stochastic: bool):
-    """Step the run's environment ``steps`` times with its policy (sampled actions when
-    ``stochastic``, else deterministic) and yield (env, extras["eval"]) after each step past
-    ``warmup``."""
-    env, alg = runner.env, runner.alg
-    policy = alg.get_policy()
-    obs = env.get_observations()
-    with torch.inference_mode():
-        for t in range(steps):
-            obs, _, _, extras = env.step(alg.act(obs) if stochastic else policy(obs))
-            if t >= warmup:
-                yield env, extras["eval"]
 
 
 def collect(runner, steps: int, warmup: int, stochastic: bool) -> dict[str, np.ndarray]:
@@ -87,7 +70,7 @@ def summarise(data: dict[str, np.ndarray], alpha: float, beta: float) -> dict:
 
 def build_parser(description: str = __doc__) -> argparse.ArgumentParser:
     """The command line of a report over a run in its training environment (this module's and
-    evaluation.reward_kernels')."""
+    experiments.reward_kernels')."""
     ap = argparse.ArgumentParser(description=description, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("gait", choices=GAIT_NAMES)
     ap.add_argument("--run-dir", help="run with latest.pt and record.json (default: runs/<gait>)")
@@ -106,32 +89,6 @@ def parse_run_args(argv: list[str] | None, description: str = __doc__,
     if a.steps <= a.warmup:
         ap.error(f"--steps ({a.steps}) must exceed --warmup ({a.warmup})")
     return a, Path(a.run_dir or REPO / "runs" / a.gait)
-
-
-@contextlib.contextmanager
-def load_run(gait: str, run_dir: Path, overrides: list[str] = ()):
-    """Yield (Runner, record) with a run's checkpoint loaded into its training environment at
-    the checkpoint's iteration (curriculum levels and stages as trained), one thread; the run
-    directory is only read: the runner works in a temporary copy. ``overrides``: ``KEY=VALUE``
-    settings (as ``train --set`` takes them) that replace the run's, e.g. flat ground."""
-    from multigait_control.training.config import apply_overrides, load_config
-    from multigait_control.training.runner import Runner
-
-    if not (run_dir / "latest.pt").exists():
-        raise SystemExit(f"no checkpoint {run_dir / 'latest.pt'}")
-    record = json.loads((run_dir / "record.json").read_text())
-    torch.set_num_threads(1)
-    with tempfile.TemporaryDirectory() as tmp:
-        for f in ("latest.pt", "record.json"):
-            shutil.copy(run_dir / f, Path(tmp) / f)
-        cfg = load_config(gait, None, [], iteration=record["iterations"])
-        cfg.update({k: v for k, v in record["config"].items() if k != "stages"})
-        cfg["stages"] = []
-        cfg["env"] = {**cfg["env"], "nthread": 1}
-        apply_overrides(cfg, overrides)
-        runner = Runner(cfg, Path(tmp), gait, 1, 1)
-        runner.load()
-        yield runner, record
 
 
 def main(argv: list[str] | None = None) -> int:

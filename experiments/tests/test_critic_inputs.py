@@ -1,9 +1,9 @@
-"""evaluation.critic_inputs: its returns on hand-made records, and a fit that finds a hidden input."""
+"""experiments.critic_inputs: its returns on hand-made records, and a fit that finds a hidden input."""
 
 import numpy as np
 import pytest
 
-from multigait_control.evaluation import critic_inputs as C
+from experiments import critic_inputs as C
 
 
 def test_returns_are_discounted_sums_that_stop_at_a_fall_and_leave_out_windows_cut_by_a_time_out():

@@ -1,9 +1,9 @@
-"""evaluation.training_power: the energy kernel's slope and the per-bin summary, on hand-made arrays."""
+"""experiments.training_power: the energy kernel's slope and the per-bin summary, on hand-made arrays."""
 
 import numpy as np
 import pytest
 
-from multigait_control.evaluation.training_power import kernel_slope, summarise
+from experiments.training_power import kernel_slope, summarise
 from multigait_control.training.rewards import kernel
 
 

@@ -6,10 +6,10 @@ exp(-beta x^2) is steepest at x* = 1/sqrt(2 beta) and falls off on both sides. B
 3 x* the kernel pays nearly nothing whatever the error (under 6 % of its steepest slope): the
 term is saturated, and PPO sees no reason to reduce the error there. Far below x* the term
 is already at its maximum. Loads a run's checkpoint into its training environment (as
-``evaluation.training_power``) and steps it with the sampled actions PPO trains on and the
+``experiments.training_power``) and steps it with the sampled actions PPO trains on and the
 deterministic ones an evaluation runs.
 
-    python -m multigait_control.evaluation.reward_kernels gallop [--run-dir runs/gallop] [--steps 200]
+    python -m experiments.reward_kernels gallop [--run-dir runs/gallop] [--steps 200]
 """
 
 from __future__ import annotations
@@ -19,8 +19,9 @@ from pathlib import Path
 
 import numpy as np
 
-from multigait_control.evaluation.training_power import kernel_slope, load_run, parse_run_args, stepped
+from experiments.training_power import kernel_slope, parse_run_args
 from multigait_control.training.rewards import TERMS, kernel, reward_terms
+from multigait_control.training.run_env import load_run, stepped
 
 #: x / x* beyond which a kernel counts as saturated: its slope there is under 3 e^-4 = 5.5 % of the steepest.
 SATURATED = 3.0

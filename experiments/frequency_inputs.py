@@ -11,7 +11,7 @@ environment's gait frequency from:
 * what the actor's MLP sees: the estimator's z and v_hat, and the normalised policy group;
 * z and v_hat alone.
 
-    python -m multigait_control.evaluation.frequency_inputs walk [--run-dir runs/walk] --json out.json
+    python -m experiments.frequency_inputs walk [--run-dir runs/walk] --json out.json
 
 If the whole observation explains the frequency but the actor's MLP input does not, the
 estimator drops what tells one frequency from another, and the actor can fit its stride to the
@@ -26,9 +26,9 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from multigait_control.evaluation import training_power
-from multigait_control.evaluation.critic_inputs import fit_r2
-from multigait_control.evaluation.training_power import load_run
+from experiments import training_power
+from experiments.critic_inputs import fit_r2
+from multigait_control.training.run_env import load_run
 
 
 def record(runner, steps: int, warmup: int) -> dict[str, np.ndarray]:

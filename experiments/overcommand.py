@@ -9,13 +9,13 @@ can already produce pays more: training has not found its own optimum. If k = 1 
 most, the reward itself prefers the shortfall, and the per-term rewards say which terms pay
 for it.
 
-The policy runs in its training environment as ``evaluation.training_power`` loads it (the
+The policy runs in its training environment as ``experiments.training_power`` loads it (the
 run's checkpoint, terrain levels, Table 2 randomisation and observation noise), or with
 ``--flat`` on flat ground without randomisation or noise, as the feasibility sweep runs it.
 Rewards are in kernel units per control step (the sum of eq. 18's terms, before GaitEnv's
 scaling by the control period); the reported speed is the mean body-frame forward speed.
 
-    python -m multigait_control.evaluation.overcommand walk --frequency 0.8 [--run-dir runs/walk]
+    python -m experiments.overcommand walk --frequency 0.8 [--run-dir runs/walk]
 """
 
 from __future__ import annotations
@@ -27,10 +27,10 @@ from pathlib import Path
 import numpy as np
 import torch
 
+from experiments import training_power
 from multigait_control.core.observation import PROPRIO_DIM
-from multigait_control.evaluation import training_power
-from multigait_control.evaluation.training_power import load_run
 from multigait_control.training.rewards import TERMS, reward_terms
+from multigait_control.training.run_env import load_run
 
 #: index of the forward-speed command inside the actor's observation (core.observation: the
 #: command segment follows the proprioceptive state).

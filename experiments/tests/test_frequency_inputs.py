@@ -1,10 +1,10 @@
-"""evaluation.frequency_inputs: what it records on a tiny environment with an untrained actor."""
+"""experiments.frequency_inputs: what it records on a tiny environment with an untrained actor."""
 
 from types import SimpleNamespace
 
 import numpy as np
 
-from multigait_control.evaluation import frequency_inputs as F
+from experiments import frequency_inputs as F
 from multigait_control.training.config import build, load_config
 from multigait_control.training.env import EnvConfig, GaitEnv
 
