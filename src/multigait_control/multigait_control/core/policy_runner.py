@@ -153,9 +153,8 @@ class PolicyRunner:
             self._ramp_from = hold_pose(q)
         n_ramp = int(round(cfg.start_ramp_s / cfg.control_dt))
         self._still_ticks = self._still_ticks + 1 if self._still(command) else 0
-        # A still command stands at once from a (re)start, after stand_after_s while walking.
         if cfg.stand_after_s > 0 and self._still_ticks > 0 and (
-                self.standing or self.ticks == 0 or self._still_ticks * cfg.control_dt >= cfg.stand_after_s):
+                self.standing or self._still_ticks * cfg.control_dt >= cfg.stand_after_s):
             return self._stand_tick(q)
         if self.standing:
             self._leave_stand(s)
