@@ -19,12 +19,19 @@ def test_old_module_paths_are_aliases_of_the_new_ones():
     aliases = {"policy": "nodes.policy", "selector": "nodes.selector", "teleop": "nodes.teleop",
                "foxglove": "nodes.foxglove",
                "profile": "nodes.profile", "bringup": "stack.bringup", "demo": "stack.demo",
-               "benchmark": "stack.benchmark", "soak": "stack.soak", "record": "bags.record", "replay": "bags.replay",
+               "benchmark": "stack.runtime_benchmark", "soak": "stack.soak", "record": "bags.record", "replay": "bags.replay",
                "analyze": "bags.analyze"}
     for old, new in aliases.items():
         a = importlib.import_module(f"multigait_control.{old}")
         b = importlib.import_module(f"multigait_control.{new}")
         assert a.main is b.main, old
+
+
+def test_renamed_classes_keep_their_old_names():
+    """Runs started before the rename resume through train.py, which builds the trainer by class."""
+    from multigait_control.training import runner
+
+    assert runner.Runner is runner.PPOTrainer
 
 
 def test_paths_find_the_checkout():

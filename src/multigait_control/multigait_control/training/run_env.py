@@ -17,12 +17,12 @@ import torch
 
 @contextlib.contextmanager
 def load_run(gait: str, run_dir: Path, overrides: list[str] = ()):
-    """Yield (Runner, record) with a run's checkpoint loaded into its training environment at
+    """Yield (PPOTrainer, record) with a run's checkpoint loaded into its training environment at
     the checkpoint's iteration (curriculum levels and stages as trained), one thread; the run
     directory is only read: the runner works in a temporary copy. ``overrides``: ``KEY=VALUE``
     settings (as ``train --set`` takes them) that replace the run's, e.g. flat ground."""
     from multigait_control.training.config import apply_overrides, load_config
-    from multigait_control.training.runner import Runner
+    from multigait_control.training.runner import PPOTrainer
 
     if not (run_dir / "latest.pt").exists():
         raise SystemExit(f"no checkpoint {run_dir / 'latest.pt'}")
@@ -36,7 +36,7 @@ def load_run(gait: str, run_dir: Path, overrides: list[str] = ()):
         cfg["stages"] = []
         cfg["env"] = {**cfg["env"], "nthread": 1}
         apply_overrides(cfg, overrides)
-        runner = Runner(cfg, Path(tmp), gait, 1, 1)
+        runner = PPOTrainer(cfg, Path(tmp), gait, 1, 1)
         runner.load()
         yield runner, record
 

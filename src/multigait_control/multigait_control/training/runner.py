@@ -1,6 +1,6 @@
 """The training loop as a class (after rsl_rl's OnPolicyRunner): build, load, learn, save, export.
 
-``Runner`` owns one environment and one PPO algorithm under one config (a stage of the
+``PPOTrainer`` owns one environment and one PPO algorithm under one config (a stage of the
 recipe); ``TrainLog`` owns the outputs a run leaves behind: ``curve.csv`` (one row per
 iteration, columns kept across resumes), TensorBoard scalars and the progress bar.
 Checkpoints (``latest.pt``) carry the algorithm state, the iteration and the curricula;
@@ -99,7 +99,7 @@ class TrainLog:
         self.bar.close()
 
 
-class Runner:
+class PPOTrainer:
     """PPO on one GaitEnv under one config; ``learn`` runs iterations, ``save``/``load`` the checkpoint."""
 
     def __init__(self, cfg: dict, run_dir: Path, gait: str, collect_threads: int, update_threads: int):
@@ -258,3 +258,7 @@ class Runner:
         self.save(log)
         log.close()
         return outcome
+
+
+#: The trainer's former name: runs started before the rename resume through train.py either way.
+Runner = PPOTrainer

@@ -26,7 +26,7 @@ from pathlib import Path
 
 from multigait_control.core.paths import REPO
 from multigait_control.training.config import load_config, next_stage
-from multigait_control.training.runner import Runner
+from multigait_control.training.runner import PPOTrainer
 from multigait_msgs_py.gait_table import GAIT_NAMES
 
 
@@ -66,7 +66,7 @@ def main(argv: list[str] | None = None) -> int:
 def train_session(args, cfg: dict, run_dir: Path, max_minutes: float | None) -> str:
     """Train from the latest checkpoint under ``cfg`` until the iteration budget, the next
     stage boundary, ``max_minutes`` or a signal; returns "done", "stage" or "stopped"."""
-    runner_class = Runner
+    runner_class = PPOTrainer
     if args.gait == "selector":
         from multigait_control.training.selector_runner import SelectorRunner as runner_class
     runner = runner_class(cfg, run_dir, args.gait,
