@@ -40,7 +40,7 @@ setup(
             "demo = multigait_control.stack.demo:main",
             "soak = multigait_control.stack.soak:main",
             "train = multigait_control.training.train:main",
-            "benchmark = multigait_control.stack.benchmark:main",
+            "benchmark = multigait_control.stack.runtime_benchmark:main",
             "record = multigait_control.bags.record:main",
             "replay = multigait_control.bags.replay:main",
             "analyze = multigait_control.bags.analyze:main",

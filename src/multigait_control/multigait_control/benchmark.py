@@ -1,6 +1,6 @@
-"""``python -m multigait_control.benchmark``, as the README and DESIGN.md name it: multigait_control.stack.benchmark."""
+"""``python -m multigait_control.benchmark`` (README, DESIGN.md): multigait_control.stack.runtime_benchmark."""
 
-from multigait_control.stack.benchmark import main
+from multigait_control.stack.runtime_benchmark import main
 
 if __name__ == "__main__":
     raise SystemExit(main())

@@ -3,7 +3,7 @@
     python -m multigait_control.bags.record -o run1                      # every topic of topics.TOPIC_TYPES, MCAP
     python -m multigait_control.bags.record -o run1 --topics /joint_states /odom --storage sqlite3
     python -m multigait_control.bags.record -o run1 --max-bag-size 100000000 --max-bag-duration 60
-    python -m multigait_control.bags.record --benchmark [benchmark options]   # see bags/benchmark.py
+    python -m multigait_control.bags.record --benchmark [benchmark options]   # see bags/bag_benchmark.py
 
 Contract:
     * Serialized (``raw=True``) subscriptions: the CDR bytes received are written as they are,
@@ -172,7 +172,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--depth", type=int, default=1000, help="subscription history depth (default 1000)")
     p.add_argument("--duration", type=float, default=0.0, metavar="S", help="stop after S wall seconds (0: never)")
     p.add_argument("--stats", metavar="FILE", help="write counts and lag statistics as JSON at exit")
-    p.add_argument("--benchmark", action="store_true", help="run the recorder benchmark (bags/benchmark.py) instead")
+    p.add_argument("--benchmark", action="store_true", help="run bags/bag_benchmark.py instead")
     p.add_argument("--reindex", metavar="BAG", help="rebuild a bag whose recorder was killed (the original is "
                                                     "kept as BAG.crashed) and exit")
     return p
@@ -183,7 +183,7 @@ def main(argv: list[str] | None = None) -> int:
 
     argv = remove_ros_args(sys.argv if argv is None else ["record", *argv])[1:]
     if "--benchmark" in argv:
-        from multigait_control.bags import benchmark as bag_benchmark
+        from multigait_control.bags import bag_benchmark
 
         return bag_benchmark.main([a for a in argv if a != "--benchmark"])
     args = build_parser().parse_args(argv)

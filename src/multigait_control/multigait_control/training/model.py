@@ -35,7 +35,7 @@ def native_bf16() -> bool:
 
     Without it autocast emulates bfloat16, and ``model.encoder_bf16`` slows training down
     instead: on an AVX2-only AMD EPYC the walk ran 825 env steps/s with it against 4,432
-    without (``training.benchmark --gait walk --iterations 3``, README "Throughput").
+    without (``training.train_benchmark --gait walk --iterations 3``, README "Throughput").
     """
     try:
         flags = Path("/proc/cpuinfo").read_text()

@@ -1,6 +1,6 @@
 """Recorder benchmark: CPU use, lag and drops of ``record`` under the stack's message load.
 
-    python -m multigait_control.bags.benchmark [--seconds 10] [--js-rate 1000] [--storage mcap]
+    python -m multigait_control.bags.bag_benchmark [--seconds 10] [--js-rate 1000] [--storage mcap]
     python -m multigait_control.bags.record --benchmark [same options]
 
 Starts the recorder as a subprocess, then publishes from this process, paced by the wall

@@ -7,7 +7,7 @@
    measured by a subscriber as the receipt-time difference of the state at a control
    boundary and of the command stamped with it.
 
-    python -m multigait_control.stack.benchmark [--policy-dir DIR] [--seconds 10] [--json out.json]
+    python -m multigait_control.stack.runtime_benchmark [--policy-dir DIR] [--seconds 10] [--json out.json]
 
 Without trained policies it uses untrained ones of the same architecture (same compute).
 """

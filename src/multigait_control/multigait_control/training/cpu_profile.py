@@ -1,8 +1,8 @@
-"""Profile of training iterations: py-spy stacks of the training benchmark, by phase and function.
+"""CPU profile of training iterations: py-spy stacks of the training benchmark, by phase and function.
 
     py-spy record --idle -r 200 -f raw -o prof.raw -- \\
-        python -m multigait_control.training.benchmark --iterations 8
-    python -m multigait_control.training.profile prof.raw > results/profile/training_iteration_pyspy.txt
+        python -m multigait_control.training.train_benchmark --iterations 8
+    python -m multigait_control.training.cpu_profile prof.raw > results/profile/training_iteration_pyspy.txt
 
 Only the timed iterations count (stacks under the benchmark's ``iteration``). Phases:
 the rsl_rl PPO update, the estimator pass, physics (mujoco.rollout), our env code
@@ -38,7 +38,7 @@ def summarise(lines, top: int = 6) -> str:
             continue
         frames = [re.sub(r" \((.*):\d+\)", r" (\1)", f) for f in stack.split(";")]
         joined = ";".join(frames)
-        if "iteration (multigait_control/training/benchmark.py)" not in joined:
+        if "iteration (multigait_control/training/train_benchmark.py)" not in joined:
             continue
         n = int(count)
         total += n

@@ -10,7 +10,7 @@ of the encoder's first layer reaches on this CPU with the update's threads, so o
 how close the update is to what the CPU can do.
 Target: our environment code adds at most 50 % to the physics time.
 
-    python -m multigait_control.training.benchmark [--gait trot] [--iterations 5] [--nthread 2]
+    python -m multigait_control.training.train_benchmark [--gait trot] [--iterations 5] [--nthread 2]
 """
 
 from __future__ import annotations
