@@ -1,8 +1,8 @@
 """The training benchmark's arithmetic count against a hand count of Table 1's network."""
 
-from multigait_control.training.train_benchmark import linear_macs, update_flop
 from multigait_control.training.config import build, load_config
 from multigait_control.training.env import EnvConfig, GaitEnv
+from multigait_control.training.train_benchmark import linear_macs, update_flop
 
 
 def test_update_flop_counts_table_1_network_by_hand():
