@@ -348,7 +348,8 @@ class GaitEnv:
             vx, wz = self.fixed_command[env_ids, 0], self.fixed_command[env_ids, 2]
             freq = self.fixed_frequency[env_ids]
         self.command[env_ids] = np.stack([vx, np.zeros(n), wz], axis=1)
-        theta = self._reset_theta(env_ids, freq)
+        theta = np.tile(self.gait.theta(), (n, 1))
+        theta[:, THETA_PERIODS] = (1.0 / freq)[:, None]
         self.theta[env_ids] = theta
         self.phase.reset(env_ids, theta, clock=self.rng.uniform(0, 1, (n, 1)))
         self.last_action[env_ids] = 0.0
@@ -361,13 +362,6 @@ class GaitEnv:
         s0 = proprio_state(gravity_in_body(qpos[:, 3:7]), qvel[:, 3:6], qpos[:, self.ids.qpos_adr],
                            qvel[:, self.ids.dof_adr], cfg.obs)
         self.obs_builder.reset(env_ids, s0)
-
-    def _reset_theta(self, env_ids: np.ndarray, freq: np.ndarray) -> np.ndarray:
-        """The gait parameters (len(env_ids), 12) that ``env_ids`` restart with: this env's gait
-        (Table 4) at the drawn frequencies ``freq`` (Hz); a multi-gait env keeps each env's own."""
-        theta = np.tile(self.gait.theta(), (len(env_ids), 1))
-        theta[:, THETA_PERIODS] = (1.0 / freq)[:, None]
-        return theta
 
     def _resample_commands(self) -> None:
         """With ``command_resample_s``, give each env a new command (and, with

@@ -207,11 +207,11 @@ class MultiGaitEnv(GaitEnv):
         self.command[np.asarray(env_ids)] = command
 
     # ---------------------------------------------------------------- hooks
-    def _reset_theta(self, env_ids: np.ndarray, freq: np.ndarray) -> np.ndarray:
-        return self.gait_theta[env_ids].copy()
-
     def reset_idx(self, env_ids: np.ndarray, first: bool = False) -> None:
+        """GaitEnv's reset, then each env's own gait command instead of the single gait's theta."""
         super().reset_idx(env_ids, first)
+        self.theta[env_ids] = self.gait_theta[env_ids]
+        self.phase.reset(env_ids, self.theta[env_ids], clock=self.phase.clock[env_ids])
         if not first:
             self.fade.reset(env_ids, self.gait_weights[env_ids])
 
