@@ -46,6 +46,16 @@ def test_shipped_profiles_cover_table5():
         VelocityProfile.load("no_such_profile")
 
 
+def test_teleop_help_needs_no_terminal():
+    """--help prints the usage and the keys with stdin not a TTY; a real start without one is refused."""
+    run = [sys.executable, "-m", "multigait_control.teleop"]
+    helped = subprocess.run([*run, "--help"], stdin=subprocess.DEVNULL, capture_output=True, text=True, timeout=60)
+    assert helped.returncode == 0, helped.stderr
+    assert helped.stdout.startswith("usage: teleop") and "w / s" in helped.stdout and "TTY" not in helped.stderr
+    refused = subprocess.run(run, stdin=subprocess.DEVNULL, capture_output=True, text=True, timeout=60)
+    assert refused.returncode == 2 and "interactive terminal" in refused.stderr
+
+
 def test_teleop_keys():
     s = TeleopState()
     for k in "www":

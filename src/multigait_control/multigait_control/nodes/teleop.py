@@ -11,6 +11,7 @@ warning when /odom is stale or the sim or the policy node is in its stance
 
 from __future__ import annotations
 
+import argparse
 import sys
 from dataclasses import dataclass
 
@@ -47,7 +48,18 @@ class TeleopState:
         return True
 
 
+def build_parser() -> argparse.ArgumentParser:
+    """The command line: no options of its own (ROS arguments pass to rclpy); --help prints the keys."""
+    return argparse.ArgumentParser(prog="teleop", description=__doc__.split("\n", 1)[0], epilog=HELP,
+                                   formatter_class=argparse.RawDescriptionHelpFormatter)
+
+
 def main(argv=None) -> int:
+    from rclpy.utilities import remove_ros_args
+
+    # --help (and a wrong option) is answered before the terminal is needed
+    build_parser().parse_args(remove_ros_args(sys.argv if argv is None else ["teleop", *argv])[1:])
+
     import select
     import termios
     import time
