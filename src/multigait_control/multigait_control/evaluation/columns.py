@@ -1,0 +1,159 @@
+"""Every column of Tables 6 and 7: the single gaits and EG (evaluation.controllers), the FSM
+and the learned selector over training.multigait_env's frozen gait policies, convex MPC.
+
+The FSM column is core.selection.GuardedFsm as the selector node runs it (Table 5 with its
+guarded switch down, ``speed_guard`` on), one per robot, ticked at every 20 ms control step on
+the command the robot is given (noise included: the paper attributes the FSM's CoT spikes to
+the noisy command near Table 5's edges) and the robot's mean forward speed over the last
+GUARD_WINDOW_S; the gait policies cross-fade over PolicyConfig.switch_blend_s at a switch, as
+the policy node does. The selector column needs ``policies/selector.pt``; the convex MPC
+(multigait_control.mpc.rollout.run_mpc, the 1 kHz simulator core, one robot per process, two
+processes) runs Table 7's three commands only.
+"""
+
+from __future__ import annotations
+
+from collections import deque
+from concurrent.futures import ProcessPoolExecutor
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+import torch
+
+from multigait_control.core.observation import PROPRIO_DIM
+from multigait_control.core.policy_file import PolicyConfig
+from multigait_control.core.selection import GUARD_WINDOW_S, GuardedFsm, fsm_select
+from multigait_control.evaluation.controllers import (
+    MULTIGAIT_SWEEP,
+    Column,
+    RunSpec,
+    eg_columns,
+    flat_size,
+    single_gait_columns,
+)
+from multigait_msgs_py.gait_table import GAIT_NAMES, GAITS
+
+ALL_KEYS = tuple(f"{g}_{f}" for g in GAIT_NAMES for f in GAITS[g].eval_frequencies) + ("fsm", "selector", "eg", "mpc")
+
+
+class FsmRollout:
+    """MultiGaitEnv under one GuardedFsm per robot (module docstring); the Rollout of controllers."""
+
+    def __init__(self, bank, spec: RunSpec, guard: bool = True):
+        from multigait_control.training.multigait_env import MultiGaitEnv, multigait_env_config
+
+        n = len(spec.commands)
+        cfg = multigait_env_config(bank, num_envs=n, num_models=1, nthread=spec.nthread, randomize=False,
+                                   curriculum=False, projectile_rate=0.0, episode_length_s=spec.duration + 2.0,
+                                   zero_command_prob=0.0, seed=spec.seed, init_noise=0.0,
+                                   obs=replace(bank.config.obs.noiseless(), frequency_input=False),
+                                   flat_size=flat_size(spec.commands, spec.duration))
+        self.env = env = MultiGaitEnv(cfg, bank, terrain=spec.terrain)
+        self.fsm = [GuardedFsm(guard) for _ in range(n)]
+        first = [fsm_select(v) for v in spec.commands]
+        env.set_gait_command(np.arange(n), np.stack([c.weights for c in first]), np.stack([c.theta for c in first]))
+        env.fixed_command = np.stack([spec.commands, np.zeros(n), np.zeros(n)], axis=1)
+        env.fixed_frequency = np.array([c.frequency for c in first])
+        env.spawn_pose = spec.spawn
+        env.reset_idx(np.arange(n), first=True)
+        if hasattr(env, "fade"):  # no cross-fade into the first step
+            env.fade.reset(np.arange(n), env.gait_weights)
+        else:
+            bank.reset(np.arange(n), env.gait_weights, n)
+        self.n, self.control_dt, self.t = n, cfg.control_dt, 0.0
+        self.speeds = deque(maxlen=max(int(round(GUARD_WINDOW_S / cfg.control_dt)), 1))
+        self.scale = np.array([cfg.obs.lin_vel_scale, cfg.obs.lin_vel_scale, cfg.obs.yaw_rate_scale])
+        self.labels = [c.label for c in first]
+
+    def step(self, command: np.ndarray) -> dict:
+        env = self.env
+        measured = np.mean(self.speeds, axis=0) if len(self.speeds) == self.speeds.maxlen else None
+        changed, weights, theta = [], [], []
+        for i, f in enumerate(self.fsm):
+            c = f.select(self.t, float(command[i]), None if measured is None else float(measured[i]))
+            if c.label != self.labels[i]:
+                changed.append(i)
+                weights.append(c.weights)
+                theta.append(c.theta)
+                self.labels[i] = c.label
+        if changed:
+            env.set_gait_command(np.array(changed), np.stack(weights), np.stack(theta))
+        cmd = np.zeros((self.n, 3))
+        cmd[:, 0] = command
+        env.command[:] = cmd
+        # the observation was built with the previous command: the policies see this one
+        env.get_observations()["policy"][:, PROPRIO_DIM:PROPRIO_DIM + 3] = torch.as_tensor(cmd * self.scale,
+                                                                                          dtype=torch.float32)
+        _, _, _, extras = env.step_policies()
+        ev = extras["eval"]
+        self.t += self.control_dt
+        self.speeds.append(ev["lin_vel_b"][:, 0].copy())
+        return {"lin_vel_b": ev["lin_vel_b"], "fell": ev["fell"], "contact": ev["contact"], "swing": ev["swing"],
+                "power_abs": ev["power_terms"]["abs"], "power_net": ev["power_terms"]["net_abs"], "mass": ev["mass"],
+                "joint_vel": ev["joint_vel"], "pos": env.state[:, 1:4].copy(),
+                "gait": np.argmax(env.gait_weights, axis=1)}
+
+    def kick(self, ids: np.ndarray, dv: np.ndarray) -> None:
+        vadr = 1 + self.env.nq
+        self.env.state[ids, vadr:vadr + 2] += dv
+
+
+def fsm_column(policy_dir: Path) -> Column:
+    try:
+        from multigait_control.training.multigait_env import GaitPolicyBank
+
+        bank = GaitPolicyBank.from_dir(policy_dir)
+    except Exception as exc:  # noqa: BLE001 - any missing piece makes the column not available
+        return Column("fsm", "FSM", MULTIGAIT_SWEEP, available=False, reason=f"{type(exc).__name__}: {exc}")
+    # a fresh bank per rollout: a bank that keeps each env's cross-fade sizes it to its env
+    return Column("fsm", "FSM", MULTIGAIT_SWEEP, lambda spec: FsmRollout(GaitPolicyBank(bank.policies, bank.config),
+                                                                         spec), tasks=("flat", "tsr", "safety"),
+                  seed_label="policies/{walk,trot,gallop}.pt",
+                  meta={"fsm": "GuardedFsm(guard=True), ticked every 20 ms on the noisy command",
+                        "switch_blend_s": PolicyConfig().switch_blend_s})
+
+
+def selector_column(policy_dir: Path) -> Column:
+    path = policy_dir / "selector.pt"
+    reason = (f"no {path} (the selector is not trained yet)" if not path.exists() else
+              "selector.pt exists but the harness has no selector rollout yet (evaluation.columns)")
+    return Column("selector", "Ours (selector)", MULTIGAIT_SWEEP, available=False, reason=reason)
+
+
+def _mpc_one(args: tuple[float, float, int, float]) -> dict:
+    from multigait_control.mpc.rollout import run_mpc, summarize
+
+    speed, duration, seed, settle = args
+    tr = run_mpc(speed, duration + settle, seed=seed)
+    s = summarize(tr, skip=settle)
+    return {"tracking_rmse": s["rmse"], "cot": s["cot"], "cot_net": s["cot_net"], "mean_speed": s["mean_speed"],
+            "failure_rate": float(s["fell"]) / duration, "fell_at": tr["fell_at"], "wall_s": round(tr["wall_s"], 1)}
+
+
+def run_mpc_flat(speeds: tuple[float, ...], duration: float, settle: float, seed: int, workers: int = 2) -> dict:
+    """The RMSE trials for convex MPC: each speed on its own 1 kHz Simulator, ``workers`` processes.
+    The command ramps from 0 over run_mpc's first second, which ``settle`` (s) leaves out."""
+    with ProcessPoolExecutor(max_workers=workers) as pool:
+        res = list(pool.map(_mpc_one, [(v, duration, seed + i, settle) for i, v in enumerate(speeds)]))
+    return {"seed": seed, "sweep": {"command": []}, "rmse": {str(v): r for v, r in zip(speeds, res, strict=True)},
+            "feasible_range": None, "feasibility_criteria": [], "cot_avg": None, "cot_net_avg": None}
+
+
+def mpc_column() -> Column:
+    try:
+        from multigait_control.mpc.rollout import run_mpc, summarize  # noqa: F401
+    except Exception as exc:  # noqa: BLE001
+        return Column("mpc", "Convex MPC", None, available=False, reason=f"no MPC rollout ({exc})")
+    return Column("mpc", "Convex MPC", None, tasks=("mpc",), seed_label="mpc.rollout.run_mpc",
+                  meta={"core": "multigait_sim.core.Simulator at 1 kHz, pure torques"})
+
+
+def all_columns(policy_dir: Path) -> list[Column]:
+    return single_gait_columns(policy_dir) + [fsm_column(policy_dir), selector_column(policy_dir),
+                                              *eg_columns(policy_dir), mpc_column()]
+
+
+def table7_ours(cols: list[Column]) -> str:
+    """Table 7's "ours": the learned selector where it runs, else the FSM."""
+    return "selector" if any(c.key == "selector" and c.available for c in cols) else "fsm"

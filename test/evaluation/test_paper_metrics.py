@@ -1,0 +1,110 @@
+"""Section 4.2's metrics (evaluation.paper_metrics, paper_report) against hand-worked numbers."""
+
+import numpy as np
+import pytest
+
+from multigait_control.core import metrics
+from multigait_control.evaluation import paper_report as RP
+from multigait_control.evaluation.paper_metrics import JOINT_GROUPS, SweepStats, TrialTracker, joint_velocity_ratio
+from multigait_control.evaluation.protocol import jump_commands
+from multigait_msgs_py.gait_table import FSM_TABLE
+
+G = metrics.GRAVITY
+
+
+def ev(v, fell, abs_w, net_w, mass=10.0, contact=None, swing=None):
+    n = len(v)
+    return {"lin_vel_b": np.c_[v, np.zeros(n), np.zeros(n)], "fell": np.asarray(fell, bool),
+            "power_abs": np.asarray(abs_w, float), "power_net": np.asarray(net_w, float), "mass": np.full(n, mass),
+            "contact": np.zeros((n, 4), bool) if contact is None else np.asarray(contact, bool),
+            "swing": swing}
+
+
+def test_rmse_failures_and_contact_error_by_hand():
+    s = SweepStats(2)
+    cmd = np.array([1.0, 0.6])
+    half = np.array([[1, 0, 1, 0], [1, 1, 1, 1]], float)  # expected swing: robot 1 expects all feet up
+    s.update(ev([9.0, 9.0], [0, 0], [0, 0], [0, 0], swing=half), cmd, measure=False)  # settling: not measured
+    s.update(ev([1.0, 0.5], [0, 0], [100, 50], [40, 50], contact=[[1, 1, 1, 1]] * 2, swing=half), cmd)
+    s.update(ev([1.2, 0.0], [0, 1], [100, 99], [40, 99], contact=[[1, 1, 1, 1]] * 2, swing=half), cmd)
+    r = s.result(duration=4.0)
+    assert r["tracking_rmse"][0] == pytest.approx(np.sqrt((0.0 + 0.2**2) / 2))
+    assert r["tracking_rmse"][1] == pytest.approx(0.1)  # the step it fell on is not measured
+    assert r["failure_rate"] == [0.0, 0.25]
+    assert r["measured_steps"] == [2, 1]
+    assert r["mean_speed"] == pytest.approx([1.1, 0.5])
+    assert r["contact_error"] == pytest.approx([0.5, 1.0])  # |contact - (1 - swing)| over feet
+
+
+def test_both_cot_readings_by_hand():
+    qd = np.zeros(12)
+    tau = np.zeros(12)
+    qd[[0, 1, 2]] = [1.0, -1.0, 2.0]
+    tau[[0, 1, 2]] = [10.0, 10.0, -5.0]  # joint powers +10, -10, -10 W
+    terms = metrics.joint_power_terms(qd, tau)
+    assert terms["abs"] == pytest.approx(30.0) and terms["net_abs"] == pytest.approx(10.0)
+    s = SweepStats(1)
+    for _ in range(3):
+        s.update(ev([0.5], [0], [terms["abs"]], [terms["net_abs"]], mass=12.0), np.array([0.5]))
+    r = s.result(duration=1.0)
+    assert r["cot"][0] == pytest.approx(30.0 / (12.0 * G * 0.5))  # summed absolute joint powers (text)
+    assert r["cot_net"][0] == pytest.approx(10.0 / (12.0 * G * 0.5))  # |q_dot^T tau| (eqs. 15, 24)
+    slow = SweepStats(1)
+    slow.update(ev([0.02], [0], [30.0], [10.0]), np.array([0.0]))
+    assert slow.result(1.0)["cot"][0] == pytest.approx(30.0 / (10.0 * G * metrics.COT_SPEED_FLOOR))
+    assert slow.result(1.0)["contact_error"] == [None]  # no schedule, no contact error
+
+
+def test_tsr_by_hand():
+    tr = TrialTracker(np.full(5, 10.0), limit_s=60.0)
+    # A crosses at 30 s; B falls at 5 s; C is at 9 m when time runs out; D crosses at 20 s and
+    # falls afterwards (still a success); E crosses at 61 s (too late)
+    x = {5.0: [4, 3, 2, 7, 1], 20.0: [8, 3, 5, 10.5, 4], 30.0: [10.0, 3, 7, 12, 6], 60.0: [12, 3, 9, 13, 9.9],
+         61.0: [12, 3, 9, 13, 10.2]}
+    fell = {5.0: [0, 1, 0, 0, 0], 20.0: [0, 0, 0, 0, 0], 30.0: [0, 0, 0, 1, 0], 60.0: [0] * 5, 61.0: [0] * 5}
+    for t in x:
+        tr.update(t, np.array(x[t], float), np.array(fell[t], bool))
+    assert tr.success.tolist() == [True, False, False, True, False]
+    assert tr.tsr() == pytest.approx(0.4)
+    assert tr.crossed_at[0] == 30.0 and tr.fell_at[1] == 5.0 and np.isnan(tr.fell_at[3])
+
+
+def test_joint_velocity_ratio_by_hand():
+    dt = 0.02
+    qd = np.zeros((200, 12))
+    qd[:, 0] = 1.0  # the FR hip
+    qd[30, 0] = -6.0  # a spike in the first second after the switch at sample 25
+    qd[100, 2] = 3.0  # the FR calf in the second second
+    assert joint_velocity_ratio(qd, 25, dt) == pytest.approx(6.0 / 3.0)
+    assert joint_velocity_ratio(qd, 25, dt, joints=JOINT_GROUPS["hip"]) == pytest.approx(6.0)
+    assert joint_velocity_ratio(qd, 25, dt, joints=JOINT_GROUPS["calf"]) == pytest.approx(0.0 / 3.0)
+    assert np.isnan(joint_velocity_ratio(qd, 120, dt))  # the trace ends inside the second window
+    assert JOINT_GROUPS["hip"].tolist() == [0, 3, 6, 9] and JOINT_GROUPS["calf"].tolist() == [2, 5, 8, 11]
+
+
+def test_every_jump_asks_the_fsm_for_another_gait():
+    rng = np.random.default_rng(0)
+    cur = rng.uniform(0.0, 3.0, 500)
+    new = jump_commands(rng, cur, (0.0, 3.0))
+    gait = lambda v: FSM_TABLE[max(i for i, b in enumerate(FSM_TABLE) if b.low <= v)].gait  # noqa: E731
+    assert all(gait(a) != gait(b) for a, b in zip(cur, new, strict=True))
+    assert new.min() >= 0.0 and new.max() <= 3.0
+
+
+def test_report_cells_show_seeds_and_missing_columns():
+    assert RP.fmt([0.5]) == "0.5000"
+    assert RP.fmt([0.4, 0.6]) == "0.5000 ± 0.1000"  # two seeds: mean and half their spread
+    assert RP.fmt([None]) == "n/a"
+    run = {"flat": {"rmse": {"0.9": {"tracking_rmse": 0.08, "cot": 0.5, "cot_net": 0.2}}, "cot_avg": 0.6,
+                    "cot_net_avg": 0.3}, "tsr": {"gaps": {"tsr": 0.95}}}
+    c = RP.cells([run, run])
+    assert c["rmse_M"] == [0.08, 0.08] and c["cot_at_0.9"] == [0.5, 0.5] and c["tsr_gaps"] == [0.95, 0.95]
+    record = {"columns": {"trot_2.4": {"label": "Trot 2.4 Hz", "available": True, "runs": [run]},
+                          "selector": {"label": "Ours", "available": False, "reason": "no selector.pt"}},
+              "protocol": {"duration": 40.0, "step": 0.02, "command_noise": 0.1, "tsr_trials": 20,
+                           "tsr_limit_s": 60.0, "safety_switches": 2000}, "quick": False, "seed": 1,
+              "table7_ours": "fsm"}
+    t6 = RP.table6(record)
+    assert "0.0800 (0.0860)" in t6 and "0.95 (1.00)" in t6 and "0.6000 (0.6041)" in t6 and "0.3000 (0.6041)" in t6
+    assert "Ours (selector): not available: no selector.pt" in t6
+    assert "n/a / n/a (0.8059)" in RP.table7(record)
