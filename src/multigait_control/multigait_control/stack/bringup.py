@@ -215,12 +215,22 @@ class Stack:
         self.stop()
 
 
+def teleop_log_dir(env: dict | None = None) -> str:
+    """Where ``--teleop`` sends the nodes' output when no ``--log-dir`` is given, so that their
+    log lines stay out of the teleop's status line: a new ``bringup_<date>_<time>`` folder in
+    ROS's log folder (ROS_LOG_DIR, else ROS_HOME/log, else ~/.ros/log)."""
+    env = os.environ if env is None else env
+    root = env.get("ROS_LOG_DIR") or os.path.join(env.get("ROS_HOME") or os.path.expanduser("~/.ros"), "log")
+    return os.path.join(root, time.strftime("bringup_%Y%m%d_%H%M%S"))
+
+
 def parse_args(argv=None):
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     StackConfig.add_arguments(ap)
     StackConfig.add_foxglove_argument(ap)
     ap.add_argument("--teleop", action="store_true", help="run the keyboard teleop in this terminal")
-    ap.add_argument("--log-dir", default=None, help="write each process's output to <dir>/<name>.log")
+    ap.add_argument("--log-dir", default=None, help="write each process's output to <dir>/<name>.log "
+                    "(with --teleop, by default a new folder in ROS's log folder)")
     return ap.parse_args(argv)
 
 
@@ -229,7 +239,8 @@ def main(argv=None) -> int:
         reexec_in_project_env()  # started by another venv's Python: this one's libraries first
     a = parse_args(argv)
     cfg = StackConfig.from_args(a)
-    stack = Stack(cfg, log_dir=a.log_dir)
+    log_dir = a.log_dir or (teleop_log_dir() if a.teleop else None)
+    stack = Stack(cfg, log_dir=log_dir)
 
     def on_term(signum, frame):
         raise KeyboardInterrupt
@@ -239,6 +250,8 @@ def main(argv=None) -> int:
     signal.signal(signal.SIGTERM, on_term)
     signal.signal(signal.SIGINT, signal.default_int_handler)
     print(f"bringup: ROS_DOMAIN_ID={stack.env['ROS_DOMAIN_ID']} ({', '.join(commands(cfg))}); Ctrl-C stops all")
+    if log_dir:
+        print(f"bringup: the nodes' output goes to {log_dir}/<name>.log")
     stack.start()
     code = 0
     try:
