@@ -1,11 +1,11 @@
 """Sim-to-sim check: a gait policy through the real ROS stack against the batched evaluation.
 
 The stack runs in lock-step (sim node at 1 kHz physics, policy node at 50 Hz, selector in
-``fixed`` mode at the given frequency) with a constant forward command for ``duration`` s
-of sim time after the command reaches the policy and selector. Pass: no fall (trunk
-above 0.15 m, tilt under 60 deg), and tracking RMSE
-within ``tolerance`` (0.05 m/s) of the batched evaluation (5 ms physics, noiseless
-command) at the same command.
+``fixed`` mode at the given frequency) with a constant forward command for ``duration`` s of
+sim time after the command reaches the policy and selector. Pass: no fall (core.falls.fell:
+trunk above 0.15 m, tilt under 60 deg, at every sample), and tracking RMSE within
+``tolerance`` (0.05 m/s) of the batched evaluation (5 ms physics, noiseless command) at the
+same command.
 
     python -m multigait_control.evaluation.sim2sim trot --speed 0.8 --frequency 2.4
 """
@@ -21,7 +21,7 @@ from pathlib import Path
 
 import numpy as np
 
-from multigait_control.core import metrics
+from multigait_control.core import falls, metrics
 from multigait_control.core.paths import policy_file
 from multigait_control.core.policy_file import load_policy, trained_joint_dynamics, trained_target_margin
 from multigait_control.evaluation.feasibility import evaluate_commands
@@ -97,7 +97,8 @@ def check(gait: str, speed: float, frequency: float, duration: float = 40.0, pol
     t = np.array(d["t"]) - d["t_command"]
     v = np.array(d["v"])
     sel = (t >= SETTLE) & (t <= duration)
-    fell = bool(np.min(d["z"]) < 0.15 or np.min(d["up"]) < 0.5)
+    # the stack's height, but at once: a sim-to-sim run that dips under it has failed
+    fell = bool(np.any(falls.fell(-np.asarray(d["up"]), np.asarray(d["z"]), min_height=falls.STACK_FALL_HEIGHT)))
     stack_rmse = metrics.tracking_rmse(v[sel], np.full(sel.sum(), speed))
     batched = evaluate_commands(policy.module, gait, frequency, np.array([speed]), duration, command_noise=0.0,
                                 nthread=1, settle=SETTLE, joint=joint,
