@@ -29,6 +29,7 @@ import torch
 from experiments import training_power
 from experiments.critic_inputs import fit_r2
 from multigait_control.training.run_env import load_run
+from multigait_msgs_py.gait_table import THETA_PERIOD
 
 
 def record(runner, steps: int, warmup: int) -> dict[str, np.ndarray]:
@@ -44,7 +45,7 @@ def record(runner, steps: int, warmup: int) -> dict[str, np.ndarray]:
                 rec["policy"].append(obs["policy"].numpy().copy())
                 rec["history"].append(obs["history"].numpy().copy())
                 rec["latent"].append(actor.get_latent(obs).numpy().copy())
-                rec["frequency"].append(1.0 / env.theta[:, 8])  # theta[:, 8:12]: the gait period (s)
+                rec["frequency"].append(1.0 / env.theta[:, THETA_PERIOD])
             obs, _, _, _ = env.step(alg.act(obs))
     return {k: np.stack(v) for k, v in rec.items()}
 

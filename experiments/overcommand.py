@@ -90,7 +90,7 @@ def run(runner, true_cmd: np.ndarray, scale: np.ndarray, frequency: float, steps
     obs = env.get_observations()
     shown = torch.as_tensor(true_cmd * scale * env.cfg.obs.lin_vel_scale, dtype=torch.float32)
     rec: dict[str, list[np.ndarray]] = {k: [] for k in (*TERMS, "vx", "vy", "wz")}
-    yaw_rate = 1 + env.nq + 5  # qvel[5], the yaw rate GaitEnv's velocity term reads, inside the state vector
+    yaw_rate = env.qvel_cols.start + 5  # qvel[5], the yaw rate GaitEnv's velocity term reads, inside the state vector
     fell = []
     with torch.inference_mode():
         for t in range(steps):
