@@ -19,8 +19,8 @@ def test_old_module_paths_are_aliases_of_the_new_ones():
     aliases = {"policy": "nodes.policy", "selector": "nodes.selector", "teleop": "nodes.teleop",
                "foxglove": "nodes.foxglove",
                "profile": "nodes.profile", "bringup": "stack.bringup", "demo": "stack.demo",
-               "benchmark": "stack.runtime_benchmark", "soak": "stack.soak", "record": "bags.record", "replay": "bags.replay",
-               "analyze": "bags.analyze"}
+               "benchmark": "stack.runtime_benchmark", "soak": "stack.soak", "record": "bags.record",
+               "replay": "bags.replay", "analyze": "bags.analyze"}
     for old, new in aliases.items():
         a = importlib.import_module(f"multigait_control.{old}")
         b = importlib.import_module(f"multigait_control.{new}")
