@@ -190,6 +190,7 @@ class LearnedSelector:
     def __init__(self, path: Path | str):
         import torch
 
+        from multigait_control.core.policy_file import read_metadata
         from multigait_control.core.selector_observation import SelectorObsConfig
 
         path = Path(path)
@@ -198,12 +199,9 @@ class LearnedSelector:
                 f"learned selector mode needs {path}, which does not exist yet "
                 "(train it, or use mode:=fsm or mode:=fixed)"
             )
-        extra = {"metadata.json": ""}
-        try:
-            self.module = torch.jit.load(str(path), map_location="cpu", _extra_files=extra)
-            self.metadata = json.loads(extra["metadata.json"] or "{}")
-        except Exception as exc:  # noqa: BLE001
-            raise ValueError(f"{path} is not a TorchScript selector: {exc}") from None
+        # the gait policies' file mechanism: TorchScript with metadata.json among its extra files
+        self.module, self.metadata = read_metadata(path)
+        self.module.eval()
         if self.metadata.get("format") != SELECTOR_FORMAT:
             fmt = self.metadata.get("format")
             raise ValueError(f"{path}: metadata format {fmt!r}, expected {SELECTOR_FORMAT!r}")
