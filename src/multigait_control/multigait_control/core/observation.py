@@ -10,6 +10,8 @@ Actor observation (OBS_LAYOUT order), per environment:
     [s_t (30), command (3), phase (8), last_action (12), history (25 x 30)]
 or, with ``ObservationConfig.frequency_input``,
     [s_t (30), command (3), phase (8), last_action (12), frequency (1), history (25 x 30)]
+or, with ``ObservationConfig.phase_input`` off (the EG baseline, whose gaits emerge),
+    [s_t (30), command (3), last_action (12), history (25 x 30)]
 where command = [v_x * lin_vel_scale, v_y * lin_vel_scale, omega_z * yaw_rate_scale]
 (m/s, m/s, rad/s in the body frame), phase is the signal of multigait_control.core.phase,
 last_action the previous raw policy output a_{t-1}, frequency the gait frequency 1 / T_0 (Hz,
@@ -52,6 +54,9 @@ class ObservationConfig:
             critic at its end, training.critic_layout). Off by default, as in the paper (the
             phase signal alone); why it exists and what it did: README, "Does the walk know
             its gait frequency?".
+        phase_input: give the actor the gait phase signal (eq. 7). On for the gait-conditioned
+            policies; off for the emergent-gait (EG) baseline of section 4.1 (Fu et al. 2021),
+            which has no gait command, so no phase segment at all (the critic keeps it).
     """
 
     history_length: int = 25
@@ -64,6 +69,7 @@ class ObservationConfig:
     noise_joint_pos: float = 0.01
     noise_joint_vel: float = 1.5
     frequency_input: bool = False
+    phase_input: bool = True
 
     def noiseless(self) -> ObservationConfig:
         """The same scales without noise: what a policy sees from exact readings (the simulator's)."""
@@ -74,7 +80,7 @@ class ObservationConfig:
         return [
             ("proprio", PROPRIO_DIM),
             ("command", COMMAND_DIM),
-            ("phase", PHASE_DIM),
+            *([("phase", PHASE_DIM)] if self.phase_input else []),
             ("last_action", ACTION_DIM),
             *([("frequency", FREQUENCY_DIM)] if self.frequency_input else []),
             ("history", PROPRIO_DIM * self.history_length),
@@ -99,6 +105,7 @@ class ObservationConfig:
             "lin_vel_scale": self.lin_vel_scale,
             "yaw_rate_scale": self.yaw_rate_scale,
             **({"frequency_input": True} if self.frequency_input else {}),  # older files: absent, off
+            **({"phase_input": False} if not self.phase_input else {}),  # older files: absent, on
         }
 
 
@@ -174,7 +181,7 @@ class ObservationBuilder:
         Args:
             s_t: (N, 30) proprioceptive state from ``proprio_state``.
             command: (N, 3) velocity command [v_x, v_y, omega_z] (m/s, m/s, rad/s).
-            phase: (N, 8) phase signal.
+            phase: (N, 8) phase signal (left out without ``config.phase_input``).
             last_action: (N, 12) previous raw policy output.
             frequency: (N,) gait frequency (Hz); required with ``config.frequency_input``,
                 ignored without.
@@ -189,7 +196,7 @@ class ObservationBuilder:
             [
                 s_t,
                 scale_command(command, self.config),
-                phase,
+                *([phase] if self.config.phase_input else []),
                 last_action,
                 *extra,
                 self.history.reshape(n, -1),

@@ -32,7 +32,12 @@ import numpy as np
 import torch
 
 from multigait_control.core.observation import PROPRIO_DIM, ObservationConfig
-from multigait_control.core.policy_file import load_policy, trained_joint_dynamics, trained_target_margin
+from multigait_control.core.policy_file import (
+    PolicyConfig,
+    load_policy,
+    trained_joint_dynamics,
+    trained_target_margin,
+)
 from multigait_control.training.env import EnvConfig, GaitEnv
 from multigait_msgs_py.gait_table import GAIT_NAMES, GAITS
 from multigait_sim.pd import PDConfig
@@ -158,22 +163,21 @@ def single_gait_columns(policy_dir: Path, gaits: tuple[str, ...] = GAIT_NAMES) -
 
 
 def eg_columns(policy_dir: Path) -> list[Column]:
-    """The EG baseline (Fu et al. 2021): policies/eg.pt (and its seeds), one policy with no
-    gait phase input, so no schedule and no contact-state error; its gait name in the file
-    picks the env's (unused) phase clock."""
+    """The EG baseline (Fu et al. 2021): policies/eg.pt (and its seeds, training.train eg), one
+    policy with no gait phase input (core.observation's ``phase_input`` off), so no schedule and
+    no contact-state error; the env it trained in (its metadata) picks the env's unused clock."""
     files = policy_seeds(policy_dir, "eg")
     if not files:
         return [Column("eg", "EG", MULTIGAIT_SWEEP, available=False,
                        reason=f"no {policy_dir / 'eg.pt'} (the EG policy is not trained yet)")]
     cols = []
+    eg_config = PolicyConfig(obs=replace(ObservationConfig(), phase_input=False))
     for k, path in enumerate(files):
         def build(spec, path=path):
-            from multigait_control.core.policy_file import read_metadata
-
-            _, meta = read_metadata(path)
-            policy = load_policy(path)
-            gait = meta.get("gait") if meta.get("gait") in GAITS else "trot"
-            return PolicyRollout(policy, gait, GAITS[gait].frequency, spec, schedule=False)
+            policy = load_policy(path, eg_config)
+            gait = policy.metadata.get("training", {}).get("env_config", {}).get("gait", "trot")
+            obs = replace(ObservationConfig().noiseless(), phase_input=False, frequency_input=policy.frequency_input)
+            return PolicyRollout(policy, gait, GAITS[gait].frequency, spec, schedule=False, obs=obs)
         cols.append(Column("eg", "EG", MULTIGAIT_SWEEP, build, seed_label=f"seed{k + 1}:{path.name}",
                            meta={"policy": str(path)}))
     return cols

@@ -31,17 +31,16 @@ from tensordict import TensorDict
 from multigait_control.core import metrics
 from multigait_control.core import phase as phase_mod
 from multigait_control.core.observation import (
-    PROPRIO_DIM,
     ObservationBuilder,
     ObservationConfig,
     gravity_in_body,
     proprio_state,
+    scale_command,
     vector_in_body,
 )
 from multigait_control.training import rewards as R
 from multigait_control.training import sampling as S
 from multigait_control.training import terminations as TM
-from multigait_control.training.critic_layout import CRITIC_SHARED_DIM
 from multigait_msgs_py import robot
 from multigait_msgs_py.gait_table import GAITS, THETA_PERIOD, THETA_PERIODS
 from multigait_sim import terrain as T
@@ -401,7 +400,8 @@ class GaitEnv:
         params = self.model_params[self.model_of_env]
         priv = np.concatenate(
             [
-                s_clean, actor[:, PROPRIO_DIM:PROPRIO_DIM + CRITIC_SHARED_DIM],
+                # command, phase, last action (CRITIC_SHARED_DIM); without a phase input (EG) the critic keeps it
+                s_clean, scale_command(self.command, cfg.obs), g, self.last_action,
                 lin_vel_b * 2.0, (contact > robot.CONTACT_FORCE_N).astype(float),
                 height[:, None] - cfg.reward.height_target,
                 params[:, 0:1] / 4.0, params[:, 1:2] - 1.0, params[:, 2:4] - 1.0,

@@ -1,6 +1,8 @@
 """Train one gait policy with PPO: ``python -m multigait_control.training.train trot``; or the
 learned gait selector over the committed gait policies: ``... train selector``
-(training.selector_runner; ``--export`` writes policies/selector.pt).
+(training.selector_runner; ``--export`` writes policies/selector.pt); or the emergent-gait
+baseline of section 4.1, ``train eg`` (config/train_eg.yaml: no phase input, ``--export``
+writes policies/eg.pt).
 
 Resumes from ``<run_dir>/latest.pt`` when it exists (so an interrupted run continues
 with the same command), writes TensorBoard logs, a CSV learning curve and a
@@ -32,7 +34,7 @@ from multigait_msgs_py.gait_table import GAIT_NAMES
 
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("gait", choices=(*GAIT_NAMES, "selector"))
+    ap.add_argument("gait", choices=(*GAIT_NAMES, "selector", "eg"))
     ap.add_argument("--config", help="YAML config (default: config/train_<gait>.yaml)")
     ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="override a config entry")
     ap.add_argument("--run-dir", help="checkpoint/log folder (default: runs/<gait>)")
