@@ -20,7 +20,6 @@ def _env(bank, gaits, speeds, seed=0):
     env.set_gait_command(np.arange(n), np.eye(3)[[GAIT_NAMES.index(g) for g in gaits]],
                          np.stack([GAITS[g].theta() for g in gaits]))
     env.fixed_command = np.c_[speeds, np.zeros(n), np.zeros(n)]
-    env.fixed_frequency = np.array([GAITS[g].frequency for g in gaits])
     env.reset_idx(np.arange(n))
     return env
 

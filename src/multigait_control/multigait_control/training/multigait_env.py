@@ -32,7 +32,7 @@ API (N = num_envs; arrays are numpy unless said otherwise):
 
 A reset (fall, time-out) keeps the env's gait command, restarts its phase clock at random,
 and snaps its blend to the commanded weights (no cross-fade into a fresh episode); commands
-are redrawn by GaitEnv unless ``set_command``/``fixed_command`` or ``command_source`` (a
+are redrawn by GaitEnv unless ``fixed_command`` (N, 3), kept across resets, or ``command_source`` (a
 callable ``f(env)`` run before every observation, where a command profile sets
 ``env.command``) supplies them. ``reward`` is GaitEnv's single-gait reward; a selector
 computes its own from ``extras["eval"]``.
@@ -209,6 +209,8 @@ class MultiGaitEnv(GaitEnv):
     # ---------------------------------------------------------------- hooks
     def reset_idx(self, env_ids: np.ndarray, first: bool = False) -> None:
         """GaitEnv's reset, then each env's own gait command instead of the single gait's theta."""
+        if self.fixed_command is not None and self.fixed_frequency is None:
+            self.fixed_frequency = 1.0 / self.gait_theta[:, 8]  # GaitEnv reads it; the gait command decides
         super().reset_idx(env_ids, first)
         self.theta[env_ids] = self.gait_theta[env_ids]
         self.phase.reset(env_ids, self.theta[env_ids], clock=self.phase.clock[env_ids])
