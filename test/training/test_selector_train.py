@@ -4,7 +4,7 @@ import json
 
 from multigait_control.core.paths import policy_dir
 from multigait_control.core.selection import LearnedSelector
-from multigait_control.training import export, train
+from multigait_control.training import selector_runner, train
 
 
 def test_train_selector_checkpoints_resumes_and_exports(tmp_path):
@@ -24,5 +24,5 @@ def test_train_selector_checkpoints_resumes_and_exports(tmp_path):
     assert sel.gait_policy_mismatch(policy_dir()) == ""
     assert sel.metadata["training"]["iterations"] == 2
     again = tmp_path / "again.pt"
-    assert export.main(["selector", "--run-dir", str(run), "--out", str(again)]) == 0
+    assert selector_runner.main(["--run-dir", str(run), "--out", str(again)]) == 0
     assert LearnedSelector(again).metadata["training"]["config"]["env"]["num_envs"] == 4

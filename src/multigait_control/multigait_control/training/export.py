@@ -1,8 +1,7 @@
 """Export a trained gait policy to TorchScript with its metadata inside the file.
 
 ``python -m multigait_control.training.export trot`` exports runs/trot/latest.pt to
-policies/trot.pt and writes policies/trot_record.json (the training record);
-``... export selector --run-dir runs/selector --out X.pt`` exports a selector run.
+policies/trot.pt and writes policies/trot_record.json (the training record).
 """
 
 from __future__ import annotations
@@ -24,10 +23,6 @@ def policy_metadata(env_cfg, record: dict) -> dict:
     gait = GAITS[env_cfg.gait]
     pc = PolicyConfig(control_dt=env_cfg.control_dt, obs=env_cfg.obs, pd=env_cfg.pd)
     meta = {"format": FORMAT, "gait": env_cfg.gait}
-    if not env_cfg.obs.phase_input:
-        # the EG baseline: no gait command; env_cfg.gait only picked its terrain column and the
-        # critic's phase clock (config/train_eg.yaml)
-        meta.update(gait="eg", emergent_gait=True)
     meta.update(pc.expected_metadata())
     meta.update({
         "obs_dim": env_cfg.obs.obs_dim,
@@ -59,8 +54,7 @@ def export_policy(alg, env_cfg, record: dict, out: Path) -> Path:
     out.parent.mkdir(parents=True, exist_ok=True)
     meta = policy_metadata(env_cfg, record)
     torch.jit.save(module, str(out), _extra_files={"metadata.json": json.dumps(meta, indent=1)})
-    # named after the file (policies/trot.pt: trot_record.json), so eg.pt cannot overwrite trot's
-    (out.parent / f"{out.stem}_record.json").write_text(json.dumps(record, indent=1))
+    (out.parent / f"{env_cfg.gait}_record.json").write_text(json.dumps(record, indent=1))
     return out
 
 
@@ -91,35 +85,17 @@ def plot_curve(curve_csv: Path, out_png: Path, gait: str) -> None:
     plt.close(fig)
 
 
-def export_selector_run(run_dir: Path, out: Path) -> int:
-    """Export a selector run's latest checkpoint (training.selector_runner), over the gait
-    policies installed now (their hashes go into the file; a run begun over others warns)."""
-    from multigait_control.training.config import apply_overrides
-    from multigait_control.training.selector_runner import SelectorRunner
-
-    record = json.loads((run_dir / "record.json").read_text())
-    cfg = dict(record["config"], stages=record.get("stages", []))
-    apply_overrides(cfg, ["env.num_envs=4", "env.nthread=1"])
-    runner = SelectorRunner(cfg, run_dir, "selector", 1, 1)
-    runner.load()
-    runner.record = record  # the run's own record (load notes the export's small env as a config change)
-    print(f"exported {runner.export(out)} (iteration {runner.record['iterations']}, {runner.record['steps']} steps)")
-    return 0
-
-
 def main(argv: list[str] | None = None) -> int:
     from multigait_control.core.paths import REPO
     from multigait_control.training.config import build, make_env_config
     from multigait_control.training.env import GaitEnv
 
     ap = argparse.ArgumentParser(description=__doc__)
-    ap.add_argument("gait", choices=(*sorted(GAITS), "selector"))
+    ap.add_argument("gait", choices=sorted(GAITS))
     ap.add_argument("--run-dir")
     ap.add_argument("--out")
     args = ap.parse_args(argv)
     run_dir = Path(args.run_dir or REPO / "runs" / args.gait)
-    if args.gait == "selector":
-        return export_selector_run(run_dir, Path(args.out) if args.out else REPO / "policies" / "selector.pt")
     record = json.loads((run_dir / "record.json").read_text())
     cfg = record["config"]
     env_cfg = make_env_config(cfg)

@@ -1,4 +1,6 @@
-"""Training and export of the learned gait selector: ``train selector`` (training.train) runs this.
+"""Training and export of the learned gait selector: ``train selector`` (training.train) runs this;
+``python -m multigait_control.training.selector_runner --run-dir R --out X.pt`` exports a run's
+checkpoint (one stopped by --max-minutes, which ``--export`` does not export).
 
 ``SelectorRunner`` is training.runner.Runner (the same loop, checkpoints, resume, curve.csv,
 TensorBoard, record.json) over a SelectorEnv and rsl_rl's PPO with the selector's network
@@ -92,3 +94,35 @@ def export_selector(actor, obs_cfg: SelectorObsConfig, gait_policies: dict[str, 
     meta = selector_metadata(obs_cfg, gait_policies, record, **meta)
     torch.jit.save(module, str(out), _extra_files={"metadata.json": json.dumps(meta, indent=1)})
     return out
+
+
+def export_run(run_dir: Path, out: Path) -> Path:
+    """Export a selector run's latest checkpoint over the gait policies installed now (their
+    hashes go into the file; a run begun over others warns), keeping the run's own record."""
+    from multigait_control.training.config import apply_overrides
+
+    record = json.loads((run_dir / "record.json").read_text())
+    cfg = dict(record["config"], stages=record.get("stages", []))
+    apply_overrides(cfg, ["env.num_envs=4", "env.nthread=1"])
+    runner = SelectorRunner(cfg, run_dir, "selector", 1, 1)
+    runner.load()
+    runner.record = record  # load notes the export's small env as a config change
+    return runner.export(out)
+
+
+def main(argv: list[str] | None = None) -> int:
+    import argparse
+
+    from multigait_control.core.paths import REPO
+
+    ap = argparse.ArgumentParser(description=__doc__)
+    ap.add_argument("--run-dir", default=str(REPO / "runs" / "selector"))
+    ap.add_argument("--out", default=str(REPO / "policies" / "selector.pt"))
+    args = ap.parse_args(argv)
+    out = export_run(Path(args.run_dir), Path(args.out))
+    print(f"exported {out}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
