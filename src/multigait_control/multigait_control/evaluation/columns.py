@@ -6,7 +6,7 @@ guarded switch down, ``speed_guard`` on), one per robot, ticked at every 20 ms c
 the command the robot is given (noise included: the paper attributes the FSM's CoT spikes to
 the noisy command near Table 5's edges) and the robot's mean forward speed over the last
 GUARD_WINDOW_S; the gait policies cross-fade over PolicyConfig.switch_blend_s at a switch, as
-the policy node does. The selector column needs ``policies/selector.pt``; the convex MPC
+the policy node does. The selector column (SelectorRollout) needs ``policies/selector.pt``; the convex MPC
 (multigait_control.mpc.rollout.run_mpc, the 1 kHz simulator core, one robot per process, two
 processes) runs Table 7's three commands only.
 """
@@ -37,10 +37,11 @@ from multigait_msgs_py.gait_table import GAIT_NAMES, GAITS
 ALL_KEYS = tuple(f"{g}_{f}" for g in GAIT_NAMES for f in GAITS[g].eval_frequencies) + ("fsm", "selector", "eg", "mpc")
 
 
-class FsmRollout:
-    """MultiGaitEnv under one GuardedFsm per robot (module docstring); the Rollout of controllers."""
+class MultiGaitRollout:
+    """MultiGaitEnv under gait commands from ``decide`` (the FSM's or the selector's), the
+    Rollout of controllers; every robot starts in Table 5's gait for its command."""
 
-    def __init__(self, bank, spec: RunSpec, guard: bool = True):
+    def __init__(self, bank, spec: RunSpec):
         from multigait_control.training.multigait_env import MultiGaitEnv, multigait_env_config
 
         n = len(spec.commands)
@@ -50,7 +51,6 @@ class FsmRollout:
                                    obs=replace(bank.config.obs.noiseless(), frequency_input=False),
                                    flat_size=flat_size(spec.commands, spec.duration))
         self.env = env = MultiGaitEnv(cfg, bank, terrain=spec.terrain)
-        self.fsm = [GuardedFsm(guard) for _ in range(n)]
         first = [fsm_select(v) for v in spec.commands]
         env.set_gait_command(np.arange(n), np.stack([c.weights for c in first]), np.stack([c.theta for c in first]))
         env.fixed_command = np.stack([spec.commands, np.zeros(n), np.zeros(n)], axis=1)
@@ -65,13 +65,20 @@ class FsmRollout:
         self.speeds = deque(maxlen=max(int(round(GUARD_WINDOW_S / cfg.control_dt)), 1))
         self.scale = np.array([cfg.obs.lin_vel_scale, cfg.obs.lin_vel_scale, cfg.obs.yaw_rate_scale])
         self.labels = [c.label for c in first]
+        self.current = first
+
+    def decide(self, command: np.ndarray) -> list:
+        """The gait command (GaitCommand) of every robot for this tick."""
+        raise NotImplementedError
 
     def step(self, command: np.ndarray) -> dict:
         env = self.env
-        measured = np.mean(self.speeds, axis=0) if len(self.speeds) == self.speeds.maxlen else None
+        cmd = np.zeros((self.n, 3))
+        cmd[:, 0] = command
+        env.command[:] = cmd
         changed, weights, theta = [], [], []
-        for i, f in enumerate(self.fsm):
-            c = f.select(self.t, float(command[i]), None if measured is None else float(measured[i]))
+        self.current = self.decide(command)
+        for i, c in enumerate(self.current):
             if c.label != self.labels[i]:
                 changed.append(i)
                 weights.append(c.weights)
@@ -79,9 +86,6 @@ class FsmRollout:
                 self.labels[i] = c.label
         if changed:
             env.set_gait_command(np.array(changed), np.stack(weights), np.stack(theta))
-        cmd = np.zeros((self.n, 3))
-        cmd[:, 0] = command
-        env.command[:] = cmd
         # the observation was built with the previous command: the policies see this one
         env.get_observations()["policy"][:, PROPRIO_DIM:PROPRIO_DIM + 3] = torch.as_tensor(cmd * self.scale,
                                                                                           dtype=torch.float32)
@@ -97,6 +101,53 @@ class FsmRollout:
     def kick(self, ids: np.ndarray, dv: np.ndarray) -> None:
         vadr = 1 + self.env.nq
         self.env.state[ids, vadr:vadr + 2] += dv
+
+
+class FsmRollout(MultiGaitRollout):
+    """One GuardedFsm per robot, every tick, on its command and its mean speed (module docstring)."""
+
+    def __init__(self, bank, spec: RunSpec, guard: bool = True):
+        super().__init__(bank, spec)
+        self.fsm = [GuardedFsm(guard) for _ in range(self.n)]
+
+    def decide(self, command: np.ndarray) -> list:
+        measured = np.mean(self.speeds, axis=0) if len(self.speeds) == self.speeds.maxlen else None
+        return [f.select(self.t, float(command[i]), None if measured is None else float(measured[i]))
+                for i, f in enumerate(self.fsm)]
+
+
+class SelectorRollout(MultiGaitRollout):
+    """The learned selector (core.selection.LearnedSelector, as the node decodes it) every
+    ``period_s`` of its metadata (5 Hz), on its observation as its training env builds it
+    (core.selector_observation: the height map under the trunk, the command the robot is
+    given, the gait observation's proprioceptive history, its previous decision)."""
+
+    def __init__(self, selector, bank, spec: RunSpec):
+        super().__init__(bank, spec)
+        from multigait_control.core.selector_observation import SelectorObsConfig
+
+        self.selector = selector
+        self.obs_cfg = SelectorObsConfig(obs=replace(bank.config.obs, frequency_input=False))
+        period = float(selector.metadata.get("period_s", self.obs_cfg.period_s))
+        self.every = max(int(round(period / self.control_dt)), 1)
+        self.k = 0
+
+    def decide(self, command: np.ndarray) -> list:
+        from multigait_control.core.selector_observation import selector_observation
+        from multigait_sim import terrain as T
+
+        self.k += 1
+        if (self.k - 1) % self.every:
+            return self.current
+        env = self.env
+        qpos = env.state[:, 1:1 + env.nq]
+        yaw = 2.0 * np.arctan2(qpos[:, 6], qpos[:, 3])
+        hm = T.height_map(env.terrain, qpos[:, 0:3], yaw)
+        prev_gait = np.array([GAIT_NAMES.index(c.active_gait) for c in self.current])
+        prev_freq = np.array([c.frequency for c in self.current])
+        obs = selector_observation(hm, env.command, env.obs_builder.history[:, :self.obs_cfg.history_length],
+                                   prev_gait, prev_freq, self.obs_cfg)
+        return [self.selector.select(o) for o in obs]
 
 
 def fsm_column(policy_dir: Path) -> Column:
@@ -116,9 +167,21 @@ def fsm_column(policy_dir: Path) -> Column:
 
 def selector_column(policy_dir: Path) -> Column:
     path = policy_dir / "selector.pt"
-    reason = (f"no {path} (the selector is not trained yet)" if not path.exists() else
-              "selector.pt exists but the harness has no selector rollout yet (evaluation.columns)")
-    return Column("selector", "Ours (selector)", MULTIGAIT_SWEEP, available=False, reason=reason)
+    if not path.exists():
+        return Column("selector", "Ours (selector)", MULTIGAIT_SWEEP, available=False,
+                      reason=f"no {path} (the selector is not trained yet)")
+    try:
+        from multigait_control.core.selection import LearnedSelector
+        from multigait_control.training.multigait_env import GaitPolicyBank
+
+        selector, bank = LearnedSelector(path), GaitPolicyBank.from_dir(policy_dir)
+    except Exception as exc:  # noqa: BLE001
+        return Column("selector", "Ours (selector)", MULTIGAIT_SWEEP, available=False,
+                      reason=f"{type(exc).__name__}: {exc}")
+    return Column("selector", "Ours (selector)", MULTIGAIT_SWEEP,
+                  lambda spec: SelectorRollout(selector, GaitPolicyBank(bank.policies, bank.config), spec),
+                  tasks=("flat", "tsr", "safety"), seed_label=path.name,
+                  meta={"selector": str(path), "switch_blend_s": PolicyConfig().switch_blend_s})
 
 
 def _mpc_one(args: tuple[float, float, int, float]) -> dict:
