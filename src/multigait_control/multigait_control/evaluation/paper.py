@@ -175,7 +175,9 @@ def main(argv=None) -> int:
     print(f"wrote {out / 'paper.json'}, table6.md, table7.md and {len(figs)} figures in {record['wall_time_s']} s")
     if est is not None:
         print(f"the full protocol for these columns at this run's rates ({record['cost_model_s'][0] * 1e3:.2f} ms per "
-              f"step + {record['cost_model_s'][1] * 1e3:.3f} ms per robot step): about {est / 60:.0f} min")
+              f"step + {record['cost_model_s'][1] * 1e3:.3f} ms per robot step): about {est / 60:.0f} min"
+              + (" (fitted to the quick mode's tiny batches, where the per-step overhead dominates: an upper "
+                 "bound)" if a.quick else ""))
     return 0
 
 
