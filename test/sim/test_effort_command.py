@@ -63,6 +63,16 @@ def test_effort_waits_for_the_latency_and_scales_with_motor_strength():
         np.testing.assert_allclose(tau, 1.1 * effort, atol=1e-9)
 
 
+def test_latency_delays_every_torque_of_a_fast_stream():
+    sim = Simulator(SimConfig(latency_ms=5.0))
+    applied = []
+    for k in range(30):  # a new torque every step: each lands 5 steps later, none is lost
+        sim.set_command(effort=np.full(12, 0.1 * k))
+        sim.step()
+        applied.append(sim.readings().tau[0])
+    np.testing.assert_allclose(applied[5:], 0.1 * np.arange(25), atol=1e-9)
+
+
 def test_stance_and_reset_clear_the_effort():
     sim = Simulator(SimConfig())
     sim.set_command(effort=np.full(12, 3.0))
@@ -85,3 +95,36 @@ def test_bad_commands_are_refused():
         sim.set_command(effort=np.full(12, np.nan))
     with pytest.raises(ValueError):
         sim.set_command(robot.DEFAULT_JOINT_POS, np.zeros(11))
+
+
+def _parse(position, effort, names=robot.JOINT_NAMES):
+    """SimNode._on_command on a stand-in node: what it queues, or the rejection."""
+    import threading
+    from types import SimpleNamespace
+
+    from multigait_sim.sim import SimNode
+
+    rejected = []
+    shell = SimpleNamespace(_lock=threading.Lock(), _cmd_event=threading.Event(), _pending=None,
+                            _reject=rejected.append)
+    msg = SimpleNamespace(position=list(position), effort=list(effort), name=list(names),
+                          header=SimpleNamespace(stamp=SimpleNamespace(sec=1, nanosec=500_000_000)))
+    SimNode._on_command(shell, msg)
+    return shell._pending, rejected
+
+
+def test_sim_node_reads_effort_only_targets_only_and_both():
+    eff = np.arange(12.0)
+    (stamp, pos, effort), _ = _parse([], eff)
+    assert stamp == 1.5 and pos is None
+    np.testing.assert_array_equal(effort, eff)
+    (_, pos, effort), _ = _parse(robot.DEFAULT_JOINT_POS, [])
+    np.testing.assert_array_equal(pos, robot.DEFAULT_JOINT_POS)
+    assert effort is None
+    names = list(reversed(robot.JOINT_NAMES))
+    (_, pos, effort), _ = _parse(robot.DEFAULT_JOINT_POS[::-1], eff[::-1], names)
+    np.testing.assert_array_equal(pos, robot.DEFAULT_JOINT_POS)  # reordered by name
+    np.testing.assert_array_equal(effort, eff)
+    for bad in (([], []), ([], eff[:11]), ([], np.full(12, np.inf)), (robot.DEFAULT_JOINT_POS, eff[:3])):
+        pending, rejected = _parse(*bad)
+        assert pending is None and len(rejected) == 1

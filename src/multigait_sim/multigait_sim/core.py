@@ -215,7 +215,9 @@ class Simulator:
         self._apply_gains(self.config.pd.kd)
         self.mode = MODE_PD
         self.effort = np.zeros(12)
-        self._pending_servo: tuple[int, np.ndarray, np.ndarray] | None = None
+        # Servo settings (gain, bias) waiting out the latency, oldest first, with the step count
+        # at which each takes effect.
+        self._pending_servo: list[tuple[int, np.ndarray, np.ndarray]] = []
         self._next_projectile = self.config.projectile_interval
         mujoco.mj_forward(m, d)
 
@@ -256,7 +258,7 @@ class Simulator:
                 bias[:] = 0.0
             if effort is not None:
                 bias[:, 0] = self.config.motor_strength * effort
-            self._pending_servo = (self.delay_steps, gain, bias)
+            self._pending_servo.append((self.step_count + self.delay_steps, gain, bias))
         self.mode = mode
         self.effort = np.zeros(12) if effort is None else effort
         if q_target is not None:
@@ -279,7 +281,7 @@ class Simulator:
         self._stance_t0 = float(self.data.time)
         self._stance_pose = self.config.stance_pose()
         self._schedule = np.zeros((0, 12))
-        self._pending_servo = None
+        self._pending_servo = []
         self.mode, self.effort = MODE_PD, np.zeros(12)
         self._apply_gains(self.config.stance_kd, self.config.stance_kp)
 
@@ -300,14 +302,10 @@ class Simulator:
             # The schedule holds the previous target for the latency, then the new one.
             d.ctrl[self._ctrl_sl] = self._schedule[self._sched_i]
             self._sched_i += 1
-        if self._pending_servo is not None:
-            wait, gain, bias = self._pending_servo
-            if wait <= 0:
-                m.actuator_gainprm[self._ctrl_sl, 0] = gain
-                m.actuator_biasprm[self._ctrl_sl, 0:3] = bias
-                self._pending_servo = None
-            else:
-                self._pending_servo = (wait - 1, gain, bias)
+        while self._pending_servo and self._pending_servo[0][0] <= self.step_count:
+            _, gain, bias = self._pending_servo.pop(0)
+            m.actuator_gainprm[self._ctrl_sl, 0] = gain
+            m.actuator_biasprm[self._ctrl_sl, 0:3] = bias
         if self.config.projectile_interval > 0 and d.time >= self._next_projectile:
             self._projectile()
             self._next_projectile += self.config.projectile_interval

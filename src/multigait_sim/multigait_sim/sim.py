@@ -55,6 +55,11 @@ Parameters (``--ros-args -p name:=value``):
     robot_description  publish the URDF of the simulated model (multigait_sim.urdf, with
                     the joint dynamics in force) on /robot_description, once, latched
 
+/joint_command carries PD targets in ``position`` and may carry joint torques in ``effort``
+(N m): with targets, a feed-forward torque added to the PD law; with ``position`` empty, the
+torque applied as it is, the PD off (how the convex MPC, multigait_control.nodes.mpc, drives
+the sim). Both through Simulator.set_command: clipped at the torque limit, the latency applied.
+
 Every state published at a control boundary (t = k * 20 ms) carries the exact sim
 time in its header; /joint_states is published last so that a node triggered by it
 finds /imu of the same instant already sent.
@@ -77,7 +82,7 @@ from multigait_msgs_py import robot, topics
 from multigait_msgs_py.codec import labelled_msg
 from multigait_msgs_py.rosutil import diagnostic, require, run_node, stamp_to_sec
 from multigait_msgs_py.rosutil import to_stamp as _stamp
-from multigait_sim.core import SimConfig, SimulationDiverged, Simulator
+from multigait_sim.core import MODE_TORQUE, SimConfig, SimulationDiverged, Simulator
 from multigait_sim.dynamics import JointDynamics
 from multigait_sim.frames import FrameTree
 from multigait_sim.timing import CommandTiming
@@ -140,7 +145,7 @@ class SimNode:
         self._names = list(robot.JOINT_NAMES)
         self._lock = threading.Lock()
         self._cmd_event = threading.Event()
-        self._pending: tuple[float, np.ndarray] | None = None
+        self._pending: tuple[float, np.ndarray | None, np.ndarray | None] | None = None  # stamp, targets, effort
         self.period = self.cfg.control_period
         self.divergences = 0
         self.commands_rejected = 0
@@ -223,18 +228,31 @@ class SimNode:
 
     # ------------------------------------------------------------ callbacks
     def _on_command(self, msg) -> None:
+        """A /joint_command (DESIGN.md): positions = PD targets; effort = joint torques (N m), added
+        to the PD law with positions, applied as they are (the PD off) without (Simulator.set_command)."""
         pos = np.asarray(msg.position, float)
+        eff = np.asarray(msg.effort, float)
         names = list(msg.name)
         if names and names != list(robot.JOINT_NAMES):
             if sorted(names) != sorted(robot.JOINT_NAMES):
                 self._reject(f"/joint_command names {names} are not the A1's joints")
                 return
-            pos = pos[[names.index(n) for n in robot.JOINT_NAMES]] if len(pos) == 12 else pos
-        if pos.shape != (12,) or not np.all(np.isfinite(pos)):
-            self._reject(f"/joint_command must carry 12 finite positions, got {len(pos)} values")
+            order = [names.index(n) for n in robot.JOINT_NAMES]
+            pos = pos[order] if len(pos) == 12 else pos
+            eff = eff[order] if len(eff) == 12 else eff
+        if pos.size == 0 and eff.shape == (12,) and np.all(np.isfinite(eff)):
+            pos = None
+        elif pos.shape != (12,) or not np.all(np.isfinite(pos)):
+            self._reject(f"/joint_command must carry 12 finite positions or 12 finite efforts, got {len(pos)} "
+                         f"positions and {len(eff)} efforts")
+            return
+        if eff.size == 0:
+            eff = None
+        elif eff.shape != (12,) or not np.all(np.isfinite(eff)):
+            self._reject(f"/joint_command effort must be empty or 12 finite numbers, got {len(eff)} values")
             return
         with self._lock:
-            self._pending = (stamp_to_sec(msg.header.stamp), pos)
+            self._pending = (stamp_to_sec(msg.header.stamp), pos, eff)
         self._cmd_event.set()
 
     def _reject(self, why: str) -> None:
@@ -270,11 +288,11 @@ class SimNode:
                 if self.sim.in_stance:
                     # A resuming controller should ramp in from where the joints are: say how far
                     # its first target is from them (a restarted policy node's ramp keeps it small).
-                    jump = float(np.max(np.abs(np.asarray(p[1]) - self.sim.readings().q)))
+                    jump = float(np.max(np.abs(np.asarray(p[1]) - self.sim.readings().q))) if p[1] is not None else 0.0
                     self.log.info(f"/joint_command is back: leaving the safe stance (first target {jump:.2f} rad "
                                   f"from the joints)", throttle_duration_sec=5.0)
                     self._diagnose(0, "commands resumed: left the safe stance", {"resume_jump_rad": f"{jump:.3f}"})
-                self.sim.set_target(p[1])
+                self.sim.set_command(p[1], p[2])
                 self.timing.on_command(self.sim.time, p[0])
                 self._last_cmd_sim, self._applied_stamp, self._pause_began = self.sim.time, p[0], None
             elif self._command_stale() and not self.sim.in_stance:
@@ -314,11 +332,20 @@ class SimNode:
     PAUSE_LIMIT_S = 0.5
 
     def _must_wait(self) -> bool:
-        """True when the state after the last one answered has waited max_delay_s for its command."""
+        """True when the state after the last one answered has waited max_delay_s for its command.
+
+        A torque-only command (the convex MPC's) answers every /joint_states: its period is the
+        joint-state period and it waits at most that long, since held torques, unlike held
+        targets, have no PD to keep the legs in check."""
         if self.max_delay_s <= 0 or self._last_cmd_sim is None or self.sim.in_stance:
             return False
-        unanswered = self._applied_stamp + self.period
-        return self.sim.time - unanswered >= self.max_delay_s - 0.5 * self.cfg.timestep
+        if self.sim.mode == MODE_TORQUE:
+            period = self.js_every * self.cfg.timestep
+            delay = min(self.max_delay_s, period)
+        else:
+            period, delay = self.period, self.max_delay_s
+        unanswered = self._applied_stamp + period
+        return self.sim.time - unanswered >= delay - 0.5 * self.cfg.timestep
 
     def _wait_for_command(self) -> bool:
         """Hold the physics until a command is pending (True) or PAUSE_LIMIT_S has passed
@@ -378,10 +405,10 @@ class SimNode:
             p = self._take_pending()
             if p is None:
                 continue
-            stamp, target = p
+            stamp, target, effort = p
             if abs(stamp - self.sim.time) > 0.5 * self.cfg.timestep:
                 continue  # a command for an earlier period (already answered)
-            self.sim.set_target(target)
+            self.sim.set_command(target, effort)
             self._advance(self.sim.steps_per_control)
             last_pub = time.monotonic()
             if self._viewer is not None:
