@@ -35,7 +35,7 @@ def test_walk_stands_at_zero_and_restarts_within_a_second(policies):
     assert alone["drift_after_walk"] > 2 * stand["drift_after_walk"]
 
 
-def test_runner_blends_into_the_stance_and_freezes_the_phase(policies):
+def test_runner_fades_into_the_stance_and_freezes_the_phase(policies):
     cfg = PolicyConfig()
     runner = PolicyRunner(policies, cfg)
     gait = fixed_select("walk", 0.8)
@@ -45,15 +45,20 @@ def test_runner_blends_into_the_stance_and_freezes_the_phase(policies):
     n_still = int(round(cfg.stand_after_s / cfg.control_dt))
     n_blend = int(round(cfg.stand_blend_s / cfg.control_dt))
     still = [runner.tick(q, qd, quat, w, np.zeros(3), gait) for _ in range(n_still + n_blend + 5)]
-    assert not any(r.standing for r in still[:n_still - 1]) and all(r.standing for r in still[n_still - 1:])
-    last_walk, first = still[n_still - 2], still[n_still - 1]
-    # the blend starts at the last walking targets and ends on the stance, in even steps
-    np.testing.assert_allclose(first.target - last_walk.target, (robot.DEFAULT_JOINT_POS - last_walk.target) / n_blend)
-    np.testing.assert_allclose(still[-1].target, robot.DEFAULT_JOINT_POS)
-    np.testing.assert_allclose(still[-1].phase, first.phase)
+    stands_from = n_still - 1 + n_blend - 1  # the fade's first tick is the n_still-th still one
+    assert not any(r.standing for r in still[:stands_from]) and all(r.standing for r in still[stands_from:])
+    np.testing.assert_allclose(still[stands_from].target, robot.DEFAULT_JOINT_POS)
+    # the phase runs through the fade and stops once standing
+    assert not np.allclose(still[stands_from - 1].phase, still[stands_from - 2].phase)
+    np.testing.assert_allclose(still[-1].phase, still[stands_from + 1].phase)  # a result shows the phase it ran on
+    # no jump: a fade tick moves the targets no more than a walking tick plus its share of the fade
+    walk_step = max(np.abs(b.target - a.target).max() for a, b in zip(walking[25:], walking[26:]))
+    fade = still[n_still - 2:stands_from + 1]
+    fade_step = max(np.abs(b.target - a.target).max() for a, b in zip(fade, fade[1:]))
+    assert fade_step <= walk_step + np.abs(robot.DEFAULT_JOINT_POS - fade[0].target).max() / n_blend + 1e-9
     back = runner.tick(q, qd, quat, w, np.array([0.3, 0, 0]), gait)
     assert not back.standing
-    np.testing.assert_allclose(back.phase, first.phase)  # resumed where it stopped
+    np.testing.assert_allclose(back.phase, still[-1].phase)  # resumed where it stopped
     # the start ramp from the stance: the first target moves a ramp step's share at most
     n_ramp = int(round(cfg.start_ramp_s / cfg.control_dt))
     assert np.abs(back.target - robot.DEFAULT_JOINT_POS).max() < 2.0 / n_ramp

@@ -49,14 +49,17 @@ class PolicyConfig:
             (results/handoff_trot_walk*, results/ablation/switch_blend/).
         stand_command: a command whose |v_x|, |v_y| (m/s) and |omega_z| (rad/s) are all at most
             this is "stand still".
-        stand_after_s: once the command has been "stand still" this long (s), the runner stops
-            running the policy and blends the joint targets into the nominal stance
-            (robot.DEFAULT_JOINT_POS) over ``stand_blend_s``, freezing the gait phase; the first
-            command above ``stand_command`` restarts the policy on a fresh observation history
-            from the stance, through the start ramp, with the phase resumed where it stopped.
-            The gait policies drift at a zero command (the 0.8 Hz walk at 0.09-0.13 m/s), so
-            standing is the stack's job. 0 turns it off (the policy runs at every command).
-        stand_blend_s: time (s) of the blend into the stance.
+        stand_after_s: once the command has been "stand still" this long (s), the runner
+            cross-fades the policy's joint targets into the nominal stance
+            (robot.DEFAULT_JOINT_POS) over ``stand_blend_s``, the policy running on (balancing)
+            through the fade; then it stands, the policy idle and the gait phase frozen. The
+            first command above ``stand_command`` restarts the policy on a fresh observation
+            history from the stance, through the start ramp, with the phase resumed where it
+            stopped (during the fade, the fade reverses instead). The gait policies drift at a
+            zero command (the 0.8 Hz walk at 0.09-0.13 m/s), so standing is the stack's job.
+            0 turns it off (the policy runs at every command).
+        stand_blend_s: time (s) of the cross-fade into the stance. Blending the targets alone,
+            with the policy stopped, tipped the walk over at some phases of its stride.
     """
 
     control_dt: float = 0.02

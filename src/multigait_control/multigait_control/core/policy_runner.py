@@ -69,8 +69,7 @@ class PolicyRunner:
         # runner stands, the targets the blend into the stance started from, ticks into it
         self._still_ticks = 0
         self.standing = False
-        self._stand_from = None
-        self._stand_k = 0
+        self._stand_w = 0.0  # the stance's share of the targets while fading into or out of it
         self._last_target = None
 
     def reset(self) -> None:
@@ -81,30 +80,38 @@ class PolicyRunner:
         self._w_use = None
         self._still_ticks = 0
         self.standing = False
+        self._stand_w = 0.0
         self._last_target = None
 
     def _still(self, command: np.ndarray) -> bool:
         return bool(np.all(np.abs(np.asarray(command, float)) <= self.config.stand_command))
 
-    def _stand_tick(self, q: np.ndarray) -> TickResult:
-        """One tick of standing: the targets blend from the last policy targets into the
-        nominal stance over config.stand_blend_s, the phase frozen, no policy run."""
+    def _stand_tick(self) -> TickResult:
+        """One tick of standing: the nominal stance, the phase frozen, no policy run."""
+        self._last_target = robot.DEFAULT_JOINT_POS.copy()
+        return TickResult(self._last_target.copy(), np.zeros(robot.NUM_JOINTS), self.phase.phase()[0],
+                          self.phase.swing()[0], self.phase.signal()[0], standing=True)
+
+    def _fade_to_stance(self, target: np.ndarray) -> np.ndarray:
+        """The policy's ``target`` (12,) cross-faded with the nominal stance: the stance's share
+        rises over config.stand_blend_s once the command has been still for config.stand_after_s
+        (the policy runs on, balancing, on the phase it keeps), falls back as fast when the
+        command moves again, and at 1 the runner stands."""
         cfg = self.config
-        if not self.standing:
+        if cfg.stand_after_s <= 0:
+            return target
+        step = cfg.control_dt / max(cfg.stand_blend_s, cfg.control_dt)
+        fade_in = self._still_ticks * cfg.control_dt >= cfg.stand_after_s
+        self._stand_w = min(1.0, self._stand_w + step) if fade_in else max(0.0, self._stand_w - step)
+        if self._stand_w >= 1.0 - 1e-9:
             self.standing = True
-            self._stand_from = self._last_target if self._last_target is not None else hold_pose(q)
-            self._stand_k = 0
-        self._stand_k += 1
-        n = max(1, int(round(cfg.stand_blend_s / cfg.control_dt)))
-        target = self._stand_from + min(1.0, self._stand_k / n) * (robot.DEFAULT_JOINT_POS - self._stand_from)
-        self._last_target = target
-        return TickResult(target, np.zeros(robot.NUM_JOINTS), self.phase.phase()[0], self.phase.swing()[0],
-                          self.phase.signal()[0], standing=True)
+        return target + self._stand_w * (robot.DEFAULT_JOINT_POS - target)
 
     def _leave_stand(self, s: np.ndarray) -> None:
         """Back to walking from the stance: a fresh observation history and last action (the
         policy did not run while standing) and the start ramp from the stance; the phase goes on."""
         self.standing = False
+        self._stand_w = 0.0
         self.obs_builder.reset(np.array([0]), s)
         self.last_action[:] = 0.0
         self._ramp_from = self._last_target.copy()
@@ -153,10 +160,9 @@ class PolicyRunner:
             self._ramp_from = hold_pose(q)
         n_ramp = int(round(cfg.start_ramp_s / cfg.control_dt))
         self._still_ticks = self._still_ticks + 1 if self._still(command) else 0
-        if cfg.stand_after_s > 0 and self._still_ticks > 0 and (
-                self.standing or self._still_ticks * cfg.control_dt >= cfg.stand_after_s):
-            return self._stand_tick(q)
         if self.standing:
+            if self._still_ticks > 0:
+                return self._stand_tick()
             self._leave_stand(s)
         signal = self.phase.signal()
         phi = self.phase.phase()
@@ -187,5 +193,6 @@ class PolicyRunner:
         self.ticks += 1
         if self.ticks <= n_ramp:
             target = self._ramp_from + self.ticks / n_ramp * (target - self._ramp_from)
+        target = self._fade_to_stance(target)
         self._last_target = target
-        return TickResult(target, action, phi[0], swing[0], signal[0])
+        return TickResult(target, action, phi[0], swing[0], signal[0], standing=self.standing)
