@@ -229,6 +229,8 @@ def main(argv=None) -> int:
     ap.add_argument("--duration", type=float, default=40.0)
     ap.add_argument("--out", default=str(REPO / "results"))
     ap.add_argument("--nthread", type=int, default=2)
+    ap.add_argument("--command-noise", type=float, default=0.1,
+                    help="Gaussian noise (m/s) on the forward command at every step, as section 4.2.2; 0: none")
     ap.add_argument("--physics-dt", type=float, default=EnvConfig.physics_dt,
                     help=f"physics and PD step (s): {EnvConfig.physics_dt} as in training, 0.001 for the "
                          "paper's 1 kHz PD; must divide the policy period")
@@ -251,7 +253,7 @@ def main(argv=None) -> int:
     joint = trained_joint_dynamics(policy.metadata)
     for freq in GAITS[a.gait].eval_frequencies:
         r = evaluate_commands(policy.module, a.gait, freq, commands, a.duration, nthread=a.nthread, joint=joint,
-                              physics_dt=a.physics_dt, obs_noise=a.obs_noise,
+                              physics_dt=a.physics_dt, obs_noise=a.obs_noise, command_noise=a.command_noise,
                               target_margin=trained_target_margin(policy.metadata),
                               frequency_input=policy.frequency_input)
         results[str(freq)] = r
@@ -276,8 +278,8 @@ def main(argv=None) -> int:
               "body_contact_criterion": BODY_CONTACT_MAX,
               "joint_dynamics": joint.to_metadata(), "physics_dt": a.physics_dt, "obs_noise": a.obs_noise,
               "target_margin": trained_target_margin(policy.metadata),
-              "duration_s": a.duration,
-              "command_noise": 0.1, "summary": summary, "results": results, "wall_time_s": round(time.time() - t0, 1),
+              "duration_s": a.duration, "command_noise": a.command_noise,
+              "summary": summary, "results": results, "wall_time_s": round(time.time() - t0, 1),
               "training": {k: policy.metadata.get("training", {}).get(k) for k in ("steps", "iterations", "commits")}}
     (out / f"feasibility_{a.gait}.json").write_text(json.dumps(record, indent=1))
     plot(results, a.gait, out / f"feasibility_{a.gait}.png")
