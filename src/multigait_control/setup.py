@@ -36,6 +36,7 @@ setup(
             "teleop = multigait_control.nodes.teleop:main",
             "profile = multigait_control.nodes.profile:main",
             "foxglove = multigait_control.nodes.foxglove:main",
+            "mpc = multigait_control.nodes.mpc:main",
             "bringup = multigait_control.stack.bringup:main",
             "demo = multigait_control.stack.demo:main",
             "soak = multigait_control.stack.soak:main",
