@@ -31,6 +31,12 @@ class MPCConfig:
         f_min, f_max: bounds on a stance foot's normal force (N); a swing foot's force is 0.
         max_pos_error: how far (m) the horizontal position reference may lead or trail the
             trunk; the reference integrates the command, so a lag is made up, within this bound.
+        velocity_integral_gain: integral action on the velocity error (1/s): the MPC's velocity
+            reference is the command plus gain x the integrated error (heading frame), bounded
+            by velocity_integral_max (m/s); 0 is di Carlo's MPC, which tracks by its weights alone.
+            Measured (8 s runs, last 5 s): at 0 the trot runs 12, 8 and 8 % slow at 0.375, 0.9 and
+            1.5 m/s (unmodelled forces, about 4 N at 0.9 m/s, against a proportional response);
+            at 1 within 0.3 %, at 3 within 0.03 % (RMSE 0.013, 0.028, 0.050 m/s).
         body_height: trunk height (m, trunk frame origin above the ground) the MPC holds.
 
     Gait (periodic trot) and swing legs:
@@ -72,6 +78,8 @@ class MPCConfig:
     f_min: float = 0.0
     f_max: float = 150.0
     max_pos_error: float = 0.05
+    velocity_integral_gain: float = 3.0
+    velocity_integral_max: float = 0.3
     body_height: float = 0.28
     stand_time: float = 0.3
     gait_period: float = 0.3

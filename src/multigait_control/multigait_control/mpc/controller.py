@@ -111,6 +111,7 @@ class MPCController:
         self.liftoff = np.zeros((4, 3))
         self.footstep = np.zeros((4, 3))
         self.was_stance = np.ones(4, bool)
+        self.v_int = np.zeros(2)
 
     def torques(self, t: float, q: np.ndarray, qd: np.ndarray, base: BaseState, command) -> np.ndarray:
         """Joint torques (12,) N m, clipped to robot.TORQUE_LIMIT, at time t (s) for joint angles q,
@@ -135,6 +136,11 @@ class MPCController:
         self.t_last = t
         self.p_des = np.clip(self.p_des + v_cmd_w[:2] * step, com[:2] - c.max_pos_error, com[:2] + c.max_pos_error)
         self.yaw_des = theta[2] + np.clip(self.yaw_des + cmd[2] * step - theta[2], -0.1, 0.1)
+        if c.velocity_integral_gain > 0:
+            v_err = cmd[:2] - (rz.T @ v_w)[:2]
+            self.v_int = np.clip(self.v_int + c.velocity_integral_gain * v_err * step,
+                                 -c.velocity_integral_max, c.velocity_integral_max)
+        v_ref_w = rz @ np.array([cmd[0] + self.v_int[0], cmd[1] + self.v_int[1], 0.0])
 
         sched = self.schedule
         phase = sched.phase(t)
@@ -150,7 +156,7 @@ class MPCController:
         # Also at every touch-down and lift-off: a foot that lands between two solves would
         # otherwise push nothing until the next (up to 1 / mpc_rate s of its stance).
         if t - self.t_solve >= 1.0 / c.mpc_rate - 1e-9 or (lift.any() or land.any()):
-            self._solve(t, theta, com, rot @ w_b, v_w, v_cmd_w, cmd[2], feet_w, stance)
+            self._solve(t, theta, com, rot @ w_b, v_w, v_ref_w, cmd[2], feet_w, stance)
         k = min(int((t - self.t_solve) / c.dt), c.horizon - 1)
 
         vel_b = np.einsum("lij,lj->li", jac, np.asarray(qd, float).reshape(4, 3))

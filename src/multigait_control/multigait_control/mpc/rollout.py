@@ -5,11 +5,15 @@
 simulator's ground-truth trunk state (what the sim node publishes on /odom) and joint
 readings; the QP runs at MPCConfig.mpc_rate. ``summarize`` reduces the traces to the
 tracking RMSE and both readings of CoT (core.metrics).
+
+    python -m multigait_control.mpc.rollout --speeds 0.375 0.9 1.5 --duration 13 --skip 3
 """
 
 from __future__ import annotations
 
+import argparse
 import dataclasses
+import json
 import time as _time
 
 import numpy as np
@@ -114,3 +118,25 @@ def summarize(traces: dict, skip: float = 0.0) -> dict:
         "power_net_w": round(float(np.mean(terms["net_abs"])), 2),
         "fell": bool(traces["fell"]),
     }
+
+
+def main(argv=None) -> int:
+    """Run the MPC at each of ``--speeds`` and print one JSON line of ``summarize`` per speed."""
+    ap = argparse.ArgumentParser(prog="python -m multigait_control.mpc.rollout", description=main.__doc__)
+    ap.add_argument("--speeds", type=float, nargs="+", default=[0.375, 0.9, 1.5], help="m/s")
+    ap.add_argument("--duration", type=float, default=13.0, help="s of sim time per speed after the settle")
+    ap.add_argument("--skip", type=float, default=3.0, help="s left out of the summary (start-up)")
+    ap.add_argument("--seed", type=int, default=0)
+    args = ap.parse_args(argv)
+    for speed in args.speeds:
+        tr = run_mpc(speed, args.duration, seed=args.seed)
+        st = tr["stats"]
+        s = summarize(tr, args.skip)
+        s.update(speed=speed, fell_at=tr["fell_at"], wall_per_sim_s=round(tr["wall_s"] / args.duration, 2),
+                 solve_ms_median=round(1e3 * float(np.median(st.solve_s)), 2), qp_failures=st.failures)
+        print(json.dumps(s), flush=True)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
