@@ -11,8 +11,15 @@
 # 0.05-0.15); cot 0.3 per unit CoT (the gaits' CoT differ by 0.2-1.0 at one speed: 0.06-0.3).
 #
 # Size: one iteration is num_envs x num_steps_per_env selector steps, each 10 control steps
-# (128 x 24 x 10 = 30,720 env steps). The iteration budget is sized to the 3 h limit on this
-# 2-core machine at the measured speed (README / the selector's commit: env steps/s).
+# (128 x 24 x 10 = 30,720 env steps). Measured on this 2-core machine beside two nice-5 gait
+# trainings and other work (load average 8-12), two short runs of this recipe at 64 envs
+# (12.5 and 12 min, the second at entropy 0.03): 99.7 and 124.8 selector steps/s (997 and
+# 1,248 env steps/s), PPO update included (update_threads 1). At 100 selector steps/s the
+# 300 iterations below (921,600 selector steps, 9.2 M env steps) take 2.6 h: within 3 h.
+# What those runs learned in 49 / 59 iterations: tracking term 0.41 -> 0.62, falls 3.3 % ->
+# 1.5 % of steps, speed error 0.73 -> 0.47 m/s, CoT 2.03 -> 1.52, gait switches 65 % -> 13 %
+# of steps, but by settling on the trot (90 % of steps; the terrain curriculum makes the
+# gallop fall at speed); entropy 0.03 did not change that, so it stays 0.01.
 gait: selector
 seed: 1
 iterations: 300
