@@ -2,7 +2,7 @@
 ``python -m multigait_control.training.selector_runner --run-dir R --out X.pt`` exports a run's
 checkpoint (one stopped by --max-minutes, which ``--export`` does not export).
 
-``SelectorRunner`` is training.runner.Runner (the same loop, checkpoints, resume, curve.csv,
+``SelectorRunner`` is training.runner.PPOTrainer (the same loop, checkpoints, resume, curve.csv,
 TensorBoard, record.json) over a SelectorEnv and rsl_rl's PPO with the selector's network
 (training.selector_model). ``export_selector`` writes the TorchScript selector with its
 metadata inside (format multigait-selector/1, read by core.selection.LearnedSelector): the
@@ -21,13 +21,13 @@ import torch
 from multigait_control.core.policy_file import PolicyConfig
 from multigait_control.core.selection import SELECTOR_FORMAT
 from multigait_control.core.selector_observation import FREQUENCY_RANGES, SelectorObsConfig
-from multigait_control.training.runner import Runner
+from multigait_control.training.runner import PPOTrainer
 from multigait_control.training.selector_env import SelectorEnv, config_from_dict
 from multigait_control.training.selector_model import SelectorModule, build_selector
 from multigait_msgs_py.gait_table import GAIT_NAMES
 
 
-class SelectorRunner(Runner):
+class SelectorRunner(PPOTrainer):
     """Runner over a SelectorEnv (gait policies frozen)."""
 
     def __init__(self, cfg: dict, run_dir: Path, gait: str, collect_threads: int, update_threads: int):
