@@ -23,6 +23,10 @@ def policy_metadata(env_cfg, record: dict) -> dict:
     gait = GAITS[env_cfg.gait]
     pc = PolicyConfig(control_dt=env_cfg.control_dt, obs=env_cfg.obs, pd=env_cfg.pd)
     meta = {"format": FORMAT, "gait": env_cfg.gait}
+    if not env_cfg.obs.phase_input:
+        # the EG baseline: no gait command; env_cfg.gait only picked its terrain column and the
+        # critic's phase clock (config/train_eg.yaml)
+        meta.update(gait="eg", emergent_gait=True)
     meta.update(pc.expected_metadata())
     meta.update({
         "obs_dim": env_cfg.obs.obs_dim,
@@ -54,7 +58,8 @@ def export_policy(alg, env_cfg, record: dict, out: Path) -> Path:
     out.parent.mkdir(parents=True, exist_ok=True)
     meta = policy_metadata(env_cfg, record)
     torch.jit.save(module, str(out), _extra_files={"metadata.json": json.dumps(meta, indent=1)})
-    (out.parent / f"{env_cfg.gait}_record.json").write_text(json.dumps(record, indent=1))
+    # named after the file (policies/trot.pt: trot_record.json), so eg.pt cannot overwrite trot's
+    (out.parent / f"{out.stem}_record.json").write_text(json.dumps(record, indent=1))
     return out
 
 
