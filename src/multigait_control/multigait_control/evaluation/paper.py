@@ -28,6 +28,7 @@ from dataclasses import asdict
 from pathlib import Path
 
 import numpy as np
+import torch
 
 from multigait_control.core.paths import REPO
 from multigait_control.evaluation import columns as CL
@@ -133,9 +134,21 @@ def main(argv=None) -> int:
     ap.add_argument("--policy-dir", default=str(REPO / "policies"))
     ap.add_argument("--seed", type=int, default=SEED, help="base seed; each column and policy seed offsets it")
     ap.add_argument("--nthread", type=int, default=2)
+    ap.add_argument("--torch-threads", type=int, default=1,
+                    help="torch threads for the policies' forward passes (default 1: the physics already "
+                         "runs on --nthread threads; two torch threads beside them made each step 5x slower)")
     ap.add_argument("--tasks", nargs="*", default=list(TASKS), choices=TASKS,
                     help="which tests to run (default all; the flat batch always runs: the others need its range)")
     a = ap.parse_args(argv)
+    threads = torch.get_num_threads()
+    torch.set_num_threads(a.torch_threads)
+    try:
+        return run(a, ap)
+    finally:
+        torch.set_num_threads(threads)  # main() may run inside a test session
+
+
+def run(a: argparse.Namespace, ap: argparse.ArgumentParser) -> int:
     proto = P.QUICK if a.quick else P.Protocol()
     cols = CL.all_columns(Path(a.policy_dir))
     if a.columns:
