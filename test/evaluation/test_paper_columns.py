@@ -21,7 +21,10 @@ def test_the_fsm_column_runs_table_5_per_robot():
     ev = r.step(np.array([0.2, 0.6, 1.5, 2.5]))
     assert [GAIT_NAMES[g] for g in ev["gait"]] == ["walk", "trot", "gallop", "gallop"]
     assert r.labels == ["walk 0.8 Hz", "trot 1.2 Hz", "gallop 2.4 Hz", "gallop 3.2 Hz"]
-    ev = r.step(np.array([2.5, 0.2, 0.2, 0.6]))  # no speed window yet: Table 5 at once
+    for _ in range(9):  # the FSM decides at 5 Hz, as the selector node ticks: not yet
+        ev = r.step(np.array([2.5, 0.2, 0.2, 0.6]))
+    assert [GAIT_NAMES[g] for g in ev["gait"]] == ["walk", "trot", "gallop", "gallop"]
+    ev = r.step(np.array([2.5, 0.2, 0.2, 0.6]))  # tick 11; no speed window yet: Table 5 at once
     assert [GAIT_NAMES[g] for g in ev["gait"]] == ["gallop", "walk", "walk", "trot"]
     assert ev["power_abs"].shape == (4,) and np.all(ev["power_abs"] >= ev["power_net"])
 

@@ -2,10 +2,10 @@
 and the learned selector over training.multigait_env's frozen gait policies, convex MPC.
 
 The FSM column is core.selection.GuardedFsm as the selector node runs it (Table 5 with its
-guarded switch down, ``speed_guard`` on), one per robot, ticked at every 20 ms control step on
-the command the robot is given (noise included: the paper attributes the FSM's CoT spikes to
-the noisy command near Table 5's edges) and the robot's mean forward speed over the last
-GUARD_WINDOW_S; the gait policies cross-fade over PolicyConfig.switch_blend_s at a switch, as
+guarded switch down, ``speed_guard`` on), one per robot, ticked every SELECTOR_PERIOD_S (the
+selector node's 0.2 s period, the learned selector's too) on the command the robot is given
+(noise included: the paper attributes the FSM's CoT spikes to the noisy command near Table 5's
+edges) and the robot's mean forward speed over the last GUARD_WINDOW_S; the gait policies cross-fade over PolicyConfig.switch_blend_s at a switch, as
 the policy node does. The selector column (SelectorRollout) needs ``policies/selector.pt``; the convex MPC
 (multigait_control.mpc.rollout.run_mpc, the 1 kHz simulator core, one robot per process, two
 processes) runs Table 7's three commands only.
@@ -34,6 +34,8 @@ from multigait_control.evaluation.controllers import (
 )
 from multigait_msgs_py.gait_table import GAIT_NAMES, GAITS
 
+#: The selector node's tick (s): nodes.selector's ``period`` default; the FSM decides this often.
+SELECTOR_PERIOD_S = 0.2
 ALL_KEYS = tuple(f"{g}_{f}" for g in GAIT_NAMES for f in GAITS[g].eval_frequencies) + ("fsm", "selector", "eg", "mpc")
 
 
@@ -104,13 +106,19 @@ class MultiGaitRollout:
 
 
 class FsmRollout(MultiGaitRollout):
-    """One GuardedFsm per robot, every tick, on its command and its mean speed (module docstring)."""
+    """One GuardedFsm per robot every SELECTOR_PERIOD_S, on its command and its mean speed
+    (module docstring)."""
 
     def __init__(self, bank, spec: RunSpec, guard: bool = True):
         super().__init__(bank, spec)
         self.fsm = [GuardedFsm(guard) for _ in range(self.n)]
+        self.every = max(int(round(SELECTOR_PERIOD_S / self.control_dt)), 1)
+        self.k = 0
 
     def decide(self, command: np.ndarray) -> list:
+        self.k += 1
+        if (self.k - 1) % self.every:
+            return self.current
         measured = np.mean(self.speeds, axis=0) if len(self.speeds) == self.speeds.maxlen else None
         return [f.select(self.t, float(command[i]), None if measured is None else float(measured[i]))
                 for i, f in enumerate(self.fsm)]
@@ -161,7 +169,7 @@ def fsm_column(policy_dir: Path) -> Column:
     return Column("fsm", "FSM", MULTIGAIT_SWEEP, lambda spec: FsmRollout(GaitPolicyBank(bank.policies, bank.config),
                                                                          spec), tasks=("flat", "tsr", "safety"),
                   seed_label="policies/{walk,trot,gallop}.pt",
-                  meta={"fsm": "GuardedFsm(guard=True), ticked every 20 ms on the noisy command",
+                  meta={"fsm": "GuardedFsm(guard=True), ticked every 0.2 s on the noisy command",
                         "switch_blend_s": PolicyConfig().switch_blend_s})
 
 
