@@ -5,8 +5,9 @@ The FSM column is core.selection.GuardedFsm as the selector node runs it (Table 
 guarded switch down, ``speed_guard`` on), one per robot, ticked every SELECTOR_PERIOD_S (the
 selector node's 0.2 s period, the learned selector's too) on the command the robot is given
 (noise included: the paper attributes the FSM's CoT spikes to the noisy command near Table 5's
-edges) and the robot's mean forward speed over the last GUARD_WINDOW_S; the gait policies cross-fade over PolicyConfig.switch_blend_s at a switch, as
-the policy node does. The selector column (SelectorRollout) needs ``policies/selector.pt``; the convex MPC
+edges) and the robot's mean forward speed over the last GUARD_WINDOW_S; the gait policies
+cross-fade over PolicyConfig.switch_blend_s at a switch, as the policy node does. The selector
+column (SelectorRollout) needs ``policies/selector.pt``; the convex MPC
 (multigait_control.mpc.rollout.run_mpc, the 1 kHz simulator core, one robot per process, two
 processes) runs Table 7's three commands only.
 """
