@@ -19,7 +19,12 @@
 # What those runs learned in 49 / 59 iterations: tracking term 0.41 -> 0.62, falls 3.3 % ->
 # 1.5 % of steps, speed error 0.73 -> 0.47 m/s, CoT 2.03 -> 1.52, gait switches 65 % -> 13 %
 # of steps, but by settling on the trot (90 % of steps; the terrain curriculum makes the
-# gallop fall at speed); entropy 0.03 did not change that, so it stays 0.01.
+# gallop fall at speed); entropy 0.03 did not change that, so it stays 0.01. On flat ground
+# (env.curriculum=false, 104 iterations in 12 min: 220 selector steps/s) the trot still took
+# 98 %: at these weights, below 0.4 m/s the trot's tracking (RMS error 0.12 m/s against the
+# walk's 0.18 under the FSM) outweighs the walk's CoT (1.05 against 1.33), and from 2 m/s up
+# it kept trotting (error 0.81 m/s, 7 falls in 2,400 steps; the FSM's gallop 0.58, 0). The
+# final recipe over the retrained gaits likely needs a larger cot weight and more iterations.
 gait: selector
 seed: 1
 iterations: 300
