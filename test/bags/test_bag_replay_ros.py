@@ -12,6 +12,7 @@ from rosbags.rosbag2 import Writer
 from multigait_control.bags.reader import Bag
 from multigait_control.bags.types import NS
 from multigait_msgs_py import topics
+from ros_probe import sim_window
 
 #: Multi-process ROS tests: `pytest -m "not ros"` skips them for a fast loop.
 pytestmark = [pytest.mark.ros, pytest.mark.filterwarnings("ignore::DeprecationWarning")]
@@ -110,6 +111,27 @@ def test_replay_cli_plays_the_bag(tmp_path):
     assert [g[0] for g in got] == [k * 1_000_000 for k in range(len(ts))]
 
 
+def _probe_send_times(ros, topic, msgtype_cls, qos) -> list[tuple[int, int]]:
+    """Raw subscription storing (header stamp ns, the publisher's send time ns) per message: the
+    DDS source timestamp, taken in the publisher's write call, so free of this process's delays."""
+    from multigait_control.bags.types import cdr_stamp_ns
+
+    got: list[tuple[int, int]] = []
+
+    def cb(data, info):
+        got.append((cdr_stamp_ns(data), info["source_timestamp"]))
+        while (r := _take(sub)) is not None:
+            got.append((cdr_stamp_ns(r[0]), r[1]["source_timestamp"]))
+
+    sub = ros.node.create_subscription(msgtype_cls, topic, cb, qos, raw=True)
+    return got
+
+
+def _take(sub):
+    with sub.handle:
+        return sub.handle.take_message(sub.msg_type, True)
+
+
 def test_replay_rate_offset_and_topic_filter(tmp_path):
     from rosgraph_msgs.msg import Clock
     from sensor_msgs.msg import JointState
@@ -119,7 +141,7 @@ def test_replay_rate_offset_and_topic_filter(tmp_path):
     keep = ts - ts[0] >= offset * NS  # bag start is the first /joint_states
     ros = bt.RosSide()
     try:
-        got = ros.probe(topics.JOINT_STATES, JointState, topics.sensor_qos(5000))
+        got = _probe_send_times(ros, topics.JOINT_STATES, JointState, topics.sensor_qos(5000))
         clk = ros.probe(topics.CLOCK, Clock, topics.clock_qos())
         p = bt.start(["-m", "multigait_control.bags.replay", str(bag), "--rate", "2", "--start-offset", str(offset),
                       "--topics", topics.JOINT_STATES, "--wait-subscribers", "20", "--delay", "4"])
@@ -131,8 +153,19 @@ def test_replay_rate_offset_and_topic_filter(tmp_path):
     assert code == 0, err
     assert not clk
     assert [g[0] // 1_000_000 for g in got] == list(np.flatnonzero(keep))
-    err_ms = np.abs(np.diff([g[1] for g in got]) - np.diff(ts[keep]) / 2.0) / 1e6
-    assert np.median(err_ms) < 1.0  # intervals halved (precision itself: test_replay_preserves_timing)
+    # Intervals halved (precision itself: test_replay_preserves_timing), read from the player's
+    # own send times: receipts add the probe's wake-ups in this busy process (receipt minus send:
+    # median up to 6 ms beside two busy loops; the median receipt interval error read 1.3-3.1 ms).
+    # A send is late by the player's wake-up (median 2.8-3.8 ms there) but never early, so the rate
+    # is read between the least-delayed sends of the first and last 0.1 s: there 1 +- 1e-4 of the
+    # schedule at --rate 2; a player that timed each message from its last send read 0.95-0.96
+    # (0.39-0.92 beside busy loops).
+    sched = (ts[keep] - ts[keep][0]) / NS / 2.0
+    sent = [(g[1] / NS, s) for g, s in zip(got, sched)]
+    a, b = sim_window(sent, edge_s=0.1)
+    assert (b[1] - a[1]) / (b[0] - a[0]) == pytest.approx(1.0, abs=0.005)
+    late_ms = (np.array([e[0] - e[1] for e in sent]) - (a[0] - a[1])) * 1e3
+    assert np.median(late_ms) < 10.0, np.median(late_ms)  # on the schedule throughout, no burst
 
 
 def test_redrive_follows_live_sim_time(tmp_path):

@@ -29,7 +29,12 @@ class PlayOptions:
 def precise_sleep_until(deadline: float, stop: threading.Event | None = None) -> bool:
     """Sleep until ``time.perf_counter() >= deadline``; False if ``stop`` was set first.
 
-    The OS sleep overshoots by up to a scheduler tick, so the last 2 ms are spun.
+    One OS sleep to the deadline (in slices of at most 50 ms, to see ``stop``), no spin: Linux
+    wakes a sleeper within its timer slack (50 us) of the deadline (measured: 0.05 ms median
+    lateness), and a spinning player is a CPU-bound task that a busy machine preempts for a whole
+    slice. With a 1.5 ms spin before each message the player used 10 % of a core at rate 2 and
+    sent 10 % of its intervals 1.8 ms or more off beside other sessions' load (~12 on 2
+    cores); sleeping, 1 % and 0.02 ms.
     """
     while True:
         left = deadline - time.perf_counter()
@@ -37,10 +42,7 @@ def precise_sleep_until(deadline: float, stop: threading.Event | None = None) ->
             return False
         if left <= 0:
             return True
-        if left > 0.002:
-            time.sleep(min(left - 0.0015, 0.05))
-        elif left > 0.0002:
-            time.sleep(0)
+        time.sleep(min(left, 0.05))
 
 
 class Player:
