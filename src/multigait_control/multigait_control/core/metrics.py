@@ -36,6 +36,25 @@ def tracking_rmse(v: np.ndarray, v_cmd: np.ndarray) -> float:
     return float(np.sqrt(np.mean(e * e))) if e.size else float("nan")
 
 
+def joint_velocity_ratio(qd: np.ndarray, switch_step: int, dt: float, window_s: float = 1.0,
+                         joints: np.ndarray | None = None) -> float:
+    """Section 4.2.4's safety figure for one gait switch: max |q_dot| over the ``window_s`` s
+    from the switch over max |q_dot| over the ``window_s`` s after those.
+
+    ``qd`` (T, 12) joint velocities (rad/s) sampled every ``dt`` s; ``switch_step``: the first
+    sample after the switch; ``joints``: the joints to take the max over (all by default).
+    nan when the trace ends before the second window does or the second window is still.
+    """
+    w = int(round(window_s / dt))
+    a = np.abs(np.asarray(qd, float))
+    if joints is not None:
+        a = a[:, joints]
+    if switch_step < 0 or switch_step + 2 * w > len(a):
+        return float("nan")
+    first, second = a[switch_step:switch_step + w].max(), a[switch_step + w:switch_step + 2 * w].max()
+    return float(first / second) if second > 0 else float("nan")
+
+
 #: Commands below this speed (m/s) are left out of a speed ratio: near standstill it is noise.
 SPEED_RATIO_MIN_COMMAND = 0.05
 

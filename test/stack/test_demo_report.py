@@ -1,0 +1,51 @@
+"""The demo's report on hand-made traces: switches and their joint-velocity ratio, CoT per stride, both readings."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from multigait_control.core.profiles import VelocityProfile
+from multigait_control.stack import demo_report
+from multigait_control.stack.demo import Trace
+from multigait_msgs_py import robot
+from multigait_msgs_py.robot import GRAVITY
+
+
+def _trace(duration=6.0, dt=0.01, switch_t=2.0, qd_after=4.0, qd_later=2.0):
+    tr = Trace()
+    t = np.arange(0.0, duration, dt)
+    tr.odom_t, tr.odom_v, tr.odom_z = list(t), [1.0] * len(t), [0.3] * len(t)
+    qd = np.full((len(t), 12), 1.0)
+    qd[(t >= switch_t) & (t < switch_t + 1.0)] = qd_after
+    qd[t >= switch_t + 1.0] = qd_later
+    # joints 0 and 1 work against each other: +q_dot tau on one, -q_dot tau on the other
+    tau = np.zeros((len(t), 12))
+    tau[:, 0], tau[:, 1] = 10.0, -10.0 * 0.5
+    tr.js_t, tr.js_qd, tr.js_tau = list(t), qd.tolist(), tau.tolist()
+    tr.gait_t, tr.gait = [0.0, switch_t], [("trot", 2.0), ("gallop", 2.0)]
+    return tr
+
+
+def test_switch_ratio_is_max_of_the_first_second_over_the_next():
+    (sw,) = demo_report.switches(_trace())
+    assert sw["from"] == ["trot", 2.0] and sw["to"] == ["gallop", 2.0] and sw["t"] == 2.0
+    assert abs(sw["joint_velocity_ratio"] - 2.0) < 1e-9
+    (late,) = demo_report.switches(_trace(duration=3.5))
+    assert late["joint_velocity_ratio"] is None  # the run ends before the second window
+
+
+def test_summary_gives_both_cot_readings():
+    tr = _trace(qd_after=1.0, qd_later=1.0)  # q_dot 1 everywhere: powers 10 W and -5 W
+    profile = VelocityProfile.from_dict({"rate": 20, "segments": [{"hold": {"speed": 1.0, "duration": 6.0}}]})
+    s = demo_report.summarise(tr, profile, 0.0)
+    mgv = robot.NOMINAL_MASS * GRAVITY * 1.0
+    assert abs(s["overall"]["cot"] - 15.0 / mgv) < 1e-9  # the text's: |10| + |-5|
+    assert abs(s["overall"]["cot_net"] - 5.0 / mgv) < 1e-9  # eq. 24 as printed: |10 - 5|
+    assert s["overall"]["tracking_rmse"] < 1e-9
+    assert abs(s["gaits"]["trot"]["share"] - 2.0 / 6.0) < 0.01
+
+
+def test_cot_per_stride_uses_the_gait_period():
+    starts, ends, cot = demo_report.stride_cot(_trace(qd_after=1.0, qd_later=1.0))
+    assert np.allclose(np.diff(starts)[:3], 0.5)  # 2 Hz: strides of 0.5 s
+    assert np.allclose(cot, cot[0])
