@@ -17,16 +17,17 @@ import sys
 import time
 
 from multigait_control.core.process_env import project_env, reexec_in_project_env
+from multigait_control.core.ros_domain import process_domain
 from multigait_control.stack.config import StackConfig
 
 
 def private_env(domain: int | None) -> dict:
     """The environment of the stack's processes: the project's (core.process_env, whatever this
-    process's parent had) on ROS domain ``domain`` (None: ROS_DOMAIN_ID, else one from the pid),
-    discovery on this machine only."""
+    process's parent had) on ROS domain ``domain`` (None: ROS_DOMAIN_ID, else one that this
+    process reserves for its life, core.ros_domain), discovery on this machine only."""
     env = project_env()
     if domain is None:
-        domain = int(env.get("ROS_DOMAIN_ID", 10 + os.getpid() % 80))
+        domain = int(env["ROS_DOMAIN_ID"]) if env.get("ROS_DOMAIN_ID") else process_domain()
     env["ROS_DOMAIN_ID"] = str(domain)
     env["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
     env.setdefault("PYTHONUNBUFFERED", "1")
