@@ -168,6 +168,10 @@ def figures(record: dict, out: Path) -> list[Path]:
             panel.set(title=f"Fig. 9{'b' if key == 'selector' else 'c'}: {c['label']}, a typical switch",
                       xlabel="time from the switch (s)", ylabel="rad/s")
             panel.legend(fontsize=8)
+    for panel, name in ((ax[1], "Fig. 9b: the selector"), (ax[2], "Fig. 9c: the FSM")):
+        if not panel.lines:
+            panel.set(title=name)
+            panel.text(0.5, 0.5, "not available", ha="center", va="center", transform=panel.transAxes)
     ax[0].set(title="Fig. 9a: joint-velocity ratio at a switch", xlabel="max |q̇| first s / next s")
     _legend(ax[0], 7)
     written.append(_save(fig, out / "fig9_safety.png", plt))
