@@ -4,8 +4,9 @@ import numpy as np
 import pytest
 
 from multigait_control.core import metrics
+from multigait_control.core.metrics import joint_velocity_ratio
 from multigait_control.evaluation import paper_report as RP
-from multigait_control.evaluation.paper_metrics import JOINT_GROUPS, SweepStats, TrialTracker, joint_velocity_ratio
+from multigait_control.evaluation.paper_metrics import JOINT_GROUPS, SweepStats, TrialTracker
 from multigait_control.evaluation.protocol import jump_commands
 from multigait_msgs_py.gait_table import FSM_TABLE
 

@@ -2,7 +2,7 @@
 
 ``SweepStats`` accumulates one batch of constant-command trials step by step (RMSE, both CoT
 readings, failure rate, contact-state error); ``TrialTracker`` times the TSR trials;
-``joint_velocity_ratio`` is the safety figure. Units: m/s, W, s; arrays (n,) per environment.
+``core.metrics.joint_velocity_ratio`` is the safety figure. Units: m/s, W, s; arrays (n,) per environment.
 
 The two CoT readings (DESIGN.md): ``cot`` = mean sum_j |q_dot_j tau_j| / (m g v), the summed
 absolute joint powers of section 3.3.2's text, the project's CoT; ``cot_net`` = mean
@@ -109,25 +109,6 @@ class TrialTracker:
     def tsr(self) -> float:
         """Share of trials that crossed in time."""
         return float(np.mean(self.success)) if len(self.success) else float("nan")
-
-
-def joint_velocity_ratio(qd: np.ndarray, switch_step: int, dt: float, window_s: float = 1.0,
-                         joints: np.ndarray | None = None) -> float:
-    """Section 4.2.4's safety figure for one switch: max |q_dot| over the ``window_s`` s from the
-    switch over max |q_dot| over the ``window_s`` s after those.
-
-    ``qd`` (T, 12) joint velocities (rad/s) sampled every ``dt`` s; ``switch_step``: the first
-    sample after the switch; ``joints``: the joints to take the max over (all by default).
-    nan when the trace ends before the second window does or the second window is still.
-    """
-    w = int(round(window_s / dt))
-    a = np.abs(np.asarray(qd, float))
-    if joints is not None:
-        a = a[:, joints]
-    if switch_step < 0 or switch_step + 2 * w > len(a):
-        return float("nan")
-    first, second = a[switch_step:switch_step + w].max(), a[switch_step + w:switch_step + 2 * w].max()
-    return float(first / second) if second > 0 else float("nan")
 
 
 def summarise(values) -> dict:

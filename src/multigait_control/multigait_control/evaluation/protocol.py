@@ -22,10 +22,11 @@ from dataclasses import dataclass, field
 import numpy as np
 from tqdm import tqdm
 
+from multigait_control.core.metrics import joint_velocity_ratio
 from multigait_control.evaluation import courses as C
 from multigait_control.evaluation.controllers import Column, RunSpec
 from multigait_control.evaluation.feasibility import THRESHOLDS, feasible_range, range_mean
-from multigait_control.evaluation.paper_metrics import JOINT_GROUPS, SweepStats, TrialTracker, joint_velocity_ratio
+from multigait_control.evaluation.paper_metrics import JOINT_GROUPS, SweepStats, TrialTracker
 from multigait_msgs_py.gait_table import FSM_TABLE
 
 RMSE_SPEEDS = (0.375, 0.9, 1.5)

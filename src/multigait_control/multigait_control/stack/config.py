@@ -32,8 +32,10 @@ class StackConfig:
 
     Attributes:
         mode: sim mode, realtime (paced to the wall clock) or lockstep (deterministic).
-        selector: selector mode, fsm, fixed or learned; none starts no selector (the
-            gait commands come from elsewhere, e.g. ``replay --redrive --exact``).
+        selector: selector mode: auto (the learned selector where policies/selector.pt was
+            trained over the installed gait policies, else the FSM with a warning), learned, fsm
+            or fixed; none starts no selector (the gait commands come from elsewhere, e.g.
+            ``replay --redrive --exact``).
         gait, frequency: for the fixed selector (Hz; <= 0: Table 4 nominal).
         terrain, seed: sim terrain and seed.
         joint_state_rate: /joint_states rate (Hz).
@@ -67,8 +69,9 @@ class StackConfig:
     """
 
     mode: str = _f("realtime", "sim mode", ("realtime", "lockstep"), launch=True)
-    selector: str = _f("fsm", "selector mode (none: no selector, gait commands from a re-drive)",
-                       ("fsm", "fixed", "learned", "none"), launch=True)
+    selector: str = _f("auto", "selector mode (auto: learned where selector.pt matches the gait policies, else fsm; "
+                       "none: no selector, gait commands from a re-drive)",
+                       ("auto", "fsm", "fixed", "learned", "none"), launch=True)
     gait: str = _f("trot", "gait of the fixed selector", GAIT_NAMES, launch=True)
     frequency: float = _f(0.0, "gait frequency of the fixed selector (Hz; <= 0: the Table 4 nominal)", launch=True)
     terrain: str = _f("flat", "sim terrain (flat, fractal, slope, gaps, discrete, course)", launch=True)

@@ -171,7 +171,7 @@ class GaitEnv:
         self.max_episode_length = int(round(cfg.episode_length_s / cfg.control_dt))
         self.rng = np.random.default_rng(cfg.seed)
         self.gait = GAITS[cfg.gait]
-        self._body_touch_sensors = robot.FALL_TOUCH_SENSORS + (robot.CALF_TOUCH_SENSORS if cfg.body_contact_calves else ())
+        self._touch = robot.FALL_TOUCH_SENSORS + (robot.CALF_TOUCH_SENSORS if cfg.body_contact_calves else ())
 
         spec = load_spec()
         if terrain is not None:
@@ -499,7 +499,7 @@ class GaitEnv:
             "torque_sub": torque_sub, "torque": torque_sub[:, -1],
             "foot_force": np.stack([sd(s)[..., 0] for s in robot.TOUCH_SENSORS], axis=-1),
             # A thigh or the trunk (and, where configured, a calf) on the ground at any substep.
-            "body_contact": np.any(np.stack([sd(s)[..., 0] for s in self._body_touch_sensors], axis=-1)
+            "body_contact": np.any(np.stack([sd(s)[..., 0] for s in self._touch], axis=-1)
                                    > robot.CONTACT_FORCE_N, axis=(1, 2)),
             "foot_vel": np.stack([sd(s) for s in robot.FOOTVEL_SENSORS], axis=-2),
         }
