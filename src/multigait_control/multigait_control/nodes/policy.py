@@ -34,7 +34,9 @@ stamped_commands, lockstep_wait_subscribers, cmd_accel (m/s^2: the forward comma
 policy slewed at most this fast on sim time, core.commands.CommandSlew; default
 CommandLimits.accel, 1.0; 0: steps pass),
 switch_blend_s (s: cross-fade the gait weights over this long when they change,
-PolicyConfig.switch_blend_s; default 0.3; 0: switch at once, as the paper).
+PolicyConfig.switch_blend_s; default 0.3; 0: switch at once, as the paper),
+stand_after_s (s: a zero command held this long fades into the nominal stance and stands,
+PolicyConfig.stand_after_s; default 0.3; 0: the policy runs at every command).
 """
 
 from __future__ import annotations
@@ -71,8 +73,9 @@ class PolicyNode:
         self.log = node.get_logger()
         require(params, positive=("state_timeout", "cmd_timeout", "selector_period"),
                 non_negative=("gait_delay", "lockstep_wait_s", "lockstep_wait_subscribers", "cmd_accel",
-                              "switch_blend_s"))
-        self.config = PolicyConfig(gait_delay=params["gait_delay"], switch_blend_s=params["switch_blend_s"])
+                              "switch_blend_s", "stand_after_s"))
+        self.config = PolicyConfig(gait_delay=params["gait_delay"], switch_blend_s=params["switch_blend_s"],
+                                   stand_after_s=params["stand_after_s"])
         policy_dir = params["policy_dir"] or str(policy_dir_default())
         gaits = tuple(g.strip() for g in params["gaits"].split(",") if g.strip())
         try:
@@ -378,6 +381,7 @@ PARAMS = {
     "selector_period": 0.2,
     "cmd_accel": CommandLimits.accel,
     "switch_blend_s": PolicyConfig.switch_blend_s,
+    "stand_after_s": PolicyConfig.stand_after_s,
 }
 
 
