@@ -26,7 +26,7 @@ import numpy as np
 
 from multigait_control.core import falls, gait_fidelity, metrics
 from multigait_control.core.paths import policy_file
-from multigait_control.core.policy_file import load_policy, trained_joint_dynamics, trained_target_margin
+from multigait_control.core.policy_file import PolicyConfig, load_policy, trained_joint_dynamics, trained_target_margin
 from multigait_control.core.policy_runner import PolicyRunner
 from multigait_control.evaluation.rollout import Rollout
 from multigait_msgs_py import robot
@@ -55,7 +55,8 @@ def run_policy(policy, gait: str, frequency: float, speed: float, seconds: float
     steps_per_control); ``mass`` (kg); ``fell`` (bool). ``qd`` in rad/s, ``tau`` in N m.
     """
     sim = Simulator(SimConfig(seed=seed, joint=joint))
-    runner = PolicyRunner({gait: policy})
+    # The policy itself at every command: the stack's stand at a zero command (stand_after_s) is off.
+    runner = PolicyRunner({gait: policy}, PolicyConfig(stand_after_s=0.0))
     loop = Rollout(sim, runner)
     cmd = GaitCommand.for_gait(gait, frequency)
     n_ticks = int(round(seconds / sim.config.control_period))

@@ -46,7 +46,8 @@ class StackConfig:
         switch_blend_s: the policy's cross-fade of the gait weights on a switch (s;
             core.policy_file.PolicyConfig.switch_blend_s, default 0.3; 0: switch at once, as the paper).
         profile: command profile name or YAML path ('' = none).
-        domain: ROS_DOMAIN_ID for every process (None: from this process's id).
+        domain: ROS_DOMAIN_ID for every process (None: the inherited ROS_DOMAIN_ID, else one this
+            process reserves for its life, core.ros_domain).
         wait_subscribers: lock-step only: the sim holds t = 0 until /joint_states has this
             many subscriptions (the policy node counts one; add a recorder, a probe). With
             listeners beside the policy, the policy also holds its first tick until
@@ -84,7 +85,7 @@ class StackConfig:
     switch_blend_s: float = _f(PolicyConfig.switch_blend_s, "the policy's cross-fade of the gait weights on a "
                                "switch (s; 0: at once)", launch=True)
     profile: str = _f("", "command profile (name in config/profiles or YAML path)")
-    domain: int | None = _f(None, "ROS_DOMAIN_ID (default: private, from this process's id)")
+    domain: int | None = _f(None, "ROS_DOMAIN_ID (default: the inherited one, else a private one reserved)")
     wait_subscribers: int = _f(0, "lock-step: hold t=0 until /joint_states has N subscriptions (policy + recorder: 2)")
     extra_sim_params: dict = _f({}, "", cli=False)
     foxglove: int = _f(0, "", cli=False)
