@@ -103,26 +103,39 @@ FEAS_HEADER = ["policy", "range, paper's 3 criteria", "+ speed", "+ body contact
                "CoT at 0.375 / 0.9 / 1.5", "CoT_avg (sum abs)", "CoT_avg (eq. 24 as printed)"]
 
 
+def range_avg(result: dict, key: str, rng) -> float | None:
+    """Mean of ``result[key]`` over the commands inside ``rng`` (low, high) m/s; None without one."""
+    if not rng or rng == "absent":
+        return None
+    vals = [x for x, c in zip(result[key], result["command"]) if rng[0] - 1e-9 <= c <= rng[1] + 1e-9]
+    return sum(vals) / len(vals) if vals else None
+
+
 def readme_block() -> list[str]:
-    """The README's one table against the paper (Table 6), from results/feasibility_*.json."""
+    """The README's one table against the paper (Table 6), from results/feasibility_*.json: each
+    range and CoT_avg over the commands that pass every criterion (the paper's three, speed and
+    body contact)."""
     feas = feasibility()
     rows = []
     for g, d in feas.items():
         for hz, s in d["summary"].items():
             (p_rmse, p_cot) = PAPER[(g, hz)]
             lo, hi = TARGET_RANGE[g]
+            rng = s.get("feasible_range_all", "absent")
+            r = d["results"][hz]
             rows.append([
-                f"{g} {hz} Hz", _rng(s["feasible_range"]), f"{lo:.1f}-{hi:.1f}",
+                f"{g} {hz} Hz", f"{_rng(rng)} ({_rng(s['feasible_range'])})", f"{lo:.1f}-{hi:.1f}",
                 " / ".join(_f(s[f"rmse_at_{v}"], 2) for v in SPEEDS), " / ".join(f"{x:.2f}" for x in p_rmse),
-                f"{_f(s['cot_avg'], 2)} ({_f(s['cot_net_avg'], 2)})", f"{p_cot:.2f}",
+                f"{_f(range_avg(r, 'cot', rng), 2)} ({_f(range_avg(r, 'cot_net', rng), 2)})", f"{p_cot:.2f}",
             ])
-    out = ["Single-gait policies in `policies/`, swept by `evaluation.feasibility` (flat ground, "
-           "`results/feasibility_<gait>.json`), against the paper's Table 6 (one seed here, 20 there):", ""]
-    out += _table(["policy", "feasible range (m/s)", "target (issue 8)", "RMSE at 0.375 / 0.9 / 1.5 m/s", "paper",
-                   "CoT_avg sum abs (eq. 24 as printed)", "paper"], rows)
-    out += ["", "CoT: summed absolute joint power over m g v (the targets' reading); in brackets the absolute "
-            "value of the summed power, eq. 24 as printed. All figures, criteria and the stack checks: "
-            "[docs/RESULTS.md](docs/RESULTS.md)."]
+    out = ["Single-gait policies in `policies/`, swept by `evaluation.feasibility` (flat ground, 0.1 m/s command "
+           "noise, `results/feasibility_<gait>.json`), against the paper's Table 6 (one seed here, 20 there):", ""]
+    out += _table(["policy", "feasible range, all criteria (paper's 3)", "target (issue 8)",
+                   "RMSE at 0.375 / 0.9 / 1.5 m/s", "paper", "CoT_avg sum abs (eq. 24 as printed)", "paper"], rows)
+    out += ["", "Range: the paper's three criteria, at least 80 % of the command, and no thigh, calf or trunk on "
+            "the ground (in brackets: the paper's three alone); CoT_avg over the commands inside it. CoT: summed "
+            "absolute joint power over m g v (the targets' reading); in brackets the absolute value of the "
+            "summed power, eq. 24 as printed. All figures and the stack checks: [docs/RESULTS.md](docs/RESULTS.md)."]
     return out
 
 

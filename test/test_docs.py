@@ -34,10 +34,12 @@ def test_the_block_follows_the_feasibility_json(tmp_path, monkeypatch):
     for g in mod.GAITS:
         shutil.copy(REPO / "results" / f"feasibility_{g}.json", tmp_path / f"feasibility_{g}.json")
     d = json.loads((tmp_path / "feasibility_walk.json").read_text())
-    d["summary"]["0.8"]["cot_avg"] = 9.87
+    d["results"]["0.8"]["cot"] = [9.87] * len(d["results"]["0.8"]["cot"])
+    d["summary"]["0.8"]["feasible_range_all"] = [0.1, 0.3]
     (tmp_path / "feasibility_walk.json").write_text(json.dumps(d))
     monkeypatch.setattr(mod, "RESULTS", tmp_path)
-    assert "9.87" in "\n".join(mod.readme_block())
+    block = "\n".join(mod.readme_block())
+    assert "9.87" in block and "0.1-0.3" in block
 
 
 def test_readme_is_a_short_guide_and_links_resolve():
