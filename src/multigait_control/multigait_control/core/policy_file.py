@@ -43,10 +43,9 @@ class PolicyConfig:
         switch_blend_s: when the gait weights change, the runner cross-fades from the
             weights in use to the new ones over this time (s), linearly per tick, on the new
             command's phase (eq. 5's blend; measured by evaluation.handoff); 0 switches at
-            once, as the paper's selector and FSM do. Default 0.3 since the knee-free walk
-            (2026-12-22): handed a trotting robot at once it fell in 2 of 22 handoffs over
-            a trot stride (the knee-free walks before it 5-7), with the cross-fade in none
-            (results/handoff_trot_walk*, results/ablation/switch_blend/).
+            once, as the paper's selector and FSM do. Default 0.3: handed a trotting robot at
+            once the committed walk fell in 2 of 22 handoffs over a trot stride (the knee-free
+            walks before it 5-7), with the cross-fade in none (results/handoff_trot_walk*).
         stand_command: a command whose |v_x|, |v_y| (m/s) and |omega_z| (rad/s) are all at most
             this is "stand still".
         stand_after_s: once the command has been "stand still" this long (s), the runner

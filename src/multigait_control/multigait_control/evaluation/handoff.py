@@ -1,8 +1,8 @@
 """Gait handoffs at every point of a stride: does the new gait's policy take over a moving robot?
 
     python -m multigait_control.evaluation.handoff --speeds 0.22 0.3            # trot 1.2 Hz -> walk 0.8 Hz
-    python -m multigait_control.evaluation.handoff --to-policy results/ablation/walk_knee_free/walk.pt \\
-        --speeds 0.3 --trace --json results/ablation/walk_knee_free/handoff.json
+    python -m multigait_control.evaluation.handoff --to-policy test/data/walk_knee_free.pt \\
+        --speeds 0.3 --trace --json /tmp/handoff.json
 
 On the ROS-free core (Simulator at 1 kHz, PolicyRunner at 50 Hz, as in the nodes): the robot
 starts standing, runs the ``--from`` gait at ``--from-frequency`` under a constant forward

@@ -32,7 +32,7 @@ previous control boundary, which the sim sends before it advances.
 
 Parameters: mode, gait, frequency, period, policy_dir, cmd_timeout, lockstep,
 lockstep_wait_s, stamped_commands, lockstep_wait_subscribers, cmd_accel (m/s^2: the FSM
-selects on the forward command slewed as the policy node slews it; default 0: on the raw command),
+selects on the forward command slewed as the policy node slews it; default 1.0; 0: on the raw command),
 speed_guard.
 """
 

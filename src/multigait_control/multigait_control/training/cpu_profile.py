@@ -2,7 +2,7 @@
 
     py-spy record --idle -r 200 -f raw -o prof.raw -- \\
         python -m multigait_control.training.train_benchmark --iterations 8
-    python -m multigait_control.training.cpu_profile prof.raw > results/profile/training_iteration_pyspy.txt
+    python -m multigait_control.training.cpu_profile prof.raw > /tmp/training_iteration_pyspy.txt
 
 Only the timed iterations count (stacks under the benchmark's ``iteration``). Phases:
 the rsl_rl PPO update, the estimator pass, physics (mujoco.rollout), our env code

@@ -35,7 +35,7 @@ def native_bf16() -> bool:
 
     Without it autocast emulates bfloat16, and ``model.encoder_bf16`` slows training down
     instead: on an AVX2-only AMD EPYC the walk ran 825 env steps/s with it against 4,432
-    without (``training.train_benchmark --gait walk --iterations 3``, README "Throughput").
+    without (``training.train_benchmark --gait walk --iterations 3``; docs/experiments).
     """
     try:
         flags = Path("/proc/cpuinfo").read_text()
@@ -82,7 +82,7 @@ class EstimatorActor(MLPModel):
 
         With ``encoder_bf16`` the encoder's matrix products run in bfloat16 (weights and
         gradients stay float32): the 750 -> 512 layer is two thirds of the network's
-        arithmetic, and with AMX a PPO mini-batch step ran 1.5x faster here (README). Its
+        arithmetic, and with AMX a PPO mini-batch step ran 1.5x faster here (docs/experiments). Its
         outputs are cast back to float32, so the backbone, the critic and the PPO losses are
         computed as before; the exported policy runs the encoder in float32.
         """

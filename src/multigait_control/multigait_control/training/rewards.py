@@ -103,7 +103,7 @@ class RewardConfig:
         velocity_filter_periods: the velocity term's error (eq. 10) is taken on the body
             velocity (v_x, v_y, yaw rate) low-passed with a time constant of this many gait
             periods (low_pass, from rest at each reset), so it measures the speed a stride
-            makes good; 0 (the paper's form, and the policies trained before 2026-12-21): the
+            makes good; 0 (the paper's form, and the first recipes' policies): the
             instantaneous velocity. Why: at 0.3 m/s the committed walk's forward speed swings
             0.12-0.16 m/s (std) within a 0.8 Hz stride, more than its mean shortfall, so the
             instantaneous error did not fall as the mean speed reached the command, while the
@@ -113,7 +113,7 @@ class RewardConfig:
             tracked, multiplied by exp(-beta_velocity e_v^2). Off (the paper's form) by default.
             Why: a standing robot has next to no joint power, so eq. 15's CoT is near zero and
             its kernel pays its maximum there; at twice the energy weight the trot learned to
-            stand at fast commands (README, "Is it the energy weight?").
+            stand at fast commands (docs/experiments, "Is it the energy weight?").
     """
 
     alpha: dict = field(default_factory=lambda: {

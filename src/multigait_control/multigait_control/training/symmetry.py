@@ -4,7 +4,7 @@ Mittal et al., "Symmetry Considerations for Learning Task Symmetric Robot Polici
 2024): PPO sees every transition twice, as recorded and mirrored through the trunk's sagittal
 plane (y -> -y), so the policy learns one gait for both sides. Why here: the recipe-3 trot
 does 1.7-1.9x the work with its front-left leg as with its front-right one at 0.9 and 1.5 m/s
-(README, "Where the power goes within a stride").
+(docs/experiments, "Where the power goes within a stride").
 
 The mirror of the A1 (x forward, y left, z up; legs FR, FL, RR, RL, joints hip, thigh, calf):
 - legs swap FR <-> FL and RR <-> RL; a hip (abduction, rotation about x) changes sign, a thigh
