@@ -8,10 +8,13 @@
 #   runs/ablation/gallop_pooled's range to 3.0 m/s) with the 0.5 m/s error threshold.
 # - From 2,000: the stride-filtered velocity error, velocity beta tripled (3 -> 10), against the
 #   committed gallop's overshoot (1.35-1.5 m/s for 1.2 m/s at 2.4 Hz).
+# - Slopes: the run began on the curriculum's half-grade slope tiles (curriculum_slope_scale 0.5,
+#   as every earlier policy); Table 3's inclination (scale 1) from the stage at 2,000.
 gait: gallop
 seed: 1
 iterations: 3000
 env:
+  curriculum_slope_scale: 0.5
   num_envs: 256
   nthread: 2
   vx_range: [0.6, 3.0]
@@ -35,4 +38,4 @@ ppo:
 runner:
   update_threads: 2
 stages:
-  - {from: 2000, set: {env.reward.velocity_filter_periods: 1.0, env.reward.beta.velocity: 10}}
+  - {from: 2000, set: {env.reward.velocity_filter_periods: 1.0, env.curriculum_slope_scale: 1.0, env.reward.beta.velocity: 10}}

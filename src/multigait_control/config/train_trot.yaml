@@ -21,6 +21,7 @@ gait: trot
 seed: 1
 iterations: 2000
 env:
+  curriculum_slope_scale: 0.5   # the slope tiles these policies trained on (half of Table 3)
   num_envs: 256
   nthread: 2
   vx_range: [0.0, 1.6]

@@ -7,10 +7,13 @@
 #   critic sees, with velocity beta tripled (5 -> 15, the walk went 12 -> 40): the knee-free trot
 #   without it overshot at 2.4 Hz (1.12 m/s at 0.9) and fell short at 1.2 Hz (0.72 at 1.0).
 # Rewards otherwise those of train_trot.yaml; the history encoder in float32.
+# Slopes: the run began on the curriculum's half-grade slope tiles (curriculum_slope_scale 0.5, as
+# every earlier policy); Table 3's inclination (scale 1) from the stage at 2,000.
 gait: trot
 seed: 1
 iterations: 3000
 env:
+  curriculum_slope_scale: 0.5
   num_envs: 256
   nthread: 2
   vx_range: [0.0, 1.6]
@@ -29,4 +32,4 @@ ppo:
 runner:
   update_threads: 2
 stages:
-  - {from: 2000, set: {env.reward.velocity_filter_periods: 1.0, env.reward.beta.velocity: 15}}
+  - {from: 2000, set: {env.reward.velocity_filter_periods: 1.0, env.curriculum_slope_scale: 1.0, env.reward.beta.velocity: 15}}

@@ -12,7 +12,7 @@ and moves up a level when it walks far enough, down when it falls or lags.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import mujoco
 import numpy as np
@@ -52,6 +52,9 @@ class TerrainParams:
         slope_deg: slope inclination (deg).
         gap_width: maximum gap width (m).
         gap_interval: minimum distance between gaps (m).
+        slope_scale: share of the grade tan(slope_deg) that slope tiles get: 1 is Table 3's
+            inclination; the policies trained before the fix had 0.5 (a 15 deg trot slope was
+            7.6 deg), which their YAMLs replay with ``env.curriculum_slope_scale``.
     """
 
     fractal_height: float = 0.12
@@ -61,6 +64,7 @@ class TerrainParams:
     slope_deg: float = 15.0
     gap_width: float = 0.12
     gap_interval: float = 0.12
+    slope_scale: float = 1.0
 
 
 TABLE3: dict[str, TerrainParams] = {
@@ -178,7 +182,7 @@ def make_tile(kind: str, difficulty: float, n: int, res: float, params: TerrainP
         # A pyramid: up then down along x, so a robot walking forward meets both.
         grade = np.tan(np.radians(params.slope_deg * d))
         half = (n - 1) / 2 * res
-        h = grade * (half - np.abs(X)) * 0.5
+        h = grade * (half - np.abs(X)) * params.slope_scale
         h = h - h[n // 2, n // 2]
     elif kind == "gaps":
         width = params.gap_width * d
@@ -196,9 +200,10 @@ def make_tile(kind: str, difficulty: float, n: int, res: float, params: TerrainP
 
 
 def curriculum_terrain(gait: str, levels: int = 6, tile_size: float = 6.0, resolution: float = 0.05,
-                       seed: int = 0, kinds: tuple[str, ...] = KINDS) -> Terrain:
-    """The training grid: ``levels`` rows of increasing difficulty by ``len(kinds)`` columns."""
-    params = TABLE3[gait]
+                       seed: int = 0, kinds: tuple[str, ...] = KINDS, slope_scale: float = 1.0) -> Terrain:
+    """The training grid: ``levels`` rows of increasing difficulty by ``len(kinds)`` columns
+    (``slope_scale``: TerrainParams.slope_scale)."""
+    params = replace(TABLE3[gait], slope_scale=slope_scale)
     rng = np.random.default_rng(seed)
     n = int(round(tile_size / resolution))
     grid = np.zeros((len(kinds) * n + 1, levels * n + 1))

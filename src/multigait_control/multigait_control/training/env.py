@@ -77,10 +77,8 @@ class EnvConfig:
             whenever the finished episodes' mean speed error is under
             command_curriculum_error (m/s); without it the whole vx_range is sampled.
         command_curriculum_episodes: finished episodes pooled into one curriculum decision
-            (256: about one episode length of the 256 envs). 0 is the first recipes' rule:
-            decide on the episodes that end in one control step, when at least 8 do; once
-            falls and resets have spread the episodes' ends over time, that happens almost only
-            after a synchronised reset (a resume), so the range grew only when a run was resumed.
+            (256: about one episode length of the 256 envs). 0 is the first recipes' rule (the
+            episodes that end in one control step, when at least 8 do: in effect only at resumes).
         freq_range: gait frequency range sampled per episode (Hz).
         freq_low_share: share of those draws put at freq_range's low end exactly, the rest
             uniform (0: all uniform, as every committed policy was trained). The gallop's
@@ -94,6 +92,7 @@ class EnvConfig:
         joint_damping_range: passive joint damping (N m s/rad) drawn per model at reset
             (an option for users modelling a drivetrain; None keeps ``joint.damping``).
         curriculum: use the Table 3 terrain curriculum (else flat ground).
+        curriculum_slope_scale: terrain.TerrainParams.slope_scale of its slope tiles (1: Table 3).
         flat_size: edge of the square flat ground used without the curriculum (m); the
             robot spawns within 1 m of its centre, and a robot that walks off the height
             field falls, so evaluations size it for their longest run.
@@ -139,6 +138,7 @@ class EnvConfig:
     latency_range_ms: tuple[float, float] = (0.0, 20.0)
     joint_damping_range: tuple[float, float] | None = None
     curriculum: bool = True
+    curriculum_slope_scale: float = 1.0
     flat_size: float = 60.0
     terrain_levels: int = 6
     tile_size: float = 6.0
@@ -178,8 +178,8 @@ class GaitEnv:
             self.terrain = terrain
         elif cfg.curriculum:
             self.terrain = T.curriculum_terrain(
-                cfg.gait, cfg.terrain_levels, cfg.tile_size, cfg.terrain_resolution, seed=cfg.seed
-            )
+                cfg.gait, cfg.terrain_levels, cfg.tile_size, cfg.terrain_resolution, seed=cfg.seed,
+                slope_scale=cfg.curriculum_slope_scale)
             pad = 4.0
             h = self.terrain.heights
             cells = int(pad / self.terrain.resolution)
