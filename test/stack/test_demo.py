@@ -51,3 +51,19 @@ def test_short_demo_summarises_and_records_from_t0(tmp_path):
     assert first == 0  # the sim waited for the recorder
     again = _demo(["--policy-dir", str(policies), "--profile", str(profile), "--out", str(out), "--record", str(bag)])
     assert again.returncode == 2 and "exists already" in again.stderr
+
+
+def test_the_stack_stands_still_at_a_zero_command(tmp_path):
+    """Issue 29's zero command through the whole stack (committed walk, FSM): after walking at
+    0.3 m/s, 7 s at zero; the robot may move at most 0.03 m/s on average once it has stopped."""
+    profile = tmp_path / "stop.yaml"
+    profile.write_text("rate: 20\nsegments:\n  - hold: {speed: 0.3, duration: 3.0}\n"
+                       "  - hold: {speed: 0.0, duration: 7.0}\n")
+    out = tmp_path / "out"
+    p = _demo(["--profile", str(profile), "--out", str(out), "--no-record", "--selector", "fsm"])
+    assert p.returncode == 0, p.stderr[-3000:]
+    summary = json.loads((out / "summary.json").read_text())
+    st = summary["standstill"]
+    assert st["duration_s"] > 4.0 and st["mean_abs_speed"] <= 0.03
+    assert summary["gaits"]["walk"]["mean_speed"] > 0.05  # it did walk first
+    assert "at a zero command" in p.stdout

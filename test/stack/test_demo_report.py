@@ -49,3 +49,13 @@ def test_cot_per_stride_uses_the_gait_period():
     starts, ends, cot = demo_report.stride_cot(_trace(qd_after=1.0, qd_later=1.0))
     assert np.allclose(np.diff(starts)[:3], 0.5)  # 2 Hz: strides of 0.5 s
     assert np.allclose(cot, cot[0])
+
+
+def test_standstill_counts_only_settled_zero_commands():
+    t = np.arange(0.0, 10.0, 0.01)
+    cmd = np.where(t < 4.0, 0.5, 0.0)
+    v = np.where(t < 4.0, 0.5, np.where(t < 5.5, 0.2, 0.01))
+    st = demo_report.standstill(t, v, cmd)
+    assert abs(st["mean_abs_speed"] - 0.01) < 0.001  # the 1.5 s after the stop are left out
+    assert abs(st["duration_s"] - 4.5) < 0.02
+    assert demo_report.standstill(t, v, np.full_like(t, 0.5))["mean_abs_speed"] is None

@@ -86,6 +86,24 @@ def stride_cot(tr) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     return np.array(starts), np.array(ends), np.array(cots)
 
 
+#: A zero command counts towards the standstill figure from this long (s) after it began: the
+#: runner's stand_after_s (0.3) and its fade (0.5), and the stance settling.
+STILL_SETTLE_S = 1.5
+
+
+def standstill(t: np.ndarray, v: np.ndarray, cmd: np.ndarray, settle: float = STILL_SETTLE_S) -> dict:
+    """Mean |forward speed| (m/s) over the samples whose command has been zero for ``settle`` s
+    (times ``t`` s, speeds ``v`` and commands ``cmd`` m/s, all (N,)); its duration (s)."""
+    t, v, cmd = (np.asarray(x, float) for x in (t, v, cmd))
+    last_moving = np.maximum.accumulate(np.where(np.abs(cmd) > 0.02, t, -np.inf)) if len(t) else t
+    sel = (np.abs(cmd) <= 0.02) & (t - last_moving >= settle)
+    if len(t) and np.isinf(last_moving[0]):  # still from the start: settled from t[0] + settle
+        sel &= t - t[0] >= settle
+    dt = float(np.median(np.diff(t))) if len(t) > 1 else 0.0
+    return {"duration_s": round(float(sel.sum() * dt), 2),
+            "mean_abs_speed": round(float(np.mean(np.abs(v[sel]))), 4) if sel.any() else None}
+
+
 def summarise(tr, profile: VelocityProfile, t0: float) -> dict:
     """Per gait: share of time, mean speed and command, tracking RMSE, CoT (both readings) and
     the power breakdown; the gait switches with their joint-velocity ratios; overall figures."""
@@ -115,6 +133,7 @@ def summarise(tr, profile: VelocityProfile, t0: float) -> dict:
                 np.array(tr.js_qd)[js_sel], np.array(tr.js_tau)[js_sel], robot.NOMINAL_MASS,
                 np.interp(jt[js_sel], ot, ov), pd_kd=PDConfig().kd, joint_names=robot.JOINT_NAMES)
     out["switches"] = switches(tr)
+    out["standstill"] = standstill(ot, ov, cmd)
     ratios = [s["joint_velocity_ratio"] for s in out["switches"] if s["joint_velocity_ratio"] is not None]
     out["overall"] = {"tracking_rmse": metrics.tracking_rmse(ov, cmd),
                       "cot": metrics.mean_cot(abs_at, robot.NOMINAL_MASS, ov),
@@ -139,6 +158,10 @@ def print_summary(summary: dict, selector: str) -> None:
         r = sw["joint_velocity_ratio"]
         print(f"  t={sw['t']:6.2f} s  {sw['from'][0]} {sw['from'][1]} Hz -> {sw['to'][0]} {sw['to'][1]} Hz"
               f"  ratio {'-' if r is None else f'{r:.2f}'}")
+    st = summary.get("standstill", {})
+    if st.get("mean_abs_speed") is not None:
+        print(f"at a zero command ({st['duration_s']:.1f} s, from {STILL_SETTLE_S} s after it began): "
+              f"mean |v| {st['mean_abs_speed']:.3f} m/s")
     o = summary["overall"]
     print(f"overall tracking RMSE {o['tracking_rmse']:.3f} m/s, CoT {o['cot']:.2f} (summed |joint power|), "
           f"{o['cot_net']:.2f} (|q_dot^T tau|, eq. 24 as printed)")
