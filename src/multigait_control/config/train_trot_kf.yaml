@@ -1,8 +1,10 @@
 # Candidate trot recipe (issue 29): the committed walk's recipe on the trot. It replaces
 # train_trot.yaml only if its policy beats the committed trot on the measured table.
-# - Knee-free from iteration 0: a thigh, a calf or the trunk on the ground ends the episode
-#   (the committed trot lands a front calf in 7 % of samples at 2.4 Hz and 1.0 m/s), and the PD
-#   targets are free (target_margin 2.5), as the walk that stopped resting on its knees.
+# - Knee-free from iteration 0, exactly as the walk: a thigh or the trunk on the ground ends the
+#   episode, and the PD targets are free (target_margin 2.5). Not the calves: ending episodes on
+#   a calf too (runs/trot_kf, stopped at 1,115) taught the trot to stand still (at 1,050 it ran
+#   0.00 m/s for 0.9-1.8 m/s commands, 0.11-0.15 below), while the same recipe without the calves
+#   tracked (speed error 0.54 against 0.72 m/s at 700). The sweeps count the calves anyway.
 # - From 2,000: eq. 10's error on the stride-filtered velocity (one gait period), whose state the
 #   critic sees, with velocity beta tripled (5 -> 15, the walk went 12 -> 40): the knee-free trot
 #   without it overshot at 2.4 Hz (1.12 m/s at 0.9) and fell short at 1.2 Hz (0.72 at 1.0).
@@ -20,7 +22,7 @@ env:
   yaw_range: [-0.5, 0.5]
   freq_range: [1.2, 2.4]
   terminate_on_body_contact: true
-  body_contact_calves: true
+  body_contact_calves: false
   pd: {target_margin: 2.5}
   reward:
     alpha: {velocity: 4.0, energy: 1.0, jointvel: 1.0}
