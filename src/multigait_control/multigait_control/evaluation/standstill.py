@@ -28,6 +28,7 @@ from multigait_control.core.paths import policy_dir
 from multigait_control.core.policy_file import PolicyConfig, load_policy_dir, trained_joint_dynamics
 from multigait_control.core.policy_runner import PolicyRunner
 from multigait_control.core.selection import fixed_select
+from multigait_control.evaluation.rollout import Rollout
 from multigait_sim.core import SimConfig, Simulator
 
 #: Window (s) of the forward speed average that times the restart.
@@ -42,9 +43,9 @@ def run(policies: dict, gait: str, frequency: float, speed: float, config: Polic
     the command within ``restart_s``), "speed_walking" (m/s, mean forward speed over the last
     second of the walk), "fell" (bool), "standing_share" (share of the hold ticks the runner stood)}."""
     sim = Simulator(SimConfig(seed=seed, joint=trained_joint_dynamics(next(iter(policies.values())).metadata)))
-    runner = PolicyRunner(policies, config)
+    loop = Rollout(sim, PolicyRunner(policies, config))
     slew = CommandSlew(1.0)
-    dt = sim.config.control_period
+    dt = loop.dt
     gait_cmd = fixed_select(gait, frequency)
     zero_from = hold_s + walk_s + speed / 1.0  # the slewed command reaches zero here
     hold2 = (zero_from + settle_s, zero_from + settle_s + hold_s)
@@ -57,12 +58,7 @@ def run(policies: dict, gait: str, frequency: float, speed: float, config: Polic
     for k in range(int(round(end / dt))):
         t = k * dt
         want = speed if hold_s <= t < hold_s + walk_s or t >= restart_at else 0.0
-        command = slew.apply(np.array([want, 0.0, 0.0]), t)
-        r = sim.readings()
-        res = runner.tick(r.q, r.qd, r.base_quat, r.ang_vel_b, command, gait_cmd)
-        sim.set_target(res.target)
-        sim.step_control()
-        r = sim.readings()
+        res, r = loop.step(slew.apply(np.array([want, 0.0, 0.0]), t), gait_cmd)
         v = float(np.hypot(r.lin_vel_b[0], r.lin_vel_b[1]))
         planar.append((t, v))
         if hold_s + walk_s - 1.0 <= t < hold_s + walk_s:
