@@ -9,14 +9,23 @@
 # - the energy term (eq. 15, summed absolute joint powers) is the reward that shapes the gait, at
 #   the trot's weight and kernel (a heavier one taught the trot to stand at fast commands).
 # Commands over 0-2 m/s cover Table 7's 0.375, 0.9 and 1.5 m/s.
+# The knee-free part of the gait policies' recipe (train_trot_kf.yaml) holds here too: a thigh or
+# the trunk on the ground ends the episode and the PD targets are free (pd.target_margin), so the
+# baseline is not let run on its knees where ours may not; Table 3's slopes at half scale until
+# 2,000 and in full after, as the gait runs. The stride-filtered velocity stage is not taken over:
+# its window is a gait period, which a policy without a gait has not got.
 gait: trot
 seed: 1
-iterations: 2000
+iterations: 3000
 env:
+  curriculum_slope_scale: 0.5
   num_envs: 256
   nthread: 2
   vx_range: [0.0, 2.0]
   yaw_range: [-0.5, 0.5]
+  terminate_on_body_contact: true
+  body_contact_calves: false
+  pd: {target_margin: 2.5}
   obs:
     phase_input: false
   reward:
@@ -28,4 +37,5 @@ ppo:
   entropy_coef: 0.001
 runner:
   update_threads: 2
-stages: []
+stages:
+  - {from: 2000, set: {env.curriculum_slope_scale: 1.0}}
