@@ -20,6 +20,7 @@ import json
 import numpy as np
 import torch
 
+from multigait_control.core.selector_observation import frequency_of
 from multigait_control.training import selector_rewards as SR
 from multigait_control.training.selector_env import SelectorEnv, SelectorEnvConfig
 from multigait_msgs_py.gait_table import GAIT_NAMES
@@ -51,7 +52,7 @@ def measure(command: float, args, bank=None) -> tuple[list[dict], object]:
             err += extras["log"]["/selector/speed_error"]
             cot += extras["log"]["/selector/cot"]
             n += 1
-        freq = float(env.frequency[0])
+        freq = float(frequency_of(np.array([gait]), np.array([u]))[0])  # env 0 may have just restarted
         row = {"command": command, "gait": GAIT_NAMES[gait], "frequency": freq,
                **{t: sums[t] / n for t in SR.TERMS}, "total": sum(sums.values()) / n,
                "fall_rate": falls / n, "speed_error": err / n, "cot_value": cot / n}

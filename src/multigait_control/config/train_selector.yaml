@@ -21,10 +21,10 @@
 # of steps, but by settling on the trot (90 % of steps; the terrain curriculum makes the
 # gallop fall at speed); entropy 0.03 did not change that, so it stays 0.01. On flat ground
 # (env.curriculum=false, 104 iterations in 12 min: 220 selector steps/s) the trot still took
-# 98 %: at these weights, below 0.4 m/s the trot's tracking (RMS error 0.12 m/s against the
-# walk's 0.18 under the FSM) outweighs the walk's CoT (1.05 against 1.33), and from 2 m/s up
-# it kept trotting (error 0.81 m/s, 7 falls in 2,400 steps; the FSM's gallop 0.58, 0). The
-# final recipe over the retrained gaits likely needs a larger cot weight and more iterations.
+# 98 %. That was not the reward's optimum: held fixed in this environment (experiments.
+# selector_reward_by_gait, docs/experiments/2026-12-22-selector-reward-by-gait.md), the walk earns
+# the most per step below 0.4 m/s (by 0.05-0.14), the trot 2.4 Hz from 0.5 m/s and the gallop
+# 2.0 Hz from 2.0 m/s on the training terrain: the short runs were undertrained, and the weights stay.
 gait: selector
 seed: 1
 iterations: 300
