@@ -59,3 +59,20 @@ def test_standstill_counts_only_settled_zero_commands():
     assert abs(st["mean_abs_speed"] - 0.01) < 0.001  # the 1.5 s after the stop are left out
     assert abs(st["duration_s"] - 4.5) < 0.02
     assert demo_report.standstill(t, v, np.full_like(t, 0.5))["mean_abs_speed"] is None
+
+
+def test_gait_commands_take_the_sim_time_of_the_odom_sent_before_them():
+    """Read under load, a 5 Hz /gait_command drains ahead of the 50 Hz /odom: its reading-time
+    stamp (4.4 s) is replaced by the sim time of the last /odom its publisher had sent before it."""
+    tr = Trace()
+    tr.odom_t = [5.30, 5.32, 5.34, 5.36, 5.38, 5.40, 5.42]
+    tr.odom_src = [1000 + 10 * i for i in range(7)]  # ns, one publisher: increasing
+    tr.gait, tr.gait_t = [("trot", 2.4), ("walk", 0.8)], [4.40, 4.40]
+    tr.gait_src = [999, 1055]  # before the first /odom; after the one of 5.40 s
+    tr.resolve_gait_times()
+    assert tr.gait_t == [0.0, 5.40]
+    assert tr.until(4.5).gait == [("trot", 2.4)]
+    tr.gait_src = [0, 0]  # an rmw without source timestamps keeps what it had
+    tr.gait_t = [4.40, 4.40]
+    tr.resolve_gait_times()
+    assert tr.gait_t == [4.40, 4.40]

@@ -54,10 +54,28 @@ class Trace:
     js_tau: list = field(default_factory=list)
     gait_t: list = field(default_factory=list)
     gait: list = field(default_factory=list)  # (name, frequency)
+    odom_src: list = field(default_factory=list)  # the publisher's wall stamp of each /odom (ns)
+    gait_src: list = field(default_factory=list)  # and of each /gait_command
     cmd_wall: list = field(default_factory=list)
     cmd_v: list = field(default_factory=list)
     applied_t: list = field(default_factory=list)  # /cmd_vel_applied: the command of each tick
     applied_v: list = field(default_factory=list)
+
+    def resolve_gait_times(self) -> None:
+        """Put each /gait_command at the sim time of the last /odom published before it.
+
+        /gait_command carries no stamp. Stamping it with the sim time of the last /odom this
+        process had read made it run ahead under load: a starved executor takes one message per
+        topic in turn, so a 5 Hz topic's backlog drains ten times faster than a 50 Hz one's (a
+        switch the selector made at 5.4 s of sim time read as 4.4 s). The publishers' wall
+        stamps (rmw source timestamps) order the two streams as they were sent."""
+        src, gsrc = np.asarray(self.odom_src, float), np.asarray(self.gait_src, float)
+        if not len(self.gait) or len(src) != len(self.odom_t) or len(gsrc) != len(self.gait) \
+                or not (np.all(src > 0) and np.all(gsrc > 0)):
+            return  # an rmw without source timestamps: keep the reading-time stamps
+        k = np.searchsorted(src, gsrc, side="right") - 1
+        t = np.asarray(self.odom_t, float)
+        self.gait_t = [float(t[i]) if i >= 0 else 0.0 for i in k]
 
     def until(self, t_end: float) -> Trace:
         """The trace up to sim time t_end (s): the stack runs on while the demo stops it."""
@@ -93,8 +111,9 @@ class Collector:
         self.last_t = 0.0
         tr = trace
 
-        def on_odom(m):
+        def on_odom(m, info):
             t = stamp_to_sec(m.header.stamp)
+            tr.odom_src.append(info.get("source_timestamp", 0))
             tr.odom_t.append(t)
             tr.odom_v.append(m.twist.twist.linear.x)
             tr.odom_z.append(m.pose.pose.position.z)
@@ -105,11 +124,12 @@ class Collector:
             tr.js_qd.append(list(m.velocity))
             tr.js_tau.append(list(m.effort))
 
-        def on_gait(m):
+        def on_gait(m, info):
             try:
                 c = gait_command_from_msg(m)
             except CodecError:
                 return
+            tr.gait_src.append(info.get("source_timestamp", 0))
             tr.gait_t.append(self.last_t)
             tr.gait.append((c.active_gait, round(c.frequency, 3)))
 
@@ -262,6 +282,7 @@ def main(argv=None) -> int:
     if t0 is None:
         print("demo: the command profile never started", file=sys.stderr)
         return 1
+    trace.resolve_gait_times()
     trace = trace.until(t0 + profile.duration + 0.5)
     summary = demo_report.summarise(trace, profile, t0)
     summary["selector"] = selector
