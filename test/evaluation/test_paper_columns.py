@@ -63,3 +63,22 @@ def test_missing_controllers_are_reported_not_invented(tmp_path):
         (tmp_path / name).write_bytes(b"")
     assert [p.name for p in policy_seeds(tmp_path, "trot")] == ["trot.pt", "trot_seed2.pt", "trot_seed10.pt"]
     assert CL.table7_ours([CL.selector_column(tmp_path)]) == "fsm"
+
+
+@needs_policies
+def test_a_selector_of_other_gait_policies_is_not_a_column(tmp_path):
+    import shutil
+
+    import torch
+
+    from multigait_control.training.selector_model import make_actor
+    from multigait_control.training.selector_runner import export_selector
+
+    for g in GAIT_NAMES:
+        shutil.copy(REPO / "policies" / f"{g}.pt", tmp_path / f"{g}.pt")
+    cfg = SelectorObsConfig()
+    export_selector(make_actor(cfg.obs_dim), cfg, {g: "0" * 64 for g in GAIT_NAMES}, {"iterations": 0},
+                    tmp_path / "selector.pt")
+    col = CL.selector_column(tmp_path)
+    assert not col.available and "walk.pt" in col.reason and "other gait policies" in col.reason
+    assert torch.jit.load(str(tmp_path / "selector.pt")) is not None  # the file itself is fine

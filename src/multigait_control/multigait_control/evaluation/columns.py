@@ -187,6 +187,10 @@ def selector_column(policy_dir: Path) -> Column:
     except Exception as exc:  # noqa: BLE001
         return Column("selector", "Ours (selector)", MULTIGAIT_SWEEP, available=False,
                       reason=f"{type(exc).__name__}: {exc}")
+    mismatch = selector.gait_policy_mismatch(policy_dir)
+    if mismatch:  # a column of other gait policies than the selector learned over is not ours
+        return Column("selector", "Ours (selector)", MULTIGAIT_SWEEP, available=False,
+                      reason=f"{path.name} was trained over other gait policies than {mismatch}")
     return Column("selector", "Ours (selector)", MULTIGAIT_SWEEP,
                   lambda spec: SelectorRollout(selector, GaitPolicyBank(bank.policies, bank.config), spec),
                   tasks=("flat", "tsr", "safety"), seed_label=path.name,
