@@ -81,7 +81,7 @@ def _sweep_note(feas: dict[str, dict]) -> str:
             f"thresholds: failure rate {d['thresholds']['failure_rate']}, "
             f"RMSE {d['thresholds']['tracking_rmse']} m/s, contact error {d['thresholds']['contact_error']}; "
             f"speed criterion: at least {d['speed_criterion']['ratio']:.0%} of commands from "
-            f"{d['speed_criterion']['min_command']} m/s; body-contact criterion: a thigh or the trunk on the "
+            f"{d['speed_criterion']['min_command']} m/s; body-contact criterion: a thigh, a calf or the trunk on the "
             f"ground at most {d['body_contact_criterion']:.0%} of control steps. Policies at iteration: {iters}.")
 
 
@@ -160,6 +160,12 @@ def results_doc() -> list[str]:
                          f"{s['cot_avg'] / p_cot:.2f}x"])
     out += _table(["policy", "range target (issue 8)", "paper RMSE at 0.375 / 0.9 / 1.5", "paper CoT_avg",
                    "ours (sum abs) / paper"], rows)
+
+    quiet = feasibility("noiseless")
+    if quiet:
+        out += ["", "## The same sweep without the command noise (`--command-noise 0`, results/noiseless/: issue 29's targets)",
+                "", _sweep_note(quiet), ""]
+        out += _table(FEAS_HEADER, feasibility_rows(quiet))
 
     noisy = feasibility("obs_noise")
     if noisy:
