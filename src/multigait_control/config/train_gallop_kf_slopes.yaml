@@ -6,7 +6,9 @@
 # velocity kernel. Before the fork, over-commanding the 1,714 gallop by 1.3-1.5x earned more reward
 # against the true command at 1.5-2.5 m/s (experiments.overcommand, flat): its shortfall is short of
 # its reward's optimum, so the reward is unchanged.
-# Everything below the fork point replays train_gallop_kf.yaml.
+# Everything below the fork point replays train_gallop_kf.yaml. The run was planned to 2,700 and
+# extended to 3,000 at 2,376: an interim sweep at 2,350 (quick, 12 s) had its 3.2 Hz range at
+# 0.6-1.8 m/s and RMSE at 1.5 m/s at 0.17, against 0.8-1.5 and 0.29 at 1,714, still improving.
 # Candidate gallop recipe (issue 29): the committed walk's recipe on the gallop. It replaces
 # train_gallop.yaml only if its policy beats the committed gallop on the measured table.
 # - Knee-free from iteration 0: a thigh, a calf or the trunk on the ground ends the episode (the
@@ -21,7 +23,7 @@
 #   as every earlier policy); Table 3's inclination (scale 1) from the stage at 2,000.
 gait: gallop
 seed: 1
-iterations: 2700
+iterations: 3000
 env:
   curriculum_slope_scale: 0.5
   num_envs: 256
