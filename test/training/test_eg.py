@@ -46,7 +46,7 @@ def test_train_eg_config_turns_off_phase_and_schedule():
     assert env.gait == "trot" and env.obs.phase_input is False
     assert env.reward.alpha["swing"] == 0.0 and env.reward.alpha["stance"] == 0.0 and env.reward.alpha["energy"] > 0
     assert env.randomize and env.curriculum  # the same randomisation and curriculum as the gaits
-    assert env.terminate_on_body_contact and not env.body_contact_calves  # knee-free, as train_trot_kf
+    assert env.terminate_on_body_contact and not env.body_contact_calves  # knee-free, as train_trot.yaml
     assert [s["from"] for s in cfg["stages"]] == [2000]  # Table 3's slopes in full from 2,000, as the gaits
 
 

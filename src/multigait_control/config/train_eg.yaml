@@ -9,7 +9,7 @@
 # - the energy term (eq. 15, summed absolute joint powers) is the reward that shapes the gait, at
 #   the trot's weight and kernel (a heavier one taught the trot to stand at fast commands).
 # Commands over 0-2 m/s cover Table 7's 0.375, 0.9 and 1.5 m/s.
-# The knee-free part of the gait policies' recipe (train_trot_kf.yaml) holds here too: a thigh or
+# The knee-free part of the gait policies' recipe (train_trot.yaml) holds here too: a thigh or
 # the trunk on the ground ends the episode and the PD targets are free (pd.target_margin), so the
 # baseline is not let run on its knees where ours may not; Table 3's slopes at half scale until
 # 2,000 and in full after, as the gait runs. The stride-filtered velocity stage is not taken over:
