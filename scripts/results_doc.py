@@ -157,7 +157,7 @@ def results_doc() -> list[str]:
             p_rmse, p_cot = PAPER[(g, hz)]
             lo, hi = TARGET_RANGE[g]
             rows.append([f"{g} {hz} Hz", f"{lo:.1f}-{hi:.1f}", " / ".join(f"{x:.3f}" for x in p_rmse), f"{p_cot:.3f}",
-                         f"{s['cot_avg'] / p_cot:.2f}x"])
+                         "-" if s["cot_avg"] is None else f"{s['cot_avg'] / p_cot:.2f}x"])
     out += _table(["policy", "range target (issue 8)", "paper RMSE at 0.375 / 0.9 / 1.5", "paper CoT_avg",
                    "ours (sum abs) / paper"], rows)
 
