@@ -163,8 +163,8 @@ def results_doc() -> list[str]:
 
     quiet = feasibility("noiseless")
     if quiet:
-        out += ["", "## The same sweep without the command noise (`--command-noise 0`, results/noiseless/: issue 29's targets)",
-                "", _sweep_note(quiet), ""]
+        out += ["", "## The same sweep without the command noise "
+                "(`--command-noise 0`, results/noiseless/: issue 29's targets)", "", _sweep_note(quiet), ""]
         out += _table(FEAS_HEADER, feasibility_rows(quiet))
 
     noisy = feasibility("obs_noise")
