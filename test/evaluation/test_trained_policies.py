@@ -29,11 +29,13 @@ def test_policy_carries_its_training_record(gait):
 
 
 @pytest.mark.ros
-@pytest.mark.parametrize("gait, speed, freq", [("walk", 0.15, 1.6), ("trot", 0.8, 2.4), ("gallop", 1.5, 3.2)])
+@pytest.mark.parametrize("gait, speed, freq", [("walk", 0.15, 1.6), ("trot", 0.4, 2.4), ("gallop", 1.5, 3.2)])
 def test_sim_to_sim_short(gait, speed, freq):
     """The ROS stack at 1 kHz physics against the batched evaluation, 8 s, at a speed inside each
-    policy's measured feasible range (results/feasibility_<gait>.json; the full check is 40 s:
-    python -m multigait_control.evaluation.sim2sim)."""
+    policy's measured feasible range where it tracks its command (results/feasibility_<gait>.json;
+    the trot 2.4 Hz overshoots by about 30 % from 0.5 m/s, where 8 s of two overshooting runs
+    differ by up to 0.053 m/s; the full check is 20 s at three speeds per frequency:
+    python -m multigait_control.evaluation.sim2sim, results/sim2sim_<gait>.json)."""
     trained(gait)
     from multigait_control.evaluation.sim2sim import check
 
