@@ -12,8 +12,15 @@ pytestmark = pytest.mark.skipif(not (REPO / "policies" / "trot.pt").exists(), re
 
 
 def test_quick_mode_writes_every_table_and_figure(tmp_path, capsys):
+    import shutil
+
+    pol = tmp_path / "pol"  # the gait policies without selector.pt: the column is reported, not invented
+    pol.mkdir()
+    for g in ("walk", "trot", "gallop"):
+        shutil.copy(REPO / "policies" / f"{g}.pt", pol / f"{g}.pt")
     t0 = time.time()
-    assert paper.main(["--quick", "--columns", "trot_2.4", "fsm", "selector", "--out", str(tmp_path)]) == 0
+    assert paper.main(["--quick", "--columns", "trot_2.4", "fsm", "selector", "--out", str(tmp_path),
+                       "--policy-dir", str(pol)]) == 0
     wall = time.time() - t0
     out = capsys.readouterr().out
     assert "wrote" in out and "selector: not available" in out
