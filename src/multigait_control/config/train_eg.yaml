@@ -11,12 +11,13 @@
 # Commands over 0-2 m/s cover Table 7's 0.375, 0.9 and 1.5 m/s.
 # The knee-free part of the gait policies' recipe (train_trot.yaml) holds here too: a thigh or
 # the trunk on the ground ends the episode and the PD targets are free (pd.target_margin), so the
-# baseline is not let run on its knees where ours may not; Table 3's slopes at half scale until
-# 2,000 and in full after, as the gait runs. The stride-filtered velocity stage is not taken over:
-# its window is a gait period, which a policy without a gait has not got.
+# baseline is not let run on its knees where ours may not; Table 3's slopes at half scale for
+# 2,000 iterations, as the adopted trot (train_trot.yaml) was trained. The stride-filtered
+# velocity stage is not taken over: its window is a gait period, which a policy without a gait
+# has not got.
 gait: trot
 seed: 1
-iterations: 3000
+iterations: 2000
 env:
   curriculum_slope_scale: 0.5
   num_envs: 256
@@ -37,5 +38,4 @@ ppo:
   entropy_coef: 0.001
 runner:
   update_threads: 2
-stages:
-  - {from: 2000, set: {env.curriculum_slope_scale: 1.0}}
+stages: []
