@@ -25,8 +25,16 @@
 # selector_reward_by_gait, docs/experiments/2026-12-22-selector-reward-by-gait.md), the walk earns
 # the most per step below 0.4 m/s (by 0.05-0.14), the trot 2.4 Hz from 0.5 m/s and the gallop
 # 2.0 Hz from 2.0 m/s on the training terrain: the short runs were undertrained, and the weights stay.
+#
+# Warm start (2026-12-23): trained from a random network, the first selector (300 iterations)
+# drew the walk with p = 0.001-0.002 at every command, the walk's share falling 30 % -> 4 % in
+# 25 iterations, though a held walk is the best decision below 0.4 m/s. So a fresh run first
+# fits the network to Table 5's decisions on this environment (training.selector_warmstart:
+# 200 selector steps x 128 envs under the FSM, labels smoothed by 0.1, critic on the FSM's
+# returns), and PPO moves from there. docs/experiments/2026-12-23-selector-warm-start.md.
 gait: selector
 seed: 1
+warm_start: {steps: 200, epochs: 30, label_smoothing: 0.1, critic: true}
 iterations: 300
 init_std: 0.5
 env:

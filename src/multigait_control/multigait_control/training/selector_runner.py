@@ -24,6 +24,7 @@ from multigait_control.core.selector_observation import FREQUENCY_RANGES, Select
 from multigait_control.training.runner import PPOTrainer
 from multigait_control.training.selector_env import SelectorEnv, config_from_dict
 from multigait_control.training.selector_model import SelectorModule, build_selector
+from multigait_control.training.selector_warmstart import WarmStartConfig, warm_start
 from multigait_msgs_py.gait_table import GAIT_NAMES
 
 
@@ -47,7 +48,15 @@ class SelectorRunner(PPOTrainer):
         return {}
 
     def load(self) -> None:
+        """Resume as the gait runs do; a fresh run with ``warm_start`` in its config first fits
+        the network to the FSM (training.selector_warmstart) and records what that measured."""
         super().load()
+        if self.record["iterations"] == 0 and self.cfg.get("warm_start") and "warm_start" not in self.record:
+            ws = WarmStartConfig.from_dict(self.cfg["warm_start"])
+            print(f"warm start from the FSM: {ws.steps} selector steps x {self.env.num_envs} envs")
+            self.record["warm_start"] = warm_start(self.alg, self.env, ws, self.cfg["ppo"]["gamma"],
+                                                   self.cfg.get("seed", 1))
+            print(f"warm start: {self.record['warm_start']}")
         trained = self.record.get("gait_policies")
         if trained and trained != self.env.bank.hashes:
             print(f"warning: resuming over other gait policies than this run began with: {trained} -> "
