@@ -109,3 +109,22 @@ def test_report_cells_show_seeds_and_missing_columns():
     assert "0.0800 (0.0860)" in t6 and "0.95 (1.00)" in t6 and "0.6000 (0.6041)" in t6 and "0.3000 (0.6041)" in t6
     assert "Ours (selector): not available: no selector.pt" in t6
     assert "n/a / n/a (0.8059)" in RP.table7(record)
+
+
+def test_union_cot_compares_the_multigait_columns_on_one_set_of_commands():
+    def flat(cmd, cot, rng):
+        return {"flat": {"sweep": {"command": cmd, "cot": cot, "cot_net": [x / 2 for x in cot]},
+                         "feasible_range": rng}}
+
+    cmd = [0.0, 0.5, 1.0, 1.5, 2.0, 2.5]
+    record = {"columns": {
+        "walk_0.8": {"runs": [flat(cmd, [1] * 6, [0.0, 0.5])]},
+        "gallop_3.2": {"runs": [flat(cmd, [1] * 6, [1.5, 2.0])]},
+        "trot_2.4": {"runs": [flat(cmd, [1] * 6, None)]},  # no range: adds nothing
+        "fsm": {"label": "FSM", "runs": [flat(cmd, [1.0, 2.0, 9.0, 3.0, 4.0, 9.0], [0.0, 1.5])]},
+        "selector": {"label": "Ours", "runs": [flat(cmd, [1.0, 1.0, 9.0, 3.0, 3.0, 9.0], [0.0, 2.5])]}}}
+    u = RP.union_cot(record)
+    # the union {0, 0.5} and {1.5, 2.0}: 1.0 and 2.5 m/s are outside it
+    assert u["fsm"] == [{"cot": 2.5, "cot_net": 1.25, "commands": 4, "feasible_share": 0.75}]
+    assert u["selector"][0]["cot"] == 2.0 and u["selector"][0]["feasible_share"] == 1.0
+    assert "Selector / FSM: 0.800" in RP.union_table(record)

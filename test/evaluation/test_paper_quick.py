@@ -44,4 +44,11 @@ def test_quick_mode_writes_every_table_and_figure(tmp_path, capsys):
     assert "QUICK MODE" in t6 and "(0.0860)" in t6 and "Ours (FSM)" in t7 and "(2.2390)" in t7
     for name in ("fig5_cot", "fig6_failure_rate", "fig7_tracking_rmse", "fig8_contact_error", "fig9_safety"):
         assert (tmp_path / f"{name}.png").stat().st_size > 10_000
+    # --merge runs one column again and keeps the others
+    assert paper.main(["--quick", "--columns", "fsm", "--tasks", "flat", "--merge", "--out", str(tmp_path),
+                       "--policy-dir", str(pol)]) == 0
+    again = json.loads((tmp_path / "paper.json").read_text())
+    assert again["columns"]["trot_2.4"] == trot and "safety" not in again["columns"]["fsm"]["runs"][0]
+    assert again["merged"][0]["columns"] == ["selector", "trot_2.4"]
+    assert again["wall_time_s"] >= rec["wall_time_s"]
     print(f"quick mode: {wall:.1f} s")

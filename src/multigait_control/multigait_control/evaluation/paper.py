@@ -16,7 +16,8 @@ and ``fig5_cot.png``, ``fig6_failure_rate.png``, ``fig7_tracking_rmse.png``,
 yet (no selector.pt, no eg.pt, no MPC, no multigait env) is reported as not available. Table
 7's "ours" is the selector, or the FSM (labelled) while there is no selector. ``--quick``:
 tiny durations and counts (protocol.QUICK) for the tests; its numbers mean nothing, its
-timings give the full run's estimate (printed).
+timings give the full run's estimate (printed). ``--merge`` keeps the columns of an earlier
+paper.json in ``--out`` that this run does not run (a policy retrained, EG trained later).
 """
 
 from __future__ import annotations
@@ -137,6 +138,8 @@ def main(argv=None) -> int:
     ap.add_argument("--torch-threads", type=int, default=1,
                     help="torch threads for the policies' forward passes (default 1: the physics already "
                          "runs on --nthread threads; two torch threads beside them made each step 5x slower)")
+    ap.add_argument("--merge", action="store_true",
+                    help="keep the columns of OUT/paper.json that this run does not run (same protocol and seed)")
     ap.add_argument("--tasks", nargs="*", default=list(TASKS), choices=TASKS,
                     help="which tests to run (default all; the flat batch always runs: the others need its range)")
     a = ap.parse_args(argv)
@@ -161,6 +164,8 @@ def run(a: argparse.Namespace, ap: argparse.ArgumentParser) -> int:
     t0 = time.time()
     record = {"quick": a.quick, "seed": a.seed, "protocol": asdict(proto), "columns": {},
               "table7_ours": CL.table7_ours(cols)}
+    if a.merge:
+        record = merged_record(record, out / "paper.json", {c.key for c in cols}, ap)
     for col in cols:
         entry = record["columns"].setdefault(col.key, {"label": col.label, "available": col.available,
                                                        "reason": col.reason, "sweep": col.sweep, "runs": []})
@@ -177,7 +182,8 @@ def run(a: argparse.Namespace, ap: argparse.ArgumentParser) -> int:
               (", TSR " + " ".join(f"{k} {v['tsr']:.2f}" for k, v in entry["runs"][-1]["tsr"].items()
                                    if isinstance(v, dict) and "tsr" in v) if "tsr" in entry["runs"][-1] else "") +
               f" ({time.time() - t:.0f} s)", flush=True)
-    record["wall_time_s"] = round(time.time() - t0, 1)
+    record["wall_time_s"] = round(time.time() - t0, 1) + sum(m["wall_time_s"] for m in record.get("merged", []))
+    record["union_cot"] = RP.union_cot(record)
     est = estimate_full_s(record)
     record["cost_model_s"] = cost_model(record)
     record["estimated_full_s"] = None if est is None else round(est)
@@ -192,6 +198,26 @@ def run(a: argparse.Namespace, ap: argparse.ArgumentParser) -> int:
               + (" (fitted to the quick mode's tiny batches, where the per-step overhead dominates: an upper "
                  "bound)" if a.quick else ""))
     return 0
+
+
+def merged_record(record: dict, path: Path, running: set[str], ap: argparse.ArgumentParser) -> dict:
+    """``--merge``: the columns of an earlier run's paper.json that this run does not run, kept
+    (under the same protocol and base seed only); the columns run now replace theirs."""
+    if not path.exists():
+        return record
+    old = json.loads(path.read_text())
+    same = [old[k] == json.loads(json.dumps(record[k])) for k in ("protocol", "quick", "seed")]
+    if not all(same):
+        ap.error(f"--merge: {path} was run under another protocol, mode or seed; run all columns again")
+    kept = {k: v for k, v in old["columns"].items() if k not in running}
+    record["columns"].update(kept)
+    # the wall time of this run is added to the earlier runs' (the record's wall_time_s: all of it)
+    earlier = old.get("merged", []) + [{"columns": sorted(kept), "wall_time_s": old["wall_time_s"]
+                                        - sum(m["wall_time_s"] for m in old.get("merged", []))}]
+    record["merged"] = earlier
+    if record["table7_ours"] == "fsm" and kept.get("selector", {}).get("available"):
+        record["table7_ours"] = "selector"
+    return record
 
 
 def _r(x) -> str:

@@ -86,7 +86,61 @@ def table6(record: dict) -> str:
             notes.append(f"- {label}: {c['note']}")
     return ("Table 6, ours (paper). CoT compared with the paper: the summed absolute joint powers (the text's "
             "reading); the |q̇ᵀτ| row (eqs. 15 and 24 as printed) beside it, the paper's figure repeated.\n\n"
-            + head + "\n".join(lines) + "\n\n" + _protocol_line(record) + "\n" + "\n".join(notes) + "\n")
+            + head + "\n".join(lines) + "\n\n" + _protocol_line(record) + "\n" + "\n".join(notes) + "\n"
+            + ("\n" + union_table(record) if union_table(record) else ""))
+
+
+SINGLE_GAIT_COLUMNS = TABLE6_COLUMNS[:6]
+MULTIGAIT_COLUMNS = ("fsm", "selector")
+
+
+def union_cot(record: dict) -> dict:
+    """CoT_avg of the multigait columns over one common set of commands: the union of the
+    single-gait columns' feasible ranges (issue 26's comparison; each column's own CoT_avg is
+    over its own range, which differ). Per column and seed: the mean of both CoT readings over
+    its sweep's commands inside the union, how many commands that is, and the share of them
+    inside the column's own feasible range. Returns {"ranges": [...], column: [per seed]}."""
+    cols = record["columns"]
+    ranges = [r["flat"]["feasible_range"] for k in SINGLE_GAIT_COLUMNS for r in cols.get(k, {}).get("runs", [])
+              if r.get("flat", {}).get("feasible_range")]
+    out: dict = {"ranges": ranges}
+    if not ranges:
+        return out
+    for key in MULTIGAIT_COLUMNS:
+        for run in cols.get(key, {}).get("runs", []):
+            sw, own = run["flat"]["sweep"], run["flat"].get("feasible_range")
+            c = np.asarray(sw["command"])
+            inside = np.zeros(len(c), bool)
+            for lo, hi in ranges:
+                inside |= (c >= lo - 1e-9) & (c <= hi + 1e-9)
+            if not inside.any():
+                continue
+            mine = (c >= own[0] - 1e-9) & (c <= own[1] + 1e-9) if own else np.zeros(len(c), bool)
+            out.setdefault(key, []).append({
+                "cot": float(np.mean(np.asarray(sw["cot"])[inside])),
+                "cot_net": float(np.mean(np.asarray(sw["cot_net"])[inside])),
+                "commands": int(inside.sum()), "feasible_share": float(np.mean(mine[inside]))})
+    return out
+
+
+def union_table(record: dict) -> str:
+    """The multigait columns' CoT over the union of the single gaits' feasible ranges, Markdown."""
+    u = union_cot(record)
+    if not any(k in u for k in MULTIGAIT_COLUMNS):
+        return ""
+    lo, hi = min(r[0] for r in u["ranges"]), max(r[1] for r in u["ranges"])
+    lines = [f"Over one set of commands, the union of the single-gait columns' feasible ranges ({lo:.2f} to "
+             f"{hi:.2f} m/s, every sweep command inside any of them), CoT Σ\\|q̇τ\\| / \\|q̇ᵀτ\\|:", "",
+             "| column | CoT_avg | commands | inside its own feasible range |", "|---|---|---|---|"]
+    for key in MULTIGAIT_COLUMNS:
+        for r in u.get(key, []):
+            label = record["columns"][key].get("label", key)
+            lines.append(f"| {label} | {r['cot']:.4f} / {r['cot_net']:.4f} | {r['commands']} | "
+                         f"{100 * r['feasible_share']:.0f} % |")
+    if len(u.get("fsm", [])) and len(u.get("selector", [])):
+        ratio = u["selector"][0]["cot"] / u["fsm"][0]["cot"]
+        lines += ["", f"Selector / FSM: {ratio:.3f} (the paper: 0.4306 / 0.4531 = 0.950)."]
+    return "\n".join(lines) + "\n"
 
 
 def table7(record: dict) -> str:
