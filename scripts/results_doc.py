@@ -111,10 +111,32 @@ def range_avg(result: dict, key: str, rng) -> float | None:
     return sum(vals) / len(vals) if vals else None
 
 
+def eval_tables() -> list[str] | None:
+    """Tables 6 and 7 as evaluation.paper wrote them (results/eval/table6.md, table7.md: their
+    tables, the union-range comparison and the notes), or None before a full run is committed."""
+    t6, t7 = RESULTS / "eval" / "table6.md", RESULTS / "eval" / "table7.md"
+    if not (t6.exists() and t7.exists()) or "QUICK MODE" in t6.read_text():
+        return None
+    out = ["Section 4.2's evaluation, `python -m multigait_control.evaluation.paper` "
+           "([results/eval/](results/eval/README.md)):", ""]
+    for path in (t6, t7):
+        out += [*path.read_text().splitlines(), ""]
+    return out[:-1]
+
+
 def readme_block() -> list[str]:
-    """The README's one table against the paper (Table 6), from results/feasibility_*.json: each
-    range and CoT_avg over the commands that pass every criterion (the paper's three, speed and
-    body contact)."""
+    """The README's tables against the paper: Tables 6 and 7 of results/eval/ once committed
+    (eval_tables), else Table 6's single-gait rows from results/feasibility_*.json: each range and
+    CoT_avg over the commands that pass every criterion (the paper's three, speed and body contact)."""
+    tables = eval_tables()
+    if tables is not None:
+        return tables + ["", "The single-gait feasibility sweeps (ranges under each criterion, power, sim-to-sim, "
+                         "step responses) and the demo: [docs/RESULTS.md](docs/RESULTS.md)."]
+    return feasibility_block()
+
+
+def feasibility_block() -> list[str]:
+    """Table 6's single-gait rows from results/feasibility_*.json (readme_block's fallback)."""
     feas = feasibility()
     rows = []
     for g, d in feas.items():
@@ -251,6 +273,9 @@ def results_doc() -> list[str]:
         out += ["", f"{d['duration_s']:.1f} s of sim time, real-time factor {d['real_time_factor']:.2f}; "
                 f"switches: {sw}."]
 
+    tables = eval_tables()
+    if tables is not None:
+        return out + ["", "## Tables 6 and 7 (`evaluation.paper`)", "", *tables]
     out += ["", "## Not measured yet", "",
             "The paper's multigait evaluation (Table 6's FSM and learned-selector columns, the terrain success "
             "rates, Table 7 against EG and convex MPC, Figs. 5 and 9) is in progress (issues 26 and 27); "

@@ -60,3 +60,15 @@ def test_every_results_file_is_named_in_results_readme():
     patterns = re.findall(r"`(results/[^`\s]+)`", readme)
     missing = [f for f in listed if f != "results/README.md" and not any(fnmatch.fnmatch(f, p) for p in patterns)]
     assert not missing, missing
+
+
+def test_the_block_shows_tables_6_and_7_once_a_full_evaluation_is_committed(tmp_path, monkeypatch):
+    mod = _results_doc()
+    monkeypatch.setattr(mod, "RESULTS", tmp_path)
+    (tmp_path / "eval").mkdir()
+    (tmp_path / "eval" / "table6.md").write_text("Table 6\n\n| | FSM |\n|---|---|\n| CoT | 0.7 (0.4531) |\n")
+    (tmp_path / "eval" / "table7.md").write_text("Table 7\n\n| v* | EG |\n")
+    block = "\n".join(mod.readme_block())
+    assert "| CoT | 0.7 (0.4531) |" in block and "| v* | EG |" in block
+    (tmp_path / "eval" / "table6.md").write_text("QUICK MODE\n")  # a smoke run is never shown
+    assert mod.eval_tables() is None
