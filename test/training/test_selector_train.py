@@ -26,3 +26,16 @@ def test_train_selector_checkpoints_resumes_and_exports(tmp_path):
     again = tmp_path / "again.pt"
     assert selector_runner.main(["--run-dir", str(run), "--out", str(again)]) == 0
     assert LearnedSelector(again).metadata["training"]["config"]["env"]["num_envs"] == 4
+
+
+def test_warm_start_runs_once_on_a_fresh_run_and_is_recorded(tmp_path):
+    run = tmp_path / "run"
+    small = ["--set", "env.num_envs=4", "--set", "env.nthread=1", "--set", "runner.num_steps_per_env=2",
+             "--set", "env.curriculum=false", "--torch-threads", "1",
+             "--set", "warm_start.steps=3", "--set", "warm_start.epochs=2"]
+    assert train.main(["selector", "--run-dir", str(run), "--iterations", "1", *small]) == 0
+    ws = json.loads((run / "record.json").read_text())["warm_start"]
+    assert ws["steps"] == 3 * 4 and 0.0 <= ws["actor_accuracy"] <= 1.0 and "critic_rmse" in ws
+    # a resumed run keeps its warm start and does not fit again
+    assert train.main(["selector", "--run-dir", str(run), "--iterations", "2", *small]) == 0
+    assert json.loads((run / "record.json").read_text())["warm_start"] == ws

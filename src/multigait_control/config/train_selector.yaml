@@ -26,15 +26,14 @@
 # the most per step below 0.4 m/s (by 0.05-0.14), the trot 2.4 Hz from 0.5 m/s and the gallop
 # 2.0 Hz from 2.0 m/s on the training terrain: the short runs were undertrained, and the weights stay.
 #
-# Warm start (2026-12-23): trained from a random network, the first selector (300 iterations)
-# drew the walk with p = 0.001-0.002 at every command, the walk's share falling 30 % -> 4 % in
-# 25 iterations, though a held walk is the best decision below 0.4 m/s. So a fresh run first
-# fits the network to Table 5's decisions on this environment (training.selector_warmstart:
-# 200 selector steps x 128 envs under the FSM, labels smoothed by 0.1, critic on the FSM's
-# returns), and PPO moves from there. docs/experiments/2026-12-23-selector-warm-start.md.
+# Not in this recipe: `warm_start: {steps: 200, epochs: 30, label_smoothing: 0.1, critic: true}`
+# (training.selector_warmstart: fit the network to Table 5's FSM before PPO). Tried 2026-12-23,
+# because this recipe's selector draws the walk with p = 0.001-0.002 at every command: the walk
+# was kept at 0.1-0.3 m/s until about iteration 100 and then given up for the trot again, and on
+# flat ground it ended level with the FSM on CoT and behind this recipe's selector on tracking
+# (docs/experiments/2026-12-23-selector-warm-start.md).
 gait: selector
 seed: 1
-warm_start: {steps: 200, epochs: 30, label_smoothing: 0.1, critic: true}
 iterations: 300
 init_std: 0.5
 env:

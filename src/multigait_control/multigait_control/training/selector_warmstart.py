@@ -1,15 +1,15 @@
-"""Warm start of the learned selector from Table 5's FSM, before PPO (``warm_start`` in train_selector.yaml).
+"""Warm start of the learned selector from Table 5's FSM before PPO (``warm_start:`` in a selector YAML).
 
-Why: trained from a random network (the first selector, 300 iterations), the selector put the
-walk's probability at 0.1-0.2 % at every command, though a walk held at 0.1-0.4 m/s earns
-0.05-0.14 more per step than any other decision (docs/experiments/2026-12-22-selector-reward-by-
-gait.md). In its first 25 iterations the walk's share fell from 30 % to 4 %: walks drawn at high
-commands fall (10 per fall), and the walk's gain at low commands exists only while it is held,
-whereas a walk drawn for one step among trots pays two switches (0.14) for 0.2 s of it. Once
-rare, it is not drawn often enough to be learnt again (docs/experiments/2026-12-23-selector-warm-
-start.md). So the selector starts where Table 5 is: its actor is fitted to the FSM's decisions
-(behaviour cloning, smoothed labels so that the other gaits are still drawn) and its critic to the
-returns the FSM earns, on the selector's own environment and reward; PPO then moves from there.
+Why it was tried: trained from a random network, the adopted selector draws the walk with
+p = 0.001-0.003 at every command, though a walk held at 0.1-0.4 m/s earns 0.05-0.14 more per
+step than any other decision (docs/experiments/2026-12-22-selector-reward-by-gait.md): walks
+drawn at high commands fall early in training, and a walk drawn for one step among trots pays
+two switches for 0.2 s of it, so once rare it is not learnt again. This starts the selector
+where Table 5 is: its actor fitted to the FSM's decisions (behaviour cloning, labels smoothed so
+that the other gaits are still drawn) and its critic to the returns the FSM earns, on the
+selector's own environment and reward; PPO then moves from there. Measured 2026-12-23 and not
+in the recipe: PPO kept the walk at 0.1-0.3 m/s for about 100 iterations and then gave it up
+for the trot again (docs/experiments/2026-12-23-selector-warm-start.md).
 
 Everything here runs on the runner's SelectorEnv and rsl_rl PPO (``alg.actor``/``alg.critic``,
 MLPModel: ``obs_normalizer`` and ``mlp``); the teacher sees the noiseless command.
