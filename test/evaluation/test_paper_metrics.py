@@ -128,3 +128,11 @@ def test_union_cot_compares_the_multigait_columns_on_one_set_of_commands():
     assert u["fsm"] == [{"cot": 2.5, "cot_net": 1.25, "commands": 4, "feasible_share": 0.75}]
     assert u["selector"][0]["cot"] == 2.0 and u["selector"][0]["feasible_share"] == 1.0
     assert "Selector / FSM: 0.800" in RP.union_table(record)
+
+
+def test_tsr_failures_tell_falls_from_time_outs():
+    tsr = {"fractal": {"tsr": 0.25, "fell_at_s": [3.0, None, None, None], "crossed_at_s": [None, 20.0, None, None]}}
+    record = {"columns": {"trot_2.4": {"runs": [{"tsr": tsr}]}}}
+    table = RP.tsr_failures(record)
+    assert "| Trot 2.4 Hz | 1 / 2 | n/a | n/a | n/a | n/a |" in table
+    assert RP.tsr_failures({"columns": {}}) == ""

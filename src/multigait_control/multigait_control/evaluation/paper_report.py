@@ -87,7 +87,8 @@ def table6(record: dict) -> str:
     return ("Table 6, ours (paper). CoT compared with the paper: the summed absolute joint powers (the text's "
             "reading); the |q̇ᵀτ| row (eqs. 15 and 24 as printed) beside it, the paper's figure repeated.\n\n"
             + head + "\n".join(lines) + "\n\n" + _protocol_line(record) + "\n" + "\n".join(notes) + "\n"
-            + ("\n" + union_table(record) if union_table(record) else ""))
+            + ("\n" + union_table(record) if union_table(record) else "")
+            + ("\n" + tsr_failures(record) if tsr_failures(record) else ""))
 
 
 SINGLE_GAIT_COLUMNS = TABLE6_COLUMNS[:6]
@@ -141,6 +142,35 @@ def union_table(record: dict) -> str:
         ratio = u["selector"][0]["cot"] / u["fsm"][0]["cot"]
         lines += ["", f"Selector / FSM: {ratio:.3f} (the paper: 0.4306 / 0.4531 = 0.950)."]
     return "\n".join(lines) + "\n"
+
+
+COURSES = ("fractal", "slope", "discrete", "gaps", "projectile")
+
+
+def tsr_failures(record: dict) -> str:
+    """How the TSR trials that failed ended, per column and course, Markdown: "fell / timed
+    out" (a trial neither across the line nor fallen when the time limit came), first seed."""
+    lines = []
+    for key, label in zip(TABLE6_COLUMNS, TABLE6_LABELS, strict=True):
+        runs = record["columns"].get(key, {}).get("runs", [])
+        tsr = runs[0].get("tsr") if runs else None
+        if not tsr:
+            continue
+        cells = []
+        for course in COURSES:
+            c = tsr.get(course)
+            if not isinstance(c, dict) or "fell_at_s" not in c:
+                cells.append("n/a")
+                continue
+            failed = [f is not None or x is None for f, x in zip(c["fell_at_s"], c["crossed_at_s"], strict=True)]
+            fell = sum(f is not None for f in c["fell_at_s"])
+            cells.append(f"{fell} / {sum(failed) - fell}")
+        lines.append(f"| {label} | " + " | ".join(cells) + " |")
+    if not lines:
+        return ""
+    return ("Failed TSR trials by how they ended, fell / timed out (neither across the line nor fallen "
+            "within the limit):\n\n| column | " + " | ".join(COURSES) + " |\n|---|" + "---|" * len(COURSES) + "\n"
+            + "\n".join(lines) + "\n")
 
 
 def table7(record: dict) -> str:
