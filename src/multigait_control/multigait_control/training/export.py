@@ -1,7 +1,8 @@
 """Export a trained gait policy to TorchScript with its metadata inside the file.
 
 ``python -m multigait_control.training.export trot`` exports runs/trot/latest.pt to
-policies/trot.pt and writes policies/trot_record.json (the training record).
+policies/trot.pt and writes policies/trot_record.json (the training record), the learning
+curve beside it; ``export eg`` does the same for runs/eg (the EG baseline, train_eg.yaml).
 """
 
 from __future__ import annotations
@@ -96,7 +97,7 @@ def main(argv: list[str] | None = None) -> int:
     from multigait_control.training.env import GaitEnv
 
     ap = argparse.ArgumentParser(description=__doc__)
-    ap.add_argument("gait", choices=sorted(GAITS))
+    ap.add_argument("gait", choices=[*sorted(GAITS), "eg"], help="the run's name: a gait, or eg (the EG baseline)")
     ap.add_argument("--run-dir")
     ap.add_argument("--out")
     args = ap.parse_args(argv)
@@ -112,8 +113,8 @@ def main(argv: list[str] | None = None) -> int:
     if curve.exists():
         import shutil
 
-        shutil.copy(curve, out.parent / f"{args.gait}_curve.csv")
-        plot_curve(curve, out.parent / f"{args.gait}_curve.png", args.gait)
+        shutil.copy(curve, out.parent / f"{out.stem}_curve.csv")  # beside its file, as the record
+        plot_curve(curve, out.parent / f"{out.stem}_curve.png", args.gait)
     print(f"exported {out} (iteration {record['iterations']}, {record['steps']} steps)")
     return 0
 
