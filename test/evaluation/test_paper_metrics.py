@@ -136,3 +136,10 @@ def test_tsr_failures_tell_falls_from_time_outs():
     table = RP.tsr_failures(record)
     assert "| Trot 2.4 Hz | 1 / 2 | n/a | n/a | n/a | n/a |" in table
     assert RP.tsr_failures({"columns": {}}) == ""
+
+
+def test_safety_summary_gives_median_and_tail_of_the_ratios():
+    record = {"columns": {"fsm": {"label": "FSM", "runs": [{"safety": {"ratio": [0.5, 1.0, 1.5, 2.0, 3.0],
+                                                                      "falls_in_window": 1}}]}}}
+    assert "| FSM | 5 | 1.500 | 2.600 | 60 % | 1 |" in RP.safety_summary(record)
+    assert RP.safety_summary({"columns": {}}) == ""

@@ -88,7 +88,8 @@ def table6(record: dict) -> str:
             "reading); the |q̇ᵀτ| row (eqs. 15 and 24 as printed) beside it, the paper's figure repeated.\n\n"
             + head + "\n".join(lines) + "\n\n" + _protocol_line(record) + "\n" + "\n".join(notes) + "\n"
             + ("\n" + union_table(record) if union_table(record) else "")
-            + ("\n" + tsr_failures(record) if tsr_failures(record) else ""))
+            + ("\n" + tsr_failures(record) if tsr_failures(record) else "")
+            + ("\n" + safety_summary(record) if safety_summary(record) else ""))
 
 
 SINGLE_GAIT_COLUMNS = TABLE6_COLUMNS[:6]
@@ -147,6 +148,26 @@ def union_table(record: dict) -> str:
 COURSES = ("fractal", "slope", "discrete", "gaps", "projectile")
 
 
+def safety_summary(record: dict) -> str:
+    """Fig. 9's switching ratio (max |q̇| in the second after a switch over the second after
+    that) of the multigait columns, first seed: median and 90th percentile, Markdown."""
+    lines = []
+    for key in MULTIGAIT_COLUMNS:
+        runs = record["columns"].get(key, {}).get("runs", [])
+        s = runs[0].get("safety") if runs else None
+        if not s or not s.get("ratio"):
+            continue
+        r = np.asarray(s["ratio"], float)
+        label, falls = record["columns"][key].get("label", key), s.get("falls_in_window", "n/a")
+        lines.append(f"| {label} | {len(r)} | {np.median(r):.3f} | {np.percentile(r, 90):.3f} | "
+                     f"{100 * np.mean(r > 1.0):.0f} % | {falls} |")
+    if not lines:
+        return ""
+    return ("Switching safety (Fig. 9): max |q̇| over the second after a gait switch / over the second after "
+            "that (lower: a gentler switch):\n\n| column | switches | median | 90th percentile | above 1 | "
+            "falls in the window |\n|---|---|---|---|---|---|\n" + "\n".join(lines) + "\n")
+
+
 def tsr_failures(record: dict) -> str:
     """How the TSR trials that failed ended, per column and course, Markdown: "fell / timed
     out" (a trial neither across the line nor fallen when the time limit came), first seed."""
@@ -176,7 +197,9 @@ def tsr_failures(record: dict) -> str:
 def table7(record: dict) -> str:
     cols = record["columns"]
     ours_key = record.get("table7_ours", "selector")
-    labels = {"ours": f"Ours ({cols.get(ours_key, {}).get('label', ours_key)})", "eg": "EG", "mpc": "Convex MPC"}
+    ours_label = cols.get(ours_key, {}).get("label", ours_key)
+    labels = {"ours": ours_label if ours_label.startswith("Ours") else f"Ours ({ours_label})", "eg": "EG",
+              "mpc": "Convex MPC"}
     keys = {"ours": ours_key, "eg": "eg", "mpc": "mpc"}
     lines, notes = [], []
     for speed in ("0.375", "0.9", "1.5"):
