@@ -47,7 +47,10 @@ def test_train_eg_config_turns_off_phase_and_schedule():
     assert env.reward.alpha["swing"] == 0.0 and env.reward.alpha["stance"] == 0.0 and env.reward.alpha["energy"] > 0
     assert env.randomize and env.curriculum  # the same randomisation and curriculum as the gaits
     assert env.terminate_on_body_contact and not env.body_contact_calves  # knee-free, as train_trot.yaml
-    assert [s["from"] for s in cfg["stages"]] == [2000]  # Table 3's slopes in full from 2,000, as the gaits
+    # the adopted trot's curriculum: Table 3's slopes at half scale for its 2,000 iterations, no stage
+    trot = load_config("trot", None, [])
+    assert cfg["stages"] == trot["stages"] == [] and cfg["iterations"] == trot["iterations"]
+    assert cfg["env"]["curriculum_slope_scale"] == trot["env"]["curriculum_slope_scale"]
 
 
 def test_eg_exports_under_its_own_name():
