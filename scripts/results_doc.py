@@ -1,4 +1,4 @@
-"""Write docs/RESULTS.md and the README's results block from the committed results/ JSON.
+"""Write docs/RESULTS.md and the README's results block from the committed results/ (JSON, results/eval tables).
 
     python scripts/results_doc.py            # rewrite both
     python scripts/results_doc.py --check    # exit 1 if either differs from what results/ gives
