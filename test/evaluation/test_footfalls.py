@@ -2,6 +2,7 @@
 
 import numpy as np
 
+from multigait_control.core.gait_fidelity import debounce
 from multigait_control.evaluation import footfalls as F
 
 
@@ -34,7 +35,7 @@ def test_a_foot_stepping_twice_per_stride_is_irregular_and_standing_is_stand():
     assert F.classify(phases, still.mean(0)) == "stand"
 
 
-def test_debounce_removes_short_runs_only():
+def test_debounce_at_the_footfall_run_length_removes_short_runs_only():
     x = np.array([1, 1, 1, 0, 1, 1, 1, 0, 0, 0, 0, 1, 0, 0, 0], bool)[:, None].repeat(4, 1)
-    got = F.debounce(x, min_steps=3)[:, 0].astype(int).tolist()
+    got = debounce(x, F.MIN_RUN_STEPS)[:, 0].astype(int).tolist()
     assert got == [1, 1, 1, 1, 1, 1, 1, 0, 0, 0, 0, 0, 0, 0, 0]

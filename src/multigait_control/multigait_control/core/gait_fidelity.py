@@ -46,7 +46,7 @@ def _interior_runs(c: np.ndarray) -> list[tuple[int, int]]:
     return [(int(s), int(e)) for s, e in zip(starts[1:-1], ends[1:-1], strict=True)]
 
 
-def _rising(x: np.ndarray) -> np.ndarray:
+def rising_edges(x: np.ndarray) -> np.ndarray:
     """Indices where a bool series turns on."""
     return np.flatnonzero(np.diff(x.astype(np.int8)) == 1) + 1
 
@@ -82,8 +82,8 @@ def leg_schedule(contact: np.ndarray, swing: np.ndarray, dt: float, frequency: f
            "scheduled_ground_share": np.mean(stance, axis=0).tolist(),
            "touchdowns_per_stride": [], "touchdown_lag": []}
     for leg in range(contact.shape[1]):
-        landed = _rising(clean[:, leg])
-        planned = _rising(stance[:, leg])
+        landed = rising_edges(clean[:, leg])
+        planned = rising_edges(stance[:, leg])
         out["touchdowns_per_stride"].append(len(landed) / strides if strides > 0 else float("nan"))
         if len(landed) == 0 or len(planned) == 0:
             out["touchdown_lag"].append(None)

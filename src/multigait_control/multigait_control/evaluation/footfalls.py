@@ -17,33 +17,21 @@ from pathlib import Path
 
 import numpy as np
 
+from multigait_control.core.gait_fidelity import debounce, rising_edges
 from multigait_control.core.paths import REPO
 from multigait_control.evaluation import columns as CL
 from multigait_control.evaluation.controllers import RunSpec
 
 FEET = ("FR", "FL", "RR", "RL")
-
-
-def debounce(contact: np.ndarray, min_steps: int = 3) -> np.ndarray:
-    """Contact (T, 4) bool with every run of either state shorter than ``min_steps`` control
-    steps merged into its neighbours (a foot grazing the ground mid-swing, or lifting for one
-    step mid-stance, would count as an extra stride)."""
-    c = np.asarray(contact, bool).copy()
-    for i in range(c.shape[1]):
-        x = c[:, i]
-        edges = np.flatnonzero(np.diff(x.astype(int))) + 1
-        starts = np.r_[0, edges]
-        ends = np.r_[edges, len(x)]
-        for a, b in zip(starts[1:-1], ends[1:-1], strict=True):  # interior runs only
-            if b - a < min_steps:
-                x[a:b] = x[a - 1]
-    return c
+#: Contact runs shorter than this many 20 ms control steps are merged into their neighbours (a
+#: foot grazing the ground mid-swing, or lifting for one step mid-stance, would read as a stride).
+MIN_RUN_STEPS = 3
 
 
 def touchdowns(contact: np.ndarray) -> list[np.ndarray]:
     """Per foot, the step indices where contact (T, 4) bool goes from off to on."""
     c = np.asarray(contact, bool)
-    return [np.flatnonzero(~c[:-1, i] & c[1:, i]) + 1 for i in range(c.shape[1])]
+    return [rising_edges(c[:, i]) for i in range(c.shape[1])]
 
 
 def relative_phases(contact: np.ndarray) -> tuple[float, np.ndarray, np.ndarray]:
@@ -115,7 +103,7 @@ def measure(column, speeds: list[float], duration: float = 10.0, settle: float =
     contact = np.stack(contact)  # (T, N, 4)
     out = []
     for j, v in enumerate(cmds):
-        c = debounce(contact[:, j])
+        c = debounce(contact[:, j], MIN_RUN_STEPS)
         period, phases, rate = relative_phases(c)
         duty = c.mean(0)
         hz = None if np.isnan(period) else 1.0 / (period * rollout.control_dt)
