@@ -19,7 +19,7 @@ import json
 import numpy as np
 import torch
 
-from multigait_control.core.selector_observation import FREQUENCY_RANGES
+from multigait_control.core.selector_observation import normalised_frequency
 from multigait_control.training.selector_env import SelectorEnv, SelectorEnvConfig
 from multigait_msgs_py.gait_table import GAIT_NAMES
 
@@ -46,11 +46,10 @@ def held_env(commands: np.ndarray, seed: int) -> SelectorEnv:
 
 def to_action(out: torch.Tensor) -> torch.Tensor:
     """The exported selector's output (N, 6: logits, frequency per gait) as the env's action (N, 2)."""
-    lo = torch.tensor([FREQUENCY_RANGES[g][0] for g in GAIT_NAMES])
-    hi = torch.tensor([FREQUENCY_RANGES[g][1] for g in GAIT_NAMES])
     g = out[:, :3].argmax(1)
     f = out[:, 3:].gather(1, g[:, None])[:, 0]
-    return torch.stack([g.float(), 2 * (f - lo[g]) / (hi[g] - lo[g]) - 1], 1)
+    u = normalised_frequency(g.numpy(), f.numpy())
+    return torch.stack([g.float(), torch.as_tensor(u, dtype=torch.float32)], 1)
 
 
 def measure(path: str, commands=COMMANDS, repeats: int = 4, steps: int = 30, seed: int = 1) -> list[dict]:

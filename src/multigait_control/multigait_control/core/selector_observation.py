@@ -123,6 +123,13 @@ def frequency_of(gait_index: np.ndarray, u: np.ndarray) -> np.ndarray:
     return lo + (np.clip(u, -1.0, 1.0) + 1.0) * 0.5 * (hi - lo)
 
 
+def normalised_frequency(gait_index: np.ndarray, frequency: np.ndarray) -> np.ndarray:
+    """frequency_of's inverse: u in [-1, 1] (clipped) for a frequency (Hz) of each gait's range."""
+    lo = np.array([FREQUENCY_RANGES[g][0] for g in GAIT_NAMES])[gait_index]
+    hi = np.array([FREQUENCY_RANGES[g][1] for g in GAIT_NAMES])[gait_index]
+    return np.clip(2.0 * (np.asarray(frequency, float) - lo) / (hi - lo) - 1.0, -1.0, 1.0)
+
+
 def gait_command(gait_index: int, frequency: float) -> GaitCommand:
     """The GaitCommand of a decision: Table 4's offsets and duty, the chosen frequency clipped to its range."""
     g = GAIT_NAMES[int(gait_index)]

@@ -25,7 +25,7 @@ import torch.nn.functional as F
 from tensordict import TensorDict
 
 from multigait_control.core.selection import fsm_select
-from multigait_control.core.selector_observation import FREQUENCY_RANGES
+from multigait_control.core.selector_observation import normalised_frequency
 from multigait_msgs_py.gait_table import GAIT_NAMES
 
 
@@ -60,13 +60,9 @@ class WarmStartConfig:
 
 def fsm_actions(command_vx: np.ndarray) -> np.ndarray:
     """Table 5's decision per env as a selector action (N, 2): [gait index, u in [-1, 1]]."""
-    out = np.zeros((len(command_vx), 2))
-    for i, v in enumerate(np.asarray(command_vx, float)):
-        c = fsm_select(abs(v))
-        g = GAIT_NAMES.index(c.active_gait)
-        lo, hi = FREQUENCY_RANGES[c.active_gait]
-        out[i] = g, np.clip(2.0 * (c.frequency - lo) / (hi - lo) - 1.0, -1.0, 1.0)
-    return out
+    decisions = [fsm_select(abs(v)) for v in np.asarray(command_vx, float)]
+    gait = np.array([GAIT_NAMES.index(c.active_gait) for c in decisions], int)
+    return np.c_[gait, normalised_frequency(gait, np.array([c.frequency for c in decisions]))]
 
 
 def discounted_returns(rewards: np.ndarray, terminal: np.ndarray, bootstrap: np.ndarray, gamma: float) -> np.ndarray:
