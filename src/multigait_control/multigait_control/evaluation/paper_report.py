@@ -13,6 +13,8 @@ from pathlib import Path
 
 import numpy as np
 
+from multigait_control.evaluation.courses import COURSES
+
 #: Table 6 of the paper: column key -> row -> value.
 TABLE6_COLUMNS = ("walk_0.8", "walk_1.6", "trot_1.2", "trot_2.4", "gallop_2.0", "gallop_3.2", "fsm", "selector")
 TABLE6_LABELS = ("Walk 0.8 Hz", "Walk 1.6 Hz", "Trot 1.2 Hz", "Trot 2.4 Hz", "Gallop 2.0 Hz", "Gallop 3.2 Hz",
@@ -48,7 +50,7 @@ def cells(column_runs: list[dict]) -> dict:
             out.setdefault(row, []).append(rm.get(speed, {}).get("tracking_rmse"))
         out.setdefault("cot_avg", []).append(flat.get("cot_avg"))
         out.setdefault("cot_net_avg", []).append(flat.get("cot_net_avg"))
-        for course in ("fractal", "slope", "discrete", "gaps", "projectile"):
+        for course in COURSES:
             out.setdefault(f"tsr_{course}", []).append(tsr.get(course, {}).get("tsr"))
         for speed in ("0.375", "0.9", "1.5"):
             out.setdefault(f"cot_at_{speed}", []).append(rm.get(speed, {}).get("cot"))
@@ -87,9 +89,8 @@ def table6(record: dict) -> str:
     return ("Table 6, ours (paper). CoT compared with the paper: the summed absolute joint powers (the text's "
             "reading); the |q̇ᵀτ| row (eqs. 15 and 24 as printed) beside it, the paper's figure repeated.\n\n"
             + head + "\n".join(lines) + "\n\n" + _protocol_line(record) + "\n" + "\n".join(notes) + "\n"
-            + ("\n" + union_table(record) if union_table(record) else "")
-            + ("\n" + tsr_failures(record) if tsr_failures(record) else "")
-            + ("\n" + safety_summary(record) if safety_summary(record) else ""))
+            + "".join("\n" + part for part in (union_table(record), tsr_failures(record), safety_summary(record))
+                      if part))
 
 
 SINGLE_GAIT_COLUMNS = TABLE6_COLUMNS[:6]
@@ -112,17 +113,20 @@ def union_cot(record: dict) -> dict:
         for run in cols.get(key, {}).get("runs", []):
             sw, own = run["flat"]["sweep"], run["flat"].get("feasible_range")
             c = np.asarray(sw["command"])
-            inside = np.zeros(len(c), bool)
-            for lo, hi in ranges:
-                inside |= (c >= lo - 1e-9) & (c <= hi + 1e-9)
+            inside = np.any([_within(c, r) for r in ranges], axis=0)
             if not inside.any():
                 continue
-            mine = (c >= own[0] - 1e-9) & (c <= own[1] + 1e-9) if own else np.zeros(len(c), bool)
+            mine = _within(c, own) if own else np.zeros(len(c), bool)
             out.setdefault(key, []).append({
                 "cot": float(np.mean(np.asarray(sw["cot"])[inside])),
                 "cot_net": float(np.mean(np.asarray(sw["cot_net"])[inside])),
                 "commands": int(inside.sum()), "feasible_share": float(np.mean(mine[inside]))})
     return out
+
+
+def _within(command: np.ndarray, rng) -> np.ndarray:
+    """Which commands (m/s) lie in the (low, high) range, ends included (the sweep's grid floats)."""
+    return (command >= rng[0] - 1e-9) & (command <= rng[1] + 1e-9)
 
 
 def union_table(record: dict) -> str:
@@ -143,9 +147,6 @@ def union_table(record: dict) -> str:
         ratio = u["selector"][0]["cot"] / u["fsm"][0]["cot"]
         lines += ["", f"Selector / FSM: {ratio:.3f} (the paper: 0.4306 / 0.4531 = 0.950)."]
     return "\n".join(lines) + "\n"
-
-
-COURSES = ("fractal", "slope", "discrete", "gaps", "projectile")
 
 
 def safety_summary(record: dict) -> str:
