@@ -117,3 +117,35 @@ def test_selector_env_observation_has_the_documented_layout():
     np.testing.assert_allclose(extras["selector"]["frequency"], want_f)
     assert set(k.split("/")[-1] for k in extras["log"] if k.startswith("/selector_reward/")) == \
         {"tracking", "survival", "decision", "safety", "cot"}
+
+
+def test_stickiness_adds_kappa_to_the_previous_gaits_logit_in_training_and_export(tmp_path):
+    from tensordict import TensorDict
+
+    from multigait_control.training.selector_model import previous_gait_offset
+
+    torch.manual_seed(2)
+    cfg = SelectorObsConfig()
+    off = previous_gait_offset(cfg)
+    assert [k for k, _ in cfg.layout()][-1] == "previous_action" and off == cfg.obs_dim - 4
+    plain = make_actor(cfg.obs_dim)
+    sticky = make_actor(cfg.obs_dim, stickiness=3.0)
+    sticky.load_state_dict(plain.state_dict())  # kappa is no parameter: same weights, same checkpoints
+    x = torch.randn(8, cfg.obs_dim)
+    prev = torch.randint(0, 3, (8,))
+    x[:, off:off + 3] = torch.eye(3)[prev]
+    td = TensorDict({"policy": x}, batch_size=[8])
+    with torch.no_grad():
+        a, b = plain(td), sticky(td)
+    assert torch.allclose(b[:, :3] - a[:, :3], 3.0 * torch.eye(3)[prev])
+    assert torch.allclose(b[:, 3:], a[:, 3:])
+    # the training distribution sees the bias: the previous gait's probability rises
+    sticky(td, stochastic_output=True)
+    p_sticky = torch.softmax(sticky.distribution.params[0], -1).gather(1, prev[:, None])
+    plain(td, stochastic_output=True)
+    p_plain = torch.softmax(plain.distribution.params[0], -1).gather(1, prev[:, None])
+    assert (p_sticky > p_plain).all()
+    # the exported module carries it
+    out = export_selector(sticky, cfg, {g: "0" * 64 for g in GAIT_NAMES}, {"iterations": 0}, tmp_path / "s.pt")
+    with torch.no_grad():
+        assert torch.allclose(LearnedSelector(out).module(x)[:, :3], b[:, :3], atol=1e-5)

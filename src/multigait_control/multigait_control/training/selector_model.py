@@ -9,19 +9,83 @@ The MLP outputs 6 numbers: gait logits (3) and, per gait, the mean of its normal
 frequency u (3). An action is (gait index as a float, u): the gait is drawn from the
 categorical, then u from N(mean[gait], std[gait]); its log-probability is the sum of the two.
 The KL between two such distributions is exact: KL(cat) + sum_g p_old(g) KL(N_old,g || N_new,g).
+
+Stickiness (``model.stickiness`` in the YAML, kappa): the actor is ``SelectorModel``, rsl_rl's
+MLPModel with kappa times the previous decision's one-hot gait (from the observation's
+previous_action segment, not normalised) added to the gait logits. At kappa = 0 it is the
+MLPModel. Why: a gait switch costs a decision penalty and a 0.3 s cross-fade, longer than one
+0.2 s step, so under per-step independent exploration a single walking step amid trotting
+ones earns less than a trotting one, although the walk held earns more at low speed
+(docs/experiments/2026-12-24-selector-sticky-gaits.md): with kappa the untrained selector
+explores a gait for several steps at a time, and the trained one keeps a gait until its logits
+favour another by more than kappa (hysteresis). The exported module adds the same bias.
 """
 
 from __future__ import annotations
 
 import torch
 import torch.nn as nn
+from rsl_rl.models import MLPModel
 from rsl_rl.modules.distribution import Distribution
+from tensordict import TensorDict
 from torch.distributions import Categorical, Normal
 
-from multigait_control.core.selector_observation import FREQUENCY_RANGES
+from multigait_control.core.selector_observation import FREQUENCY_RANGES, SelectorObsConfig
 from multigait_msgs_py.gait_table import GAIT_NAMES
 
 NUM_GAITS = len(GAIT_NAMES)
+
+
+def previous_gait_offset(obs_cfg: SelectorObsConfig = SelectorObsConfig()) -> int:
+    """Index of the previous decision's one-hot gait (NUM_GAITS entries) in the observation."""
+    offset = 0
+    for name, n in obs_cfg.layout():
+        if name == "previous_action":
+            return offset
+        offset += n
+    raise ValueError("the selector observation has no previous_action segment")
+
+
+class SelectorModel(MLPModel):
+    """rsl_rl's MLPModel with the stickiness bias on the gait logits (module docstring).
+
+    Args:
+        stickiness: kappa, added to the logit of the previous decision's gait (0: MLPModel).
+        previous_gait_offset: where the previous one-hot gait starts in the raw observation.
+        Others: MLPModel's.
+    """
+
+    def __init__(self, obs, obs_groups, obs_set, output_dim, hidden_dims=(256, 256, 64), activation="elu",
+                 obs_normalization=False, distribution_cfg=None, stickiness: float = 0.0,
+                 previous_gait_offset: int = -1) -> None:
+        super().__init__(obs, obs_groups, obs_set, output_dim, hidden_dims, activation, obs_normalization,
+                         distribution_cfg)
+        if stickiness and previous_gait_offset < 0:
+            raise ValueError("a sticky selector needs the previous gait's offset in its observation")
+        self.stickiness = float(stickiness)
+        self.previous_gait_offset = int(previous_gait_offset)
+
+    def raw_output(self, x: torch.Tensor) -> torch.Tensor:
+        """The MLP's output (N, 6) for raw concatenated observations ``x`` (N, D), biased."""
+        out = self.mlp(self.obs_normalizer(x))
+        return sticky(out, x, self.stickiness, self.previous_gait_offset, NUM_GAITS)
+
+    def forward(self, obs: TensorDict, masks=None, hidden_state=None, stochastic_output: bool = False):
+        x = torch.cat([obs[g] for g in self.obs_groups], dim=-1)
+        out = self.raw_output(x)
+        if stochastic_output:
+            self.distribution.update(out)
+            return self.distribution.sample()
+        return self.distribution.deterministic_output(out)
+
+
+def sticky(out: torch.Tensor, x: torch.Tensor, stickiness: float, offset: int, num_gaits: int = 3) -> torch.Tensor:
+    """``out`` (N, 2 num_gaits) with ``stickiness`` times the one-hot previous gait of ``x``
+    (at ``offset``) added to its logits."""
+    if stickiness == 0.0:
+        return out
+    bias = stickiness * x[:, offset:offset + num_gaits]
+    return torch.cat([out[:, :num_gaits] + bias, out[:, num_gaits:]], dim=1)
 
 
 class GaitChoiceDistribution(Distribution):
@@ -104,11 +168,14 @@ class SelectorModule(nn.Module):
         self.obs_normalizer = jit.obs_normalizer
         self.mlp = jit.mlp
         self.num_gaits = NUM_GAITS
+        self.stickiness = float(getattr(actor, "stickiness", 0.0))
+        self.previous_gait_offset = int(getattr(actor, "previous_gait_offset", -1))
         self.register_buffer("f_lo", torch.tensor([FREQUENCY_RANGES[g][0] for g in GAIT_NAMES]))
         self.register_buffer("f_hi", torch.tensor([FREQUENCY_RANGES[g][1] for g in GAIT_NAMES]))
 
     def forward(self, x: torch.Tensor) -> torch.Tensor:
-        out = self.mlp(self.obs_normalizer(x))
+        out = sticky(self.mlp(self.obs_normalizer(x)), x, self.stickiness, self.previous_gait_offset,
+                     self.num_gaits)
         u = out[:, self.num_gaits:].clamp(-1.0, 1.0)
         return torch.cat([out[:, :self.num_gaits], self.f_lo + (u + 1.0) * 0.5 * (self.f_hi - self.f_lo)], dim=1)
 
@@ -119,11 +186,13 @@ def train_config(cfg: dict, num_steps_per_env: int) -> dict:
 
     ppo = {k: v for k, v in cfg["ppo"].items() if not k.startswith("estimator_")}
     ppo["class_name"] = "rsl_rl.algorithms:PPO"
-    hidden = list(cfg.get("model", {}).get("hidden_dims", [256, 256, 64]))
+    model = cfg.get("model", {})
+    hidden = list(model.get("hidden_dims", [256, 256, 64]))
     return {
         "algorithm": algorithm_config(ppo),
-        "actor": {"class_name": "rsl_rl.models:MLPModel", "hidden_dims": hidden, "activation": "elu",
-                  "obs_normalization": True,
+        "actor": {"class_name": "multigait_control.training.selector_model:SelectorModel", "hidden_dims": hidden,
+                  "activation": "elu", "obs_normalization": True,
+                  "stickiness": float(model.get("stickiness", 0.0)), "previous_gait_offset": previous_gait_offset(),
                   "distribution_cfg": {"class_name": "multigait_control.training.selector_model:GaitChoiceDistribution",
                                        "init_std": cfg.get("init_std", 0.5)}},
         "critic": {"class_name": "rsl_rl.models:MLPModel", "hidden_dims": hidden, "activation": "elu",
@@ -141,12 +210,13 @@ def build_selector(cfg: dict, env):
                                    "cpu")
 
 
-def make_actor(obs_dim: int, hidden_dims=(256, 256, 64), init_std: float = 0.5):
-    """The selector's actor alone (rsl_rl MLPModel with GaitChoiceDistribution), untrained, as
-    train_config builds it: for tests and tools that need a selector module without an env."""
-    from rsl_rl.models import MLPModel
-    from tensordict import TensorDict
-
+def make_actor(obs_dim: int, hidden_dims=(256, 256, 64), init_std: float = 0.5, stickiness: float = 0.0,
+               offset: int | None = None):
+    """The selector's actor alone (SelectorModel with GaitChoiceDistribution), untrained, as
+    train_config builds it: for tests and tools that need a selector module without an env.
+    ``offset``: the previous gait's index in the observation (default: SelectorObsConfig's)."""
     obs = TensorDict({"policy": torch.zeros(1, obs_dim)}, batch_size=[1])
     dist = {"class_name": "multigait_control.training.selector_model:GaitChoiceDistribution", "init_std": init_std}
-    return MLPModel(obs, {"actor": ["policy"]}, "actor", 2, list(hidden_dims), "elu", True, dist)
+    offset = previous_gait_offset() if offset is None else offset
+    return SelectorModel(obs, {"actor": ["policy"]}, "actor", 2, list(hidden_dims), "elu", True, dist,
+                         stickiness=stickiness, previous_gait_offset=offset)

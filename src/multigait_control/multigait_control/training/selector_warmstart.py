@@ -12,7 +12,7 @@ in the recipe: PPO kept the walk at 0.1-0.3 m/s for about 100 iterations and the
 for the trot again (docs/experiments/2026-12-23-selector-warm-start.md).
 
 Everything here runs on the runner's SelectorEnv and rsl_rl PPO (``alg.actor``/``alg.critic``,
-MLPModel: ``obs_normalizer`` and ``mlp``); the teacher sees the noiseless command.
+selector_model.SelectorModel: ``raw_output``); the teacher sees the noiseless command.
 """
 
 from __future__ import annotations
@@ -109,7 +109,7 @@ def fit_actor(actor, obs: torch.Tensor, action: torch.Tensor, cfg: WarmStartConf
     k = len(GAIT_NAMES)
     for _ in range(cfg.epochs):
         for b in _batches(len(obs), cfg.batch_size, gen):
-            out = actor.mlp(actor.obs_normalizer(obs[b]))
+            out = actor.raw_output(obs[b])
             mean = out[:, k:].gather(1, gait[b, None])[:, 0]
             loss = F.cross_entropy(out[:, :k], gait[b], label_smoothing=cfg.label_smoothing) \
                 + F.mse_loss(mean, u[b])
@@ -117,7 +117,7 @@ def fit_actor(actor, obs: torch.Tensor, action: torch.Tensor, cfg: WarmStartConf
             loss.backward()
             opt.step()
     with torch.no_grad():
-        out = actor.mlp(actor.obs_normalizer(obs))
+        out = actor.raw_output(obs)
         acc = float((out[:, :k].argmax(1) == gait).float().mean())
         ce = float(F.cross_entropy(out[:, :k], gait))
         p = torch.softmax(out[:, :k], 1).gather(1, gait[:, None]).mean()
