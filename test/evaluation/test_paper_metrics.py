@@ -56,6 +56,24 @@ def test_both_cot_readings_by_hand():
     assert slow.result(1.0)["contact_error"] == [None]  # no schedule, no contact error
 
 
+def test_gait_switches_counted_over_measured_steps_by_hand():
+    s = SweepStats(3)
+    cmd = np.zeros(3)
+    seq = [([2, 0, 1], False, [0, 0, 0]),  # settling: not counted
+           ([0, 0, 1], True, [0, 0, 0]),
+           ([1, 0, 1], True, [0, 0, 0]),  # robot 0 switches
+           ([0, 0, 2], True, [0, 0, 1]),  # robot 0 switches back; robot 2 falls on a new gait: not counted
+           ([0, 0, 1], True, [0, 0, 0])]  # robot 2's count starts afresh after its fall
+    for gait, measure, fell in seq:
+        e = ev([0.0] * 3, fell, [1.0] * 3, [1.0] * 3)
+        e["gait"] = np.array(gait)
+        s.update(e, cmd, measure)
+    assert s.result(1.0)["gait_switches"] == [2, 0, 0]
+    none = SweepStats(1)
+    none.update(ev([0.0], [0], [1.0], [1.0]), np.zeros(1))
+    assert none.result(1.0)["gait_switches"] == [None]
+
+
 def test_tsr_by_hand():
     tr = TrialTracker(np.full(5, 10.0), limit_s=60.0)
     # A crosses at 30 s; B falls at 5 s; C is at 9 m when time runs out; D crosses at 20 s and
@@ -143,3 +161,19 @@ def test_safety_summary_gives_median_and_tail_of_the_ratios():
                                                                       "falls_in_window": 1}}]}}}
     assert "| FSM | 5 | 1.500 | 2.600 | 60 % | 1 |" in RP.safety_summary(record)
     assert RP.safety_summary({"columns": {}}) == ""
+
+
+def test_boundary_switches_average_the_commands_near_each_fsm_switching_speed():
+    cmd = [0.2, 0.3, 0.38, 0.46, 0.6, 0.85, 1.0, 2.0, 2.2]
+    fsm = [0, 4, 6, 2, 0, 3, 0, 0, 0]
+    sel = [0, 1, 1, 1, 0, 1, 0, 2, 9]  # 2.2 m/s is more than 0.1 m/s from 2.0: not counted
+    record = {"protocol": {"duration": 40.0, "command_noise": 0.1}, "columns": {
+        "fsm": {"label": "FSM", "runs": [{"flat": {"sweep": {"command": cmd, "gait_switches": fsm}}}]},
+        "selector": {"label": "Ours", "runs": [{"flat": {"sweep": {"command": cmd, "gait_switches": sel}}}]}}}
+    assert RP.FSM_BOUNDARIES == (0.38, 0.85, 2.0)
+    b = RP.boundary_switches(record)
+    assert b["fsm"] == {0.38: pytest.approx(4.0), 0.85: 3.0, 2.0: 0.0}
+    assert b["selector"] == {0.38: 1.0, 0.85: 1.0, 2.0: 2.0}
+    assert "| FSM | 4.0 | 3.0 | 0.0 |" in RP.boundary_table(record)
+    old = {"protocol": record["protocol"], "columns": {"fsm": {"runs": [{"flat": {"sweep": {"command": cmd}}}]}}}
+    assert RP.boundary_table(old) == ""  # a record from before the count: no table

@@ -29,9 +29,11 @@ class SweepStats:
     ``update(ev, command, measure)``: ``ev`` the step's readings, {"lin_vel_b" (n, 3) m/s,
     "fell" (n,) bool, "contact" (n, 4) bool, "swing" (n, 4) expected swing (0/1; None for a
     controller without a schedule), "power_abs" (n,) W sum |q_dot tau|, "power_net" (n,) W
-    |q_dot^T tau|, "mass" (n,) kg}; ``command`` (n,) the noiseless forward command (m/s);
-    ``measure``: whether this step counts (the settling steps do not). A step on which a robot
-    fell counts as a fall and is not measured. ``duration`` (s) divides the falls.
+    |q_dot^T tau|, "mass" (n,) kg, and optionally "gait" (n,) the active gait's index};
+    ``command`` (n,) the noiseless forward command (m/s); ``measure``: whether this step counts
+    (the settling steps do not). A step on which a robot fell counts as a fall and is not
+    measured. ``duration`` (s) divides the falls. Gait switches: measured steps whose gait
+    differs from the robot's previous measured step's (a fall starts the count afresh).
     """
 
     def __init__(self, n: int):
@@ -45,12 +47,20 @@ class SweepStats:
         self.power_abs = np.zeros(n)
         self.power_net = np.zeros(n)
         self.mass = np.zeros(n)
+        self.switches = np.zeros(n)
+        self.prev_gait = np.full(n, -1)
+        self.has_gait = False
 
     def update(self, ev: dict, command: np.ndarray, measure: bool = True) -> None:
         fell = np.asarray(ev["fell"], bool)
         self.falls += fell
         if not measure:
             return
+        if ev.get("gait") is not None:
+            g = np.asarray(ev["gait"], int)
+            self.has_gait = True
+            self.switches += (self.prev_gait >= 0) & (g != self.prev_gait) & ~fell
+            self.prev_gait = np.where(fell, -1, g)
         ok = (~fell).astype(float)
         v = np.asarray(ev["lin_vel_b"])[:, 0]
         self.count += ok
@@ -66,7 +76,8 @@ class SweepStats:
 
     def result(self, duration: float) -> dict:
         """JSON-ready lists (n,): failure_rate (falls/s), tracking_rmse (m/s), contact_error
-        (None without a schedule), cot, cot_net, mean_speed (m/s)."""
+        (None without a schedule), cot, cot_net, mean_speed (m/s), gait_switches (count; None
+        without gait readings)."""
         c = np.maximum(self.count, 1)
         mean_speed = self.speed / c
         mgv = np.maximum(self.mass, 1e-9) * metrics.GRAVITY * np.maximum(np.abs(mean_speed), metrics.COT_SPEED_FLOOR)
@@ -75,7 +86,8 @@ class SweepStats:
         return {"failure_rate": (self.falls / duration).tolist(), "tracking_rmse": np.sqrt(self.sq_err / c).tolist(),
                 "contact_error": contact, "cot": (self.power_abs / c / mgv).tolist(),
                 "cot_net": (self.power_net / c / mgv).tolist(), "mean_speed": mean_speed.tolist(),
-                "measured_steps": self.count.astype(int).tolist()}
+                "measured_steps": self.count.astype(int).tolist(),
+                "gait_switches": self.switches.astype(int).tolist() if self.has_gait else [None] * self.n}
 
 
 class TrialTracker:

@@ -14,6 +14,7 @@ from pathlib import Path
 import numpy as np
 
 from multigait_control.evaluation.courses import COURSES
+from multigait_msgs_py.gait_table import FSM_TABLE
 
 #: Table 6 of the paper: column key -> row -> value.
 TABLE6_COLUMNS = ("walk_0.8", "walk_1.6", "trot_1.2", "trot_2.4", "gallop_2.0", "gallop_3.2", "fsm", "selector")
@@ -89,8 +90,8 @@ def table6(record: dict) -> str:
     return ("Table 6, ours (paper). CoT compared with the paper: the summed absolute joint powers (the text's "
             "reading); the |q̇ᵀτ| row (eqs. 15 and 24 as printed) beside it, the paper's figure repeated.\n\n"
             + head + "\n".join(lines) + "\n\n" + _protocol_line(record) + "\n" + "\n".join(notes) + "\n"
-            + "".join("\n" + part for part in (union_table(record), tsr_failures(record), safety_summary(record))
-                      if part))
+            + "".join("\n" + part for part in (union_table(record), tsr_failures(record), safety_summary(record),
+                                                boundary_table(record)) if part))
 
 
 SINGLE_GAIT_COLUMNS = TABLE6_COLUMNS[:6]
@@ -146,6 +147,43 @@ def union_table(record: dict) -> str:
     if len(u.get("fsm", [])) and len(u.get("selector", [])):
         ratio = u["selector"][0]["cot"] / u["fsm"][0]["cot"]
         lines += ["", f"Selector / FSM: {ratio:.3f} (the paper: 0.4306 / 0.4531 = 0.950)."]
+    return "\n".join(lines) + "\n"
+
+
+#: Table 5's switching speeds (m/s): the tops of its bands but the last.
+FSM_BOUNDARIES = tuple(b.high for b in FSM_TABLE[:-1])
+BOUNDARY_HALF_WIDTH = 0.1  # m/s either side of a boundary
+
+
+def boundary_switches(record: dict) -> dict:
+    """Gait switches near Table 5's switching speeds under the sweep's command noise (issue 26):
+    per multigait column (first seed) and boundary, the mean count of gait switches per flat
+    trial over the sweep commands within BOUNDARY_HALF_WIDTH of it. {column: {boundary: mean}}."""
+    out = {}
+    for key in MULTIGAIT_COLUMNS:
+        runs = record["columns"].get(key, {}).get("runs", [])
+        sw = runs[0].get("flat", {}).get("sweep", {}) if runs else {}
+        if not sw.get("gait_switches") or sw["gait_switches"][0] is None:
+            continue
+        c, n = np.asarray(sw["command"]), np.asarray(sw["gait_switches"], float)
+        out[key] = {b: float(np.mean(n[np.abs(c - b) <= BOUNDARY_HALF_WIDTH + 1e-9])) for b in FSM_BOUNDARIES}
+    return out
+
+
+def boundary_table(record: dict) -> str:
+    """boundary_switches as Markdown."""
+    b = boundary_switches(record)
+    if not b:
+        return ""
+    p = record["protocol"]
+    lines = [f"Gait switches per {p['duration']} s flat trial under the {p['command_noise']} m/s command noise, "
+             f"mean over the sweep's commands within {BOUNDARY_HALF_WIDTH} m/s of Table 5's switching speeds "
+             f"(at {FSM_BOUNDARIES[-1]} m/s the FSM changes only the gallop's frequency, no gait):", "",
+             "| column | " + " | ".join(f"{x} m/s" for x in FSM_BOUNDARIES) + " |",
+             "|---|" + "---|" * len(FSM_BOUNDARIES)]
+    for key, row in b.items():
+        label = record["columns"][key].get("label", key)
+        lines.append(f"| {label} | " + " | ".join(f"{row[x]:.1f}" for x in FSM_BOUNDARIES) + " |")
     return "\n".join(lines) + "\n"
 
 
