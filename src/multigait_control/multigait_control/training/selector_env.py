@@ -31,10 +31,12 @@ from multigait_control.core.selection import fsm_select
 from multigait_control.core.selector_observation import SelectorObsConfig, frequency_of, selector_observation
 from multigait_control.training import selector_rewards as SR
 from multigait_control.training.multigait_env import GaitPolicyBank, MultiGaitEnv, multigait_env_config
-from multigait_msgs_py.gait_table import GAIT_NAMES, GAITS
+from multigait_msgs_py.gait_table import FSM_TABLE, GAIT_NAMES, GAITS
 from multigait_sim import terrain as T
 
 _THETA = np.stack([GAITS[g].theta() for g in GAIT_NAMES])  # Table 4, nominal periods
+_WALK_TOP = FSM_TABLE[0].high  # m/s: the top of Table 5's walk band
+_WALK = GAIT_NAMES.index("walk")
 
 
 @dataclass(frozen=True)
@@ -241,6 +243,9 @@ class SelectorEnv:
                     "/selector/max_joint_vel": float(np.mean(vmax)),
                     "/selector/command": float(np.mean(self.base_command[:, 0])),
                     "/curriculum/level": float(np.mean(env.level))})
+        low = target[:, 0] < _WALK_TOP
+        if low.any():  # the walk's share where Table 5 walks: logged on the steps that have such commands
+            log["/selector/walk_share_in_walk_band"] = float(np.mean(self.gait[low] == _WALK))
         extras = {"time_outs": torch.as_tensor(time_out & (falls == 0)), "log": log,
                   "selector": {"gait": self.gait.copy(), "frequency": f_now, **m}}
         return self._obs, torch.as_tensor(reward, dtype=torch.float32), torch.as_tensor(done), extras
