@@ -147,5 +147,7 @@ def test_stickiness_adds_kappa_to_the_previous_gaits_logit_in_training_and_expor
     assert (p_sticky > p_plain).all()
     # the exported module carries it
     out = export_selector(sticky, cfg, {g: "0" * 64 for g in GAIT_NAMES}, {"iterations": 0}, tmp_path / "s.pt")
+    loaded = LearnedSelector(out)
+    assert loaded.metadata["stickiness"] == 3.0
     with torch.no_grad():
-        assert torch.allclose(LearnedSelector(out).module(x)[:, :3], b[:, :3], atol=1e-5)
+        assert torch.allclose(loaded.module(x)[:, :3], b[:, :3], atol=1e-5)

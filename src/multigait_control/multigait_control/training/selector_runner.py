@@ -101,6 +101,7 @@ def export_selector(actor, obs_cfg: SelectorObsConfig, gait_policies: dict[str, 
     out = Path(out)
     out.parent.mkdir(parents=True, exist_ok=True)
     meta = selector_metadata(obs_cfg, gait_policies, record, **meta)
+    meta["stickiness"] = module.stickiness  # inside the module's logits: the previous gait's bias
     torch.jit.save(module, str(out), _extra_files={"metadata.json": json.dumps(meta, indent=1)})
     return out
 
