@@ -38,6 +38,7 @@ def held_env(commands: np.ndarray, seed: int) -> SelectorEnv:
 
     p.reset = hold
     hold()
+    env.vx[:] = commands  # the slewed command starts where it is held
     ids = np.arange(len(commands))
     env._start_decisions(ids)
     env._apply_command(ids)

@@ -94,3 +94,13 @@ def test_command_slew_passes_a_stream_that_respects_the_limit():
     again = CommandSlew(1.0)
     for k, a in enumerate(applied):
         np.testing.assert_array_equal(again.apply(a, 0.02 * k), a)
+
+
+def test_slew_law_on_arrays_by_hand():
+    from multigait_control.core.commands import slew
+
+    prev = np.array([0.0, 1.0, 2.0])
+    target = np.array([1.0, 1.01, 0.0])
+    assert np.allclose(slew(prev, target, 1.0, 0.02), [0.02, 1.01, 1.98])
+    assert np.allclose(slew(prev, target, 0.0, 0.02), target)  # 0: raw steps
+    assert slew(0.5, 0.4, 1.0, -1.0) == 0.5  # time going back moves nothing

@@ -110,6 +110,15 @@ class CommandFilter:
         return self._decayed.copy() if self.stale(now) else self.command.copy()
 
 
+def slew(previous, target, accel: float, dt: float):
+    """The slew law: ``target`` (m/s; a float or an array) moved from ``previous`` by at most
+    ``accel`` (m/s^2) times ``dt`` (s); ``accel`` 0 passes ``target`` through."""
+    if accel <= 0:
+        return target
+    step = accel * max(dt, 0.0)
+    return previous + np.clip(np.asarray(target, float) - previous, -step, step)
+
+
 class CommandSlew:
     """Limits how fast the forward speed command changes: at most ``accel`` m/s^2 of the tick
     clock (sim time in the stack, so lock-step runs stay deterministic). Starts from standing;
@@ -134,9 +143,7 @@ class CommandSlew:
         if self._t is None and start is not None and np.isfinite(start):
             self._vx = float(start)
         if self.accel > 0:
-            dt = 0.0 if self._t is None else max(t - self._t, 0.0)
-            step = self.accel * dt
-            out[0] = self._vx + float(np.clip(out[0] - self._vx, -step, step))
+            out[0] = float(slew(self._vx, out[0], self.accel, 0.0 if self._t is None else t - self._t))
         self._vx, self._t = float(out[0]), t
         return out
 
