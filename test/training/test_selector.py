@@ -151,3 +151,23 @@ def test_stickiness_adds_kappa_to_the_previous_gaits_logit_in_training_and_expor
     assert loaded.metadata["stickiness"] == 3.0
     with torch.no_grad():
         assert torch.allclose(loaded.module(x)[:, :3], b[:, :3], atol=1e-5)
+
+
+def test_selector_env_slews_a_step_as_the_stack_does():
+    import numpy as np
+
+    from multigait_control.training.selector_env import SelectorEnv, SelectorEnvConfig
+
+    env = SelectorEnv(SelectorEnvConfig(num_envs=2, nthread=1, curriculum=False, randomize=False, command_noise=0.0,
+                                        vx_range=(0.3, 0.3), yaw_range=(0.0, 0.0), segment_probs=(1.0, 0.0, 0.0),
+                                        projectile_rate=0.0, command_accel=1.0))
+    p = env.profile
+    p.v0[:], p.v1[:], p.dur[:] = 2.3, 2.3, 1e9  # a step to 2.3 m/s: the command ramps at 1 m/s^2
+    env.env.episode_length_buf[:] = 5  # mid-episode, so no reset restarts the profile
+    seen = []
+    for _ in range(2):
+        env.step(torch.tensor([[1.0, 0.0]] * 2))
+        seen.append(env.base_command[0, 0])
+    dt = 10 * env.env.cfg.control_dt
+    assert np.allclose(seen, [0.3 + dt, 0.3 + 2 * dt], atol=1e-9)
+    assert np.allclose(env.env.command[:, 0], env.base_command[:, 0])  # no noise: the policies see it

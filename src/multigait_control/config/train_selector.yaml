@@ -44,6 +44,7 @@ env:
   vx_range: [0.0, 3.0]
   yaw_range: [-0.3, 0.3]
   command_noise: 0.1
+  command_accel: 0.0  # raw command steps, as this recipe's selector trained (the stack slews at 1 m/s^2)
   segment_s: [2.0, 6.0]
   curriculum: true
   randomize: true

@@ -11,9 +11,10 @@ training.selector_rewards (eqs. 20 to 24), each term logged as /selector_reward/
 
 Commands: each env's forward speed follows segments of ``segment_s`` seconds, each a hold
 (the speed stays), a ramp (linear to a new speed drawn over ``vx_range``) or a step (jump to
-it), with a yaw rate drawn per segment, and ``command_noise`` m/s of Gaussian noise on v_x at
-every control step (section 4.2.2's). The tracking error is measured against the noiseless
-command. Terrain: the gait policies' curriculum (Table 3, GaitEnv) unless ``curriculum`` is off.
+it), with a yaw rate drawn per segment; the forward speed is then slewed at ``command_accel``
+(core.commands.slew, as the stack's nodes pass it on: a step becomes a ramp), and
+``command_noise`` m/s of Gaussian noise is added to v_x at every control step (section 4.2.2's).
+The tracking error is measured against the slewed noiseless command. Terrain: the gait policies' curriculum (Table 3, GaitEnv) unless ``curriculum`` is off.
 """
 
 from __future__ import annotations
@@ -25,6 +26,7 @@ import numpy as np
 import torch
 from tensordict import TensorDict
 
+from multigait_control.core.commands import CommandLimits, slew
 from multigait_control.core.observation import vector_in_body
 from multigait_control.core.paths import policy_dir as default_policy_dir
 from multigait_control.core.selection import fsm_select
@@ -51,6 +53,8 @@ class SelectorEnvConfig:
         vx_range: forward speed command range (m/s).
         yaw_range: yaw-rate command range (rad/s), drawn per segment.
         command_noise: std (m/s) of the noise on v_x at every control step.
+        command_accel: m/s^2, the forward command's slew (0: raw steps; the stack's nodes
+            slew at core.commands.CommandLimits().accel).
         segment_s: duration range (s) of one command segment.
         segment_probs: probabilities of a hold, a ramp and a step.
         curriculum: the Table 3 terrain curriculum (False: flat ground).
@@ -67,6 +71,7 @@ class SelectorEnvConfig:
     vx_range: tuple[float, float] = (0.0, 3.0)
     yaw_range: tuple[float, float] = (-0.3, 0.3)
     command_noise: float = 0.1
+    command_accel: float = CommandLimits().accel
     segment_s: tuple[float, float] = (2.0, 6.0)
     segment_probs: tuple[float, float, float] = (0.3, 0.4, 0.3)
     curriculum: bool = True
@@ -138,6 +143,7 @@ class SelectorEnv:
         self.max_episode_length = int(round(cfg.episode_length_s / (cfg.decimation * env_cfg.control_dt)))
         self.profile = CommandProfile(n, cfg, self.rng)
         self.base_command = np.zeros((n, 3))
+        self.vx = self.profile.value().copy()  # the slewed noiseless forward command (m/s)
         self.gait = np.zeros(n, int)
         self.frequency = np.zeros(n)
         self.env.command_source = self._command_source
@@ -152,7 +158,7 @@ class SelectorEnv:
 
     # ------------------------------------------------------------ commands
     def _apply_command(self, ids: np.ndarray) -> None:
-        vx = self.profile.value()[ids]
+        vx = self.vx[ids]
         self.base_command[ids] = np.c_[vx, np.zeros(len(ids)), self.profile.yaw[ids]]
         noisy = self.base_command[ids].copy()
         noisy[:, 0] += self.rng.normal(0.0, self.cfg.command_noise, len(ids))
@@ -162,16 +168,18 @@ class SelectorEnv:
         """Run by MultiGaitEnv before each observation: advance the profile, restart the
         profile and the decision of the envs that just reset, set the noisy command."""
         self.profile.advance(env.cfg.control_dt)
+        self.vx = slew(self.vx, self.profile.value(), self.cfg.command_accel, env.cfg.control_dt)
         fresh = np.flatnonzero(env.episode_length_buf.numpy() == 0)
         if len(fresh):
             self.profile.reset(fresh)
+            self.vx[fresh] = self.profile.value()[fresh]  # an episode starts held at its speed
             self._start_decisions(fresh)
         self._apply_command(np.arange(self.num_envs))
 
     def _start_decisions(self, ids: np.ndarray) -> None:
         """A fresh episode starts in Table 5's gait for its command (the selector decides at its next step)."""
         for i in ids:
-            c = fsm_select(self.profile.value()[i])
+            c = fsm_select(self.vx[i])
             self.gait[i], self.frequency[i] = GAIT_NAMES.index(c.active_gait), c.frequency
         self._set_gaits(ids)
 
