@@ -26,12 +26,23 @@
 # the most per step below 0.4 m/s (by 0.05-0.14), the trot 2.4 Hz from 0.5 m/s and the gallop
 # 2.0 Hz from 2.0 m/s on the training terrain: the short runs were undertrained, and the weights stay.
 #
-# Not in this recipe: `warm_start: {steps: 200, epochs: 30, label_smoothing: 0.1, critic: true}`
-# (training.selector_warmstart: fit the network to Table 5's FSM before PPO). Tried 2026-12-23,
-# because this recipe's selector draws the walk with p = 0.001-0.002 at every command: the walk
-# was kept at 0.1-0.3 m/s until about iteration 100 and then given up for the trot again, and on
-# flat ground it ended level with the FSM on CoT and behind this recipe's selector on tracking
-# (docs/experiments/2026-12-23-selector-warm-start.md).
+# This recipe (adopted 2026-12-24, policies/selector.pt; runs/selector, 49 min for 300
+# iterations beside a gait training on the other core, 313 selector steps/s, 3,130 env steps/s)
+# adds three things to the first one (300 iterations from random, raw command steps), each
+# measured first (docs/experiments/2026-12-24-selector-sticky-gaits.md):
+# - env.command_accel 1.0: the forward command slewed at the stack's 1 m/s^2 (core.commands.
+#   CommandLimits), as the nodes pass it on; the raw steps made the walk's switches to and from
+#   the gallop fall 21-23 % of the time within 2 s on the training terrain.
+# - model.stickiness 2.0: the previous gait's logit +2, so that exploration holds a gait for
+#   about 5 steps instead of drawing one afresh every 0.2 s (a walk step amid trots earned less
+#   than a trot step, although the walk held earns more below 0.4 m/s); a hysteresis once trained.
+# - warm_start: the network fitted to Table 5's FSM before PPO (training.selector_warmstart), so
+#   that the walk is drawn at low commands only from the start.
+# On flat ground (evaluation.paper) it spends 0.923 x the FSM's CoT over the union of the single
+# gaits' ranges (0.721 / 0.328 against 0.782 / 0.367); the first recipe's selector 1.044 x.
+# Tried and stopped, each alone: the warm start (2026-12-23, the walk lost after iteration 100),
+# sticky gaits (23 iterations), both without the slew (99 iterations): the walk's share fell to
+# 1-2 % in each (curves in runs/selector_ws, runs/selector_sticky, runs/selector_ws_sticky).
 gait: selector
 seed: 1
 iterations: 300
@@ -44,7 +55,7 @@ env:
   vx_range: [0.0, 3.0]
   yaw_range: [-0.3, 0.3]
   command_noise: 0.1
-  command_accel: 0.0  # raw command steps, as this recipe's selector trained (the stack slews at 1 m/s^2)
+  command_accel: 1.0  # m/s^2, the stack's slew (core.commands.CommandLimits().accel)
   segment_s: [2.0, 6.0]
   curriculum: true
   randomize: true
@@ -53,6 +64,8 @@ env:
     tracking_beta: 5.0
 model:
   hidden_dims: [256, 256, 64]
+  stickiness: 2.0
+warm_start: {steps: 200, epochs: 30, label_smoothing: 0.1, critic: true}
 ppo:
   gamma: 0.99
   lam: 0.95
