@@ -14,7 +14,8 @@ Commands: each env's forward speed follows segments of ``segment_s`` seconds, ea
 it), with a yaw rate drawn per segment; the forward speed is then slewed at ``command_accel``
 (core.commands.slew, as the stack's nodes pass it on: a step becomes a ramp), and
 ``command_noise`` m/s of Gaussian noise is added to v_x at every control step (section 4.2.2's).
-The tracking error is measured against the slewed noiseless command. Terrain: the gait policies' curriculum (Table 3, GaitEnv) unless ``curriculum`` is off.
+The tracking error is measured against the slewed noiseless command. Terrain: the gait
+policies' curriculum (Table 3, GaitEnv) unless ``curriculum`` is off.
 """
 
 from __future__ import annotations
