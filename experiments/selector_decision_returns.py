@@ -15,7 +15,7 @@ seed, and reports the mean of every weighted reward term per selector step:
   drawn afresh (as an untrained selector explores), else the selector's decision; its low
   steps are also scored by the gait drawn, over that step and the next (a switch's cross-fade
   outlasts one step), to show what one walking step earns amid trotting ones;
-- ``fsm``: Table 5's FSM (core.selection.fsm_select) on the noiseless command.
+- ``fsm``: Table 5's FSM on the noiseless command (training.selector_warmstart.fsm_actions).
 
 Every gait switch is also counted by its from and to gait, with whether the robot fell within
 ``--window`` selector steps of it.
@@ -39,10 +39,10 @@ import yaml
 
 from experiments.selector_gait_probabilities import to_action
 from multigait_control.core.paths import config_dir
-from multigait_control.core.selection import fsm_select
 from multigait_control.core.selector_observation import normalised_frequency
 from multigait_control.training import selector_rewards as SR
 from multigait_control.training.selector_env import SelectorEnv, config_from_dict
+from multigait_control.training.selector_warmstart import fsm_actions
 from multigait_msgs_py.gait_table import GAIT_NAMES
 
 ARMS = ("selector", "selector+walk", "selector+dither", "fsm")
@@ -68,10 +68,7 @@ def make_env(args) -> SelectorEnv:
 def decide(arm: str, selector, env: SelectorEnv, obs, below: float, dither: float,
            rng: np.random.Generator) -> torch.Tensor:
     if arm == "fsm":
-        cs = [fsm_select(v) for v in env.base_command[:, 0]]
-        g = np.array([GAIT_NAMES.index(c.active_gait) for c in cs])
-        u = normalised_frequency(g, np.array([c.frequency for c in cs]))
-        return torch.as_tensor(np.c_[g, u], dtype=torch.float32)
+        return torch.as_tensor(fsm_actions(env.base_command[:, 0]), dtype=torch.float32)
     with torch.no_grad():
         out = selector(obs["policy"])
     act = to_action(out)
@@ -135,7 +132,7 @@ def run_arm(arm: str, args, selector) -> dict:
             a = acc[part]
             for t in SR.TERMS:
                 a[t] += float(terms[t][mask].sum())
-            a["total"] += float(reward.numpy()[mask].sum())
+            a["total"] += float(r[mask].sum())
             a["n"] += int(mask.sum())
     out = {part: {k: (v / max(a["n"], 1) if k != "n" else v) for k, v in a.items()} for part, a in acc.items()}
     out["share"] = dict(zip(GAIT_NAMES, (share / share.sum()).round(3).tolist()))

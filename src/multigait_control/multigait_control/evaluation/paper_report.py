@@ -166,7 +166,8 @@ def boundary_switches(record: dict) -> dict:
         if not sw.get("gait_switches") or sw["gait_switches"][0] is None:
             continue
         c, n = np.asarray(sw["command"]), np.asarray(sw["gait_switches"], float)
-        out[key] = {b: float(np.mean(n[np.abs(c - b) <= BOUNDARY_HALF_WIDTH + 1e-9])) for b in FSM_BOUNDARIES}
+        w = BOUNDARY_HALF_WIDTH
+        out[key] = {b: float(np.mean(n[_within(c, (b - w, b + w))])) for b in FSM_BOUNDARIES}
     return out
 
 

@@ -27,6 +27,7 @@ import torch
 import torch.nn as nn
 from rsl_rl.models import MLPModel
 from rsl_rl.modules.distribution import Distribution
+from rsl_rl.utils import unpad_trajectories
 from tensordict import TensorDict
 from torch.distributions import Categorical, Normal
 
@@ -71,6 +72,7 @@ class SelectorModel(MLPModel):
         return sticky(out, x, self.stickiness, self.previous_gait_offset, NUM_GAITS)
 
     def forward(self, obs: TensorDict, masks=None, hidden_state=None, stochastic_output: bool = False):
+        obs = unpad_trajectories(obs, masks) if masks is not None else obs  # as MLPModel.forward
         x = torch.cat([obs[g] for g in self.obs_groups], dim=-1)
         out = self.raw_output(x)
         if stochastic_output:
