@@ -1,7 +1,14 @@
 import numpy as np
 import pytest
 
-from multigait_control.core.selection import GuardedFsm, SpeedWindow, fixed_select, fsm_select
+from multigait_control.core.selection import (
+    DecisionFilter,
+    DecisionFilterConfig,
+    GuardedFsm,
+    SpeedWindow,
+    fixed_select,
+    fsm_select,
+)
 
 
 @pytest.mark.parametrize(
@@ -121,3 +128,49 @@ def test_speed_window_means_the_last_half_second_up_to_a_stamp():
     assert w.latest == pytest.approx(1.0)
     w.add(0.0, 0.7)  # time went back over 0.5 s: a restarted sim
     assert w.mean(0.0) == pytest.approx(0.7)
+
+
+def _out(logits, freqs=(0.8, 1.8, 2.6)):
+    return np.array([*logits, *freqs], float)
+
+
+def test_decision_filter_off_is_the_arg_max_at_the_selectors_frequency():
+    f = DecisionFilter(DecisionFilterConfig())
+    for logits, freqs in [((0, 1, 0), (0.8, 1.5, 2.0)), ((3, 1, 0), (1.2, 1.5, 2.0)), ((0, 1, 1.01), (1, 1, 3.1))]:
+        g, fr = f(_out(logits, freqs))
+        assert g == int(np.argmax(logits)) and fr == freqs[g]
+
+
+def test_decision_filter_holds_a_gait_for_its_dwell_and_until_the_margin_is_passed():
+    f = DecisionFilter(DecisionFilterConfig(margin=1.0, min_dwell_s=0.6, period_s=0.2))  # 3 decisions
+    assert f(_out((0, 5, 0)))[0] == 1
+    assert f(_out((0, 0, 9)))[0] == 1  # 2nd decision: within the dwell, however large the lead
+    assert f(_out((0, 0, 9)))[0] == 1  # 3rd
+    assert f(_out((0, 0, 9)))[0] == 2  # held 3 decisions: the gallop takes over
+    assert f(_out((0, 0, 0)))[0] == 2
+    for _ in range(5):
+        assert f(_out((0, 0.9, 0)))[0] == 2  # a lead of 0.9 is below the margin
+    assert f(_out((0, 1.1, 0)))[0] == 1
+    f.reset()
+    assert f(_out((7, 0, 0)))[0] == 0  # after a reset the first decision is the arg-max
+
+
+def test_decision_filter_smooths_the_frequency_within_a_gait_and_jumps_at_a_switch():
+    f = DecisionFilter(DecisionFilterConfig(frequency_smoothing=0.25))
+    assert f(_out((0, 1, 0), (0.8, 1.2, 2.0)))[1] == pytest.approx(1.2)
+    assert f(_out((0, 1, 0), (0.8, 2.4, 2.0)))[1] == pytest.approx(1.5)
+    assert f(_out((0, 1, 0), (0.8, 2.4, 2.0)))[1] == pytest.approx(1.725)
+    g, fr = f(_out((0, 0, 1), (0.8, 2.4, 3.0)))
+    assert (g, fr) == (2, pytest.approx(3.0))  # a new gait starts at the selector's frequency
+
+
+@pytest.mark.parametrize("text", ["1:2", "a:b:c", "1:0:0", "-1:0:1", "0:-1:1", "0:0:1.5"])
+def test_decision_filter_config_rejects_bad_values(text):
+    with pytest.raises(ValueError, match="decision filter"):
+        DecisionFilterConfig.parse(text)
+
+
+def test_decision_filter_config_parses_its_label():
+    c = DecisionFilterConfig(margin=0.5, min_dwell_s=1.0, frequency_smoothing=0.3)
+    assert DecisionFilterConfig.parse(c.label) == c
+    assert DecisionFilterConfig.parse("none") == DecisionFilterConfig()

@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 
 from multigait_control.core.paths import REPO
+from multigait_control.core.selection import DEFAULT_DECISION_FILTER
 from multigait_control.evaluation.columns import selector_column
 from multigait_control.evaluation.controllers import RunSpec
 
@@ -35,3 +36,7 @@ def test_trained_selector_changes_gait_over_a_ramp_without_falling():
     assert not fell.any(), f"fell: {np.flatnonzero(fell)}"
     assert np.all(switches >= 2), switches
     assert all(len(set(g[:, i])) >= 2 for i in range(n))
+    dwell = round(DEFAULT_DECISION_FILTER.min_dwell_s / dt)
+    for i in range(n):  # the stack's decision filter holds every gait between two switches for its dwell
+        at = np.flatnonzero(g[1:, i] != g[:-1, i])
+        assert np.all(np.diff(at) >= dwell), (i, np.diff(at))

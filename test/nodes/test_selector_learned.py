@@ -99,3 +99,12 @@ def test_auto_mode_without_a_matching_selector_runs_the_fsm_and_says_why(tmp_pat
     time.sleep(6.0)
     out = _stop(p)
     assert "mode=fsm" in out and "trot.pt" in out and "running the FSM" in out, out[-3000:]
+
+
+def test_a_bad_decision_filter_is_a_startup_error(tmp_path):
+    d = _selector_dir(tmp_path)
+    r = subprocess.run([sys.executable, "-m", "multigait_control.nodes.selector", "--ros-args",
+                        "-p", f"policy_dir:={d}", "-p", "decision_filter:=1:2"], capture_output=True, text=True,
+                       timeout=60)
+    assert r.returncode == 2, r.stdout + r.stderr
+    assert "decision filter '1:2'" in r.stdout + r.stderr

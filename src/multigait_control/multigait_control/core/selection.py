@@ -9,6 +9,7 @@ core.commands.
 from __future__ import annotations
 
 import json
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -177,6 +178,84 @@ def _file_sha256(path: Path) -> str:
     return hashlib.sha256(path.read_bytes()).hexdigest()
 
 
+@dataclass(frozen=True)
+class DecisionFilterConfig:
+    """How the learned selector's decisions are held at deployment (``DecisionFilter``).
+
+    Attributes:
+        margin: logits; another gait takes over only when its logit leads the held gait's by
+            more than this (0: the arg-max).
+        min_dwell_s: s; a gait is held at least this long before another can take over.
+        frequency_smoothing: in (0, 1]; each decision the held gait's frequency moves this
+            fraction of the way to the selector's (1: the selector's own).
+        period_s: s between decisions (the selector's 5 Hz).
+    """
+
+    margin: float = 0.0
+    min_dwell_s: float = 0.0
+    frequency_smoothing: float = 1.0
+    period_s: float = 0.2
+
+    def __post_init__(self):
+        if self.margin < 0 or self.min_dwell_s < 0 or not 0 < self.frequency_smoothing <= 1 or self.period_s <= 0:
+            raise ValueError(f"decision filter needs margin >= 0, min_dwell_s >= 0, frequency_smoothing in "
+                             f"(0, 1] and period_s > 0, got {self}")
+
+    @classmethod
+    def parse(cls, text: str) -> DecisionFilterConfig:
+        """``"none"`` or ``"margin:min_dwell_s:frequency_smoothing"`` (a command-line form)."""
+        if text == "none":
+            return cls()
+        try:
+            m, d, a = (float(x) for x in text.split(":"))
+        except ValueError:
+            raise ValueError(f"decision filter {text!r}: want 'none' or 'margin:min_dwell_s:frequency_smoothing'") \
+                from None
+        return cls(margin=m, min_dwell_s=d, frequency_smoothing=a)
+
+    @property
+    def label(self) -> str:
+        return f"{self.margin:g}:{self.min_dwell_s:g}:{self.frequency_smoothing:g}"
+
+
+#: The stack's filter (docs/experiments/2026-12-24-selector-decision-filter.md): without it the
+#: adopted selector flips trot <-> gallop at 90-130 switches per 40 s at 0.4-0.85 m/s and moves
+#: its trot's frequency by about 0.3 Hz at every decision; held 1 s and smoothed, 14-30 switches,
+#: at a CoT 0.3 % higher and a tracking RMSE 0.06 m/s higher in that band.
+DEFAULT_DECISION_FILTER = DecisionFilterConfig(min_dwell_s=1.0, frequency_smoothing=0.3)
+
+
+class DecisionFilter:
+    """One robot's decision filter (DecisionFilterConfig) over the selector's outputs.
+
+    ``__call__(out)``: the module's output (6,: gait logits, frequency per gait in Hz) ->
+    (gait index, frequency Hz) held. The first decision after ``reset()`` is the arg-max.
+    """
+
+    def __init__(self, config: DecisionFilterConfig = DEFAULT_DECISION_FILTER):
+        self.config = config
+        self.dwell = max(int(round(config.min_dwell_s / config.period_s)), 0)
+        self.reset()
+
+    def reset(self) -> None:
+        self.gait: int | None = None
+        self.frequency = 0.0
+        self.held = 0
+
+    def __call__(self, out: np.ndarray) -> tuple[int, float]:
+        logits, freqs = np.asarray(out[:3], float), np.asarray(out[3:], float)
+        want = int(np.argmax(logits))
+        cur = self.gait
+        switch = cur is None or (want != cur and logits[want] - logits[cur] > self.config.margin
+                                 and self.held >= self.dwell)
+        if switch:
+            self.gait, self.frequency, self.held = want, float(freqs[want]), 1
+        else:
+            self.frequency += self.config.frequency_smoothing * (float(freqs[cur]) - self.frequency)
+            self.held += 1
+        return self.gait, self.frequency
+
+
 class LearnedSelector:
     """The RL gait selector psi (eq. 1) from a TorchScript file with metadata (format SELECTOR_FORMAT).
 
@@ -232,12 +311,17 @@ class LearnedSelector:
         with self.torch.inference_mode():
             return self.module(self.torch.as_tensor(obs)[None])[0].numpy()
 
-    def select(self, obs: np.ndarray) -> GaitCommand:
+    def select(self, obs: np.ndarray, decisions: DecisionFilter | None = None) -> GaitCommand:
+        """The GaitCommand for one observation: the arg-max gait at its frequency, or what
+        ``decisions`` (one robot's DecisionFilter, its state kept across calls) holds."""
         from multigait_control.core.selector_observation import gait_command
 
         out = self.outputs(obs)
-        g = int(np.argmax(out[:3]))
-        return gait_command(g, float(out[3 + g]))
+        if decisions is None:
+            g = int(np.argmax(out[:3]))
+            return gait_command(g, float(out[3 + g]))
+        g, f = decisions(out)
+        return gait_command(g, f)
 
 
 def learned_selector_available(policy_dir: Path | str) -> tuple[LearnedSelector | None, str]:

@@ -24,7 +24,14 @@ import torch
 
 from multigait_control.core.observation import PROPRIO_DIM
 from multigait_control.core.policy_file import PolicyConfig
-from multigait_control.core.selection import GUARD_WINDOW_S, GuardedFsm, fsm_select
+from multigait_control.core.selection import (
+    DEFAULT_DECISION_FILTER,
+    GUARD_WINDOW_S,
+    DecisionFilter,
+    DecisionFilterConfig,
+    GuardedFsm,
+    fsm_select,
+)
 from multigait_control.evaluation.controllers import (
     MULTIGAIT_SWEEP,
     Column,
@@ -129,9 +136,12 @@ class SelectorRollout(MultiGaitRollout):
     """The learned selector (core.selection.LearnedSelector, as the node decodes it) every
     ``period_s`` of its metadata (5 Hz), on its observation as its training env builds it
     (core.selector_observation: the height map under the trunk, the command the robot is
-    given, the gait observation's proprioceptive history, its previous decision)."""
+    given, the gait observation's proprioceptive history, its previous decision), its
+    decisions held by one core.selection.DecisionFilter per robot (``decision_filter``), as
+    the node holds them."""
 
-    def __init__(self, selector, bank, spec: RunSpec):
+    def __init__(self, selector, bank, spec: RunSpec,
+                 decision_filter: DecisionFilterConfig = DEFAULT_DECISION_FILTER):
         super().__init__(bank, spec)
         from multigait_control.core.selector_observation import SelectorObsConfig
 
@@ -140,6 +150,7 @@ class SelectorRollout(MultiGaitRollout):
         period = float(selector.metadata.get("period_s", self.obs_cfg.period_s))
         self.every = max(int(round(period / self.control_dt)), 1)
         self.k = 0
+        self.filters = [DecisionFilter(replace(decision_filter, period_s=period)) for _ in range(self.n)]
 
     def decide(self, command: np.ndarray) -> list:
         from multigait_control.core.selector_observation import selector_observation
@@ -156,7 +167,7 @@ class SelectorRollout(MultiGaitRollout):
         prev_freq = np.array([c.frequency for c in self.current])
         obs = selector_observation(hm, env.command, env.obs_builder.history[:, :self.obs_cfg.history_length],
                                    prev_gait, prev_freq, self.obs_cfg)
-        return [self.selector.select(o) for o in obs]
+        return [self.selector.select(o, f) for o, f in zip(obs, self.filters)]
 
 
 def fsm_column(policy_dir: Path) -> Column:
@@ -174,7 +185,7 @@ def fsm_column(policy_dir: Path) -> Column:
                         "switch_blend_s": PolicyConfig().switch_blend_s})
 
 
-def selector_column(policy_dir: Path) -> Column:
+def selector_column(policy_dir: Path, decision_filter: DecisionFilterConfig = DEFAULT_DECISION_FILTER) -> Column:
     path = policy_dir / "selector.pt"
     if not path.exists():
         return Column("selector", "Ours (selector)", MULTIGAIT_SWEEP, available=False,
@@ -192,9 +203,11 @@ def selector_column(policy_dir: Path) -> Column:
         return Column("selector", "Ours (selector)", MULTIGAIT_SWEEP, available=False,
                       reason=f"{path.name} was trained over other gait policies than {mismatch}")
     return Column("selector", "Ours (selector)", MULTIGAIT_SWEEP,
-                  lambda spec: SelectorRollout(selector, GaitPolicyBank(bank.policies, bank.config), spec),
+                  lambda spec: SelectorRollout(selector, GaitPolicyBank(bank.policies, bank.config), spec,
+                                               decision_filter),
                   tasks=("flat", "tsr", "safety"), seed_label=path.name,
-                  meta={"selector": str(path), "switch_blend_s": PolicyConfig().switch_blend_s})
+                  meta={"selector": str(path), "switch_blend_s": PolicyConfig().switch_blend_s,
+                        "decision_filter": decision_filter.label})
 
 
 def _mpc_one(args: tuple[float, float, int, float]) -> dict:
@@ -225,8 +238,8 @@ def mpc_column() -> Column:
                   meta={"core": "multigait_sim.core.Simulator at 1 kHz, pure torques"})
 
 
-def all_columns(policy_dir: Path) -> list[Column]:
-    return single_gait_columns(policy_dir) + [fsm_column(policy_dir), selector_column(policy_dir),
+def all_columns(policy_dir: Path, decision_filter: DecisionFilterConfig = DEFAULT_DECISION_FILTER) -> list[Column]:
+    return single_gait_columns(policy_dir) + [fsm_column(policy_dir), selector_column(policy_dir, decision_filter),
                                               *eg_columns(policy_dir), mpc_column()]
 
 

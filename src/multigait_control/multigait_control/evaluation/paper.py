@@ -32,6 +32,7 @@ import numpy as np
 import torch
 
 from multigait_control.core.paths import REPO
+from multigait_control.core.selection import DEFAULT_DECISION_FILTER, DecisionFilterConfig
 from multigait_control.evaluation import columns as CL
 from multigait_control.evaluation import paper_report as RP
 from multigait_control.evaluation import protocol as P
@@ -142,6 +143,9 @@ def main(argv=None) -> int:
                     help="keep the columns of OUT/paper.json that this run does not run (same protocol and seed)")
     ap.add_argument("--tasks", nargs="*", default=list(TASKS), choices=TASKS,
                     help="which tests to run (default all; the flat batch always runs: the others need its range)")
+    ap.add_argument("--selector-filter", default=None, metavar="none|MARGIN:DWELL_S:SMOOTHING",
+                    help="the learned selector's decision filter (core.selection.DecisionFilterConfig; default "
+                         "the stack's, DEFAULT_DECISION_FILTER)")
     a = ap.parse_args(argv)
     threads = torch.get_num_threads()
     torch.set_num_threads(a.torch_threads)
@@ -153,7 +157,12 @@ def main(argv=None) -> int:
 
 def run(a: argparse.Namespace, ap: argparse.ArgumentParser) -> int:
     proto = P.QUICK if a.quick else P.Protocol()
-    cols = CL.all_columns(Path(a.policy_dir))
+    try:
+        decision_filter = (DEFAULT_DECISION_FILTER if a.selector_filter is None
+                           else DecisionFilterConfig.parse(a.selector_filter))
+    except ValueError as exc:
+        ap.error(str(exc))
+    cols = CL.all_columns(Path(a.policy_dir), decision_filter)
     if a.columns:
         unknown = set(a.columns) - set(CL.ALL_KEYS)
         if unknown:

@@ -11,7 +11,9 @@ Modes (parameter ``mode``):
             clear startup error without it) at every tick on the observation of
             core.selector_observation.LiveSelectorInputs: the last /height_map, the command,
             the 50 Hz proprioceptive history from /joint_states and /imu, its previous
-            decision; until it has them (0.5 s of states and a height map), the FSM;
+            decision; until it has them (0.5 s of states and a height map), the FSM. Its
+            decisions are held by core.selection.DecisionFilter (parameter ``decision_filter``,
+            "margin:min_dwell_s:frequency_smoothing" or "none"; default the stack's);
     auto    (default) learned when ``<policy_dir>/selector.pt`` loads and was trained over the
             gait policy files installed there (their sha256), else fsm with a warning saying why.
 
@@ -33,12 +35,13 @@ previous control boundary, which the sim sends before it advances.
 Parameters: mode, gait, frequency, period, policy_dir, cmd_timeout, lockstep,
 lockstep_wait_s, stamped_commands, lockstep_wait_subscribers, cmd_accel (m/s^2: the FSM
 selects on the forward command slewed as the policy node slews it; default 1.0; 0: on the raw command),
-speed_guard.
+speed_guard, decision_filter.
 """
 
 from __future__ import annotations
 
 import time
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -47,6 +50,9 @@ from multigait_control.core.commands import CommandFilter, CommandLimits, Comman
 from multigait_control.core.paths import policy_dir as default_policy_dir
 from multigait_control.core.policy_file import PolicyConfig
 from multigait_control.core.selection import (
+    DEFAULT_DECISION_FILTER,
+    DecisionFilter,
+    DecisionFilterConfig,
     GuardedFsm,
     LearnedSelector,
     SpeedWindow,
@@ -100,6 +106,8 @@ class SelectorNode:
         if self.mode == "learned":
             self.inputs = LiveSelectorInputs(self.learned.config, PolicyConfig.control_dt)
             self.last_imu = None
+            cfg = DecisionFilterConfig.parse(params["decision_filter"])
+            self.decisions = DecisionFilter(replace(cfg, period_s=self.period))
         self.filter = CommandFilter(CommandLimits(timeout=params["cmd_timeout"]))
         self.stamped = StampedCommands(CommandLimits(timeout=params["cmd_timeout"]))
         self.slew = CommandSlew(params["cmd_accel"])
@@ -263,6 +271,8 @@ class SelectorNode:
         if t < self._last_t:
             self.slew.reset()  # a restarted sim: time went back
             self.fsm.reset()
+            if self.mode == "learned":
+                self.decisions.reset()
         self._last_t = t
         if self.mode != "fixed" and not self.lockstep and self.current is None and (
                 self._waiting_for_command() or self._waiting_for_odom(t)):
@@ -282,7 +292,7 @@ class SelectorNode:
         elif self.mode == "fsm":
             cmd = self.fsm.select(t, command[0], measured)
         elif self.inputs.ready:
-            cmd = self.learned.select(self.inputs.observation(command))
+            cmd = self.learned.select(self.inputs.observation(command), self.decisions)
             if self.inputs.decisions == 0:
                 self.log.info(f"t={t:.2f} s: learned selector's first decision: {cmd.label}")
             self.inputs.decided(GAIT_NAMES.index(cmd.active_gait), cmd.frequency)
@@ -317,6 +327,7 @@ PARAMS = {
     "lockstep_wait_subscribers": 0,
     "speed_guard": True,
     "cmd_accel": CommandLimits.accel,
+    "decision_filter": DEFAULT_DECISION_FILTER.label,
 }
 
 
