@@ -261,17 +261,21 @@ def results_doc() -> list[str]:
     demo = RESULTS / "demo" / "summary.json"
     if demo.exists():
         d = _load(demo)
-        out += ["", "## The demo (`bash scripts/demo.sh`: the FSM over Table 5's ramp, lock-step)", ""]
+        who = {"learned": "the learned selector", "fsm": "the FSM"}.get(d.get("selector"), d.get("selector"))
+        out += ["", f"## The demo (`bash scripts/demo.sh`: {who} over the ramp profile, lock-step)", ""]
         rows = [[g, f"{s['share']:.2f}", _f(s["mean_command"], 2), _f(s["mean_speed"], 2), _f(s["tracking_rmse"]),
                  _f(s["cot"], 2), _f(s["power"]["cot_net"], 2)] for g, s in d["gaits"].items()]
         o = d["overall"]
         rows.append(["overall", "1.00", "", "", _f(o["tracking_rmse"]), _f(o["cot"], 2), ""])
         out += _table(["gait", "share of time", "mean command (m/s)", "mean speed (m/s)", "RMSE (m/s)",
                        "CoT (sum abs)", "CoT (eq. 24)"], rows)
-        sw = ", ".join(f"{s['t']:.1f} s {s['from'][0]} {s['from'][1]} -> {s['to'][0]} {s['to'][1]}"
-                       for s in d["switches"])
+        gait = [s for s in d["switches"] if s["from"][0] != s["to"][0]]
+        within = [abs(s["to"][1] - s["from"][1]) for s in d["switches"] if s["from"][0] == s["to"][0]]
+        sw = ", ".join(f"{s['t']:.1f} s {s['from'][0]} {s['from'][1]} -> {s['to'][0]} {s['to'][1]}" for s in gait)
+        freq = (f"; and {len(within)} frequency changes within a gait (mean {sum(within) / len(within):.3f} Hz)"
+                if within else "")
         out += ["", f"{d['duration_s']:.1f} s of sim time, real-time factor {d['real_time_factor']:.2f}; "
-                f"switches: {sw}."]
+                f"gait switches: {sw}{freq}."]
 
     tables = eval_tables()
     if tables is not None:

@@ -76,3 +76,14 @@ def test_gait_commands_take_the_sim_time_of_the_odom_sent_before_them():
     tr.gait_t = [4.40, 4.40]
     tr.resolve_gait_times()
     assert tr.gait_t == [4.40, 4.40]
+
+
+def test_printout_lists_gait_switches_and_counts_frequency_changes(capsys):
+    tr = _trace()
+    tr.gait_t, tr.gait = [0.0, 1.0, 2.0, 3.0], [("trot", 2.0), ("trot", 2.1), ("gallop", 2.0), ("gallop", 2.4)]
+    profile = VelocityProfile.from_dict({"rate": 20, "segments": [{"hold": {"speed": 1.0, "duration": 6.0}}]})
+    demo_report.print_summary(demo_report.summarise(tr, profile, 0.0), "learned")
+    out = capsys.readouterr().out
+    assert "trot 2.1 Hz -> gallop 2.0 Hz" in out
+    assert "trot 2.0 Hz -> trot 2.1 Hz" not in out
+    assert "and 2 frequency changes within a gait (mean |delta f| 0.250 Hz, largest 0.400 Hz" in out

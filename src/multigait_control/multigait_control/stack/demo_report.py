@@ -154,10 +154,16 @@ def print_summary(summary: dict, selector: str) -> None:
         else:
             print(f"{g:8s} {0.0:6.2f}       -      -      -        -")
     print("gait switches (joint-velocity ratio: max |q_dot| in the second after over the next second):")
+    within = [abs(sw["to"][1] - sw["from"][1]) for sw in summary["switches"] if sw["to"][0] == sw["from"][0]]
     for sw in summary["switches"]:
+        if sw["to"][0] == sw["from"][0]:
+            continue  # a frequency change within a gait: counted below (summary.json lists each)
         r = sw["joint_velocity_ratio"]
         print(f"  t={sw['t']:6.2f} s  {sw['from'][0]} {sw['from'][1]} Hz -> {sw['to'][0]} {sw['to'][1]} Hz"
               f"  ratio {'-' if r is None else f'{r:.2f}'}")
+    if within:
+        print(f"  and {len(within)} frequency changes within a gait (mean |delta f| {np.mean(within):.3f} Hz, "
+              f"largest {max(within):.3f} Hz; each in summary.json)")
     st = summary.get("standstill", {})
     if st.get("mean_abs_speed") is not None:
         print(f"at a zero command ({st['duration_s']:.1f} s, from {STILL_SETTLE_S} s after it began): "
