@@ -171,3 +171,33 @@ def test_selector_env_slews_a_step_as_the_stack_does():
     dt = 10 * env.env.cfg.control_dt
     assert np.allclose(seen, [0.3 + dt, 0.3 + 2 * dt], atol=1e-9)
     assert np.allclose(env.env.command[:, 0], env.base_command[:, 0])  # no noise: the policies see it
+
+
+def test_selector_env_holds_sampled_decisions_through_its_filter():
+    import numpy as np
+
+    from multigait_control.core.selection import DecisionFilterConfig
+    from multigait_control.training.selector_env import SelectorEnv, SelectorEnvConfig
+
+    held = DecisionFilterConfig(min_dwell_s=0.6, frequency_smoothing=0.5)  # 3 decisions
+    env = SelectorEnv(SelectorEnvConfig(num_envs=2, nthread=1, curriculum=False, randomize=False, command_noise=0.0,
+                                        vx_range=(0.5, 0.5), projectile_rate=0.0, decisions=held))
+    env.env.episode_length_buf[:] = 5  # mid-episode, so no reset restarts the decisions
+    trot_lo, trot_hi = FREQUENCY_RANGES["trot"]
+    gaits, freqs = [], []
+    for a in ([1.0, -1.0], [2.0, 0.0], [2.0, 1.0], [2.0, 0.0], [2.0, 0.0]):
+        _, _, _, extras = env.step(torch.tensor([a, a]))
+        gaits.append(int(extras["selector"]["gait"][0]))
+        freqs.append(float(extras["selector"]["frequency"][0]))
+    # the first decision is free (a fresh episode starts in Table 5's gait); then the trot is held
+    # for 3 decisions, its frequency half-way towards the action's u in the trot's range each time
+    assert gaits == [1, 1, 1, 2, 2]
+    assert freqs[0] == trot_lo
+    assert np.isclose(freqs[1], trot_lo + 0.5 * (np.mean([trot_lo, trot_hi]) - trot_lo))
+    assert np.isclose(freqs[2], freqs[1] + 0.5 * (trot_hi - freqs[1]))
+    assert np.isclose(freqs[3], np.mean(FREQUENCY_RANGES["gallop"]))  # a switch takes the action's frequency
+    obs = env.get_observations()["policy"].numpy()
+    np.testing.assert_allclose(obs[0, -4:], [0, 0, 1, freqs[-1]], atol=1e-5)  # the held decision is observed
+    with pytest.raises(ValueError, match="selector step"):
+        SelectorEnv(SelectorEnvConfig(num_envs=1, nthread=1, curriculum=False, randomize=False,
+                                      decisions=DecisionFilterConfig(period_s=0.1)))

@@ -225,8 +225,37 @@ class DecisionFilterConfig:
 DEFAULT_DECISION_FILTER = DecisionFilterConfig(min_dwell_s=1.0, frequency_smoothing=0.3)
 
 
+def dwell_decisions(config: DecisionFilterConfig) -> int:
+    """Decisions a gait is held at least under ``config``."""
+    return max(int(round(config.min_dwell_s / config.period_s)), 0)
+
+
+def hold_decisions(want_gait: np.ndarray, want_frequency: np.ndarray, stay_frequency: np.ndarray, gait: np.ndarray,
+                   frequency: np.ndarray, held: np.ndarray, config: DecisionFilterConfig,
+                   lead: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """One decision of DecisionFilterConfig's filter for N robots (DecisionFilter's and the
+    selector training env's).
+
+    Args:
+        want_gait, want_frequency: (N,) the selector's gait index and its frequency (Hz).
+        stay_frequency: (N,) the selector's frequency (Hz) for the held gait.
+        gait, frequency, held: (N,) the held gait (< 0: none yet, the first decision is free),
+            its frequency (Hz) and how many decisions it has run.
+        lead: (N,) logits by which want_gait leads the held gait (None: no margin applies, as
+            for a sampled action).
+    Returns: the new (gait, frequency, held), each (N,).
+    """
+    want_gait, gait, held = np.asarray(want_gait, int), np.asarray(gait, int), np.asarray(held, int)
+    frequency = np.asarray(frequency, float)
+    ok = np.ones(len(gait), bool) if lead is None else np.asarray(lead, float) > config.margin
+    switch = (gait < 0) | ((want_gait != gait) & ok & (held >= dwell_decisions(config)))
+    smoothed = frequency + config.frequency_smoothing * (np.asarray(stay_frequency, float) - frequency)
+    return (np.where(switch, want_gait, gait), np.where(switch, want_frequency, smoothed),
+            np.where(switch, 1, held + 1))
+
+
 class DecisionFilter:
-    """One robot's decision filter (DecisionFilterConfig) over the selector's outputs.
+    """One robot's decision filter (DecisionFilterConfig, hold_decisions) over the selector's outputs.
 
     ``__call__(out)``: the module's output (6,: gait logits, frequency per gait in Hz) ->
     (gait index, frequency Hz) held. The first decision after ``reset()`` is the arg-max.
@@ -234,25 +263,20 @@ class DecisionFilter:
 
     def __init__(self, config: DecisionFilterConfig = DEFAULT_DECISION_FILTER):
         self.config = config
-        self.dwell = max(int(round(config.min_dwell_s / config.period_s)), 0)
         self.reset()
 
     def reset(self) -> None:
-        self.gait: int | None = None
+        self.gait = -1
         self.frequency = 0.0
         self.held = 0
 
     def __call__(self, out: np.ndarray) -> tuple[int, float]:
         logits, freqs = np.asarray(out[:3], float), np.asarray(out[3:], float)
         want = int(np.argmax(logits))
-        cur = self.gait
-        switch = cur is None or (want != cur and logits[want] - logits[cur] > self.config.margin
-                                 and self.held >= self.dwell)
-        if switch:
-            self.gait, self.frequency, self.held = want, float(freqs[want]), 1
-        else:
-            self.frequency += self.config.frequency_smoothing * (float(freqs[cur]) - self.frequency)
-            self.held += 1
+        cur = want if self.gait < 0 else self.gait
+        g, f, h = hold_decisions([want], [freqs[want]], [freqs[cur]], [self.gait], [self.frequency], [self.held],
+                                 self.config, lead=[logits[want] - logits[cur]])
+        self.gait, self.frequency, self.held = int(g[0]), float(f[0]), int(h[0])
         return self.gait, self.frequency
 
 

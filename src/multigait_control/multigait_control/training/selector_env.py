@@ -16,6 +16,12 @@ it), with a yaw rate drawn per segment; the forward speed is then slewed at ``co
 ``command_noise`` m/s of Gaussian noise is added to v_x at every control step (section 4.2.2's).
 The tracking error is measured against the slewed noiseless command. Terrain: the gait
 policies' curriculum (Table 3, GaitEnv) unless ``curriculum`` is off.
+
+Decisions: the sampled action passes through ``decisions`` (core.selection.hold_decisions, the
+filter the stack holds the trained selector's decisions by; no margin, as the action is
+sampled): with a dwell, a gait that has not run its dwell stays, at the action's u mapped into
+its own range and smoothed. The held decision is what the env runs, rewards and observes as
+the previous action. Default: no filter.
 """
 
 from __future__ import annotations
@@ -30,7 +36,7 @@ from tensordict import TensorDict
 from multigait_control.core.commands import CommandLimits, slew
 from multigait_control.core.observation import vector_in_body
 from multigait_control.core.paths import policy_dir as default_policy_dir
-from multigait_control.core.selection import fsm_select
+from multigait_control.core.selection import DecisionFilterConfig, fsm_select, hold_decisions
 from multigait_control.core.selector_observation import SelectorObsConfig, frequency_of, selector_observation
 from multigait_control.training import selector_rewards as SR
 from multigait_control.training.multigait_env import GaitPolicyBank, MultiGaitEnv, multigait_env_config
@@ -63,6 +69,10 @@ class SelectorEnvConfig:
         projectile_rate: pushes per second per robot (GaitEnv's).
         policy_dir: the gait policies' folder ("" : the repository's policies/).
         seed: RNG seed.
+        obs: the selector's observation.
+        reward: eqs. 20-24's weights.
+        decisions: the decision filter the sampled actions pass through (its period_s must
+            be the selector step, decimation x 20 ms; module docstring).
     """
 
     num_envs: int = 128
@@ -82,6 +92,7 @@ class SelectorEnvConfig:
     seed: int = 1
     obs: SelectorObsConfig = field(default_factory=SelectorObsConfig)
     reward: SR.SelectorRewardConfig = field(default_factory=SR.SelectorRewardConfig)
+    decisions: DecisionFilterConfig = field(default_factory=DecisionFilterConfig)
 
 
 class CommandProfile:
@@ -142,6 +153,11 @@ class SelectorEnv:
                                        vx_range=cfg.vx_range, obs=self.bank.config.obs)
         self.env = MultiGaitEnv(env_cfg, self.bank)
         self.max_episode_length = int(round(cfg.episode_length_s / (cfg.decimation * env_cfg.control_dt)))
+        if abs(cfg.decisions.period_s - cfg.decimation * env_cfg.control_dt) > 1e-9:
+            raise ValueError(f"decisions.period_s {cfg.decisions.period_s} s is not the selector step "
+                             f"{cfg.decimation * env_cfg.control_dt} s")
+        self.held = np.zeros(n, int)  # decisions the held gait has run
+        self.fresh = np.ones(n, bool)  # no decision of the selector yet this episode
         self.profile = CommandProfile(n, cfg, self.rng)
         self.base_command = np.zeros((n, 3))
         self.vx = self.profile.value().copy()  # the slewed noiseless forward command (m/s)
@@ -182,6 +198,7 @@ class SelectorEnv:
         for i in ids:
             c = fsm_select(self.vx[i])
             self.gait[i], self.frequency[i] = GAIT_NAMES.index(c.active_gait), c.frequency
+        self.fresh[ids] = True  # the selector's first decision is free, as the node's is
         self._set_gaits(ids)
 
     def _set_gaits(self, ids: np.ndarray) -> None:
@@ -213,10 +230,21 @@ class SelectorEnv:
         gait = np.clip(np.rint(a[:, 0]), 0, len(GAIT_NAMES) - 1).astype(int)
         return gait, frequency_of(gait, a[:, 1])
 
+    def hold(self, actions: torch.Tensor) -> tuple[np.ndarray, np.ndarray]:
+        """The decision the env runs for actions (N, 2): decode's, through ``cfg.decisions``;
+        updates how long each env's gait has been held."""
+        want_g, want_f = self.decode(actions)
+        u = np.clip(actions.detach().cpu().numpy()[:, 1], -1.0, 1.0)
+        gait, freq, self.held = hold_decisions(want_g, want_f, frequency_of(self.gait, u),
+                                               np.where(self.fresh, -1, self.gait), self.frequency, self.held,
+                                               self.cfg.decisions)
+        self.fresh[:] = False
+        return gait, freq
+
     def step(self, actions: torch.Tensor):
         cfg, env, n = self.cfg, self.env, self.num_envs
         prev_w, prev_f = np.eye(3)[self.gait], self.frequency.copy()
-        self.gait, self.frequency = self.decode(actions)
+        self.gait, self.frequency = self.hold(actions)
         all_ids = np.arange(n)
         self._set_gaits(all_ids)
         w_now, f_now = np.eye(3)[self.gait], self.frequency.copy()
@@ -281,6 +309,8 @@ def config_from_dict(d: dict, seed: int = 1) -> SelectorEnvConfig:
         d["reward"] = SR.SelectorRewardConfig(**r)
     if "obs" in d:
         d["obs"] = SelectorObsConfig(**d["obs"])
+    if "decisions" in d:
+        d["decisions"] = DecisionFilterConfig(**d["decisions"])
     unknown = set(d) - {f.name for f in dataclasses.fields(SelectorEnvConfig)}
     if unknown:
         raise ValueError(f"unknown selector env settings {sorted(unknown)}")
