@@ -219,9 +219,9 @@ class DecisionFilterConfig:
 
 
 #: The stack's filter (docs/experiments/2026-12-24-selector-decision-filter.md): without it the
-#: adopted selector flips trot <-> gallop at 90-130 switches per 40 s at 0.4-0.85 m/s and moves
-#: its trot's frequency by about 0.3 Hz at every decision; held 1 s and smoothed, 14-30 switches,
-#: at a CoT 0.3 % higher and a tracking RMSE 0.06 m/s higher in that band.
+#: adopted selector flips trot <-> gallop 88-128 times per 40 s at 0.48-0.66 m/s and moves its
+#: frequency by about 0.3 Hz at every decision; held 1 s and smoothed, 15-31 times, for a union
+#: CoT 0.3 % higher and a tracking RMSE 0.06 m/s higher at 0.42-0.84 m/s.
 DEFAULT_DECISION_FILTER = DecisionFilterConfig(min_dwell_s=1.0, frequency_smoothing=0.3)
 
 
