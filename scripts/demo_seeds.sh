@@ -2,7 +2,8 @@
 # The demo with seeds 1..N (issue 26: "does not fall in 20 demo runs with different seeds"):
 #   bash scripts/demo_seeds.sh [N=20] [OUT=results/demo_seeds.json] [demo options, e.g. --selector fsm]
 # Each run is `multigait_control.demo --seed k --no-record` into a scratch folder (its PNGs are
-# not kept); OUT gets per seed the summary's overall figures, its switch count and lowest trunk
+# not kept); OUT gets per seed the summary's overall figures, its decision changes (switches: of
+# gait or frequency) and gait switches, its lowest trunk
 # height, and whether it fell (trunk under core.falls.STACK_FALL_HEIGHT at any sample).
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -31,6 +32,7 @@ for k in range(1, n + 1):
     o = s["overall"]
     runs.append({"seed": k, "completed": True, "selector": s["selector"], "fell": o["min_height"] < STACK_FALL_HEIGHT,
                  "min_height": round(o["min_height"], 3), "switches": len(s["switches"]),
+                 "gait_switches": sum(w["from"][0] != w["to"][0] for w in s["switches"]),
                  "tracking_rmse": round(o["tracking_rmse"], 4), "cot": round(o["cot"], 4),
                  "cot_net": round(o["cot_net"], 4), "median_joint_velocity_ratio": o["median_joint_velocity_ratio"],
                  "wall_time_s": s["wall_time_s"]})
