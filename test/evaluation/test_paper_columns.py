@@ -37,8 +37,9 @@ class FakeSelector:
     def __init__(self):
         self.seen = []
 
-    def select(self, obs):
+    def select(self, obs, decisions=None):
         self.seen.append(np.asarray(obs).shape)
+        assert decisions is not None  # each robot's decision filter is passed
         return GaitCommand.for_gait("gallop", 2.0)
 
 
@@ -82,3 +83,26 @@ def test_a_selector_of_other_gait_policies_is_not_a_column(tmp_path):
     col = CL.selector_column(tmp_path)
     assert not col.available and "walk.pt" in col.reason and "other gait policies" in col.reason
     assert torch.jit.load(str(tmp_path / "selector.pt")) is not None  # the file itself is fine
+
+
+@needs_policies
+def test_every_selector_seed_is_a_column_over_the_installed_gait_policies(tmp_path):
+    import hashlib
+    import shutil
+
+    from multigait_control.training.selector_model import make_actor
+    from multigait_control.training.selector_runner import export_selector
+
+    for g in GAIT_NAMES:
+        shutil.copy(REPO / "policies" / f"{g}.pt", tmp_path / f"{g}.pt")
+    hashes = {g: hashlib.sha256((tmp_path / f"{g}.pt").read_bytes()).hexdigest() for g in GAIT_NAMES}
+    cfg = SelectorObsConfig()
+    export_selector(make_actor(cfg.obs_dim), cfg, hashes, {"iterations": 0}, tmp_path / "selector.pt")
+    (one,) = CL.selector_columns(tmp_path)
+    assert one.available and one.seed_label == "selector.pt"
+    export_selector(make_actor(cfg.obs_dim), cfg, {g: "0" * 64 for g in GAIT_NAMES}, {"iterations": 0},
+                    tmp_path / "selector_seed2.pt")
+    first, second = CL.selector_columns(tmp_path)
+    assert first.available and first.seed_label == "seed1:selector.pt"
+    assert first.meta["decision_filter"] == CL.DEFAULT_DECISION_FILTER.label
+    assert not second.available and "selector_seed2.pt" in second.reason  # trained over other gait policies

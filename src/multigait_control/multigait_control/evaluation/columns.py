@@ -38,6 +38,7 @@ from multigait_control.evaluation.controllers import (
     RunSpec,
     eg_columns,
     flat_size,
+    policy_seeds,
     single_gait_columns,
 )
 from multigait_msgs_py.gait_table import GAIT_NAMES, GAITS
@@ -185,8 +186,12 @@ def fsm_column(policy_dir: Path) -> Column:
                         "switch_blend_s": PolicyConfig().switch_blend_s})
 
 
-def selector_column(policy_dir: Path, decision_filter: DecisionFilterConfig = DEFAULT_DECISION_FILTER) -> Column:
-    path = policy_dir / "selector.pt"
+def selector_column(policy_dir: Path, decision_filter: DecisionFilterConfig = DEFAULT_DECISION_FILTER,
+                    path: Path | None = None, label: str | None = None) -> Column:
+    """The learned selector's column for ``path`` (default ``<policy_dir>/selector.pt``) over the
+    gait policies of ``policy_dir``; not available without the file or when it was trained over
+    other gait policies."""
+    path = path or policy_dir / "selector.pt"
     if not path.exists():
         return Column("selector", "Ours (selector)", MULTIGAIT_SWEEP, available=False,
                       reason=f"no {path} (the selector is not trained yet)")
@@ -205,9 +210,18 @@ def selector_column(policy_dir: Path, decision_filter: DecisionFilterConfig = DE
     return Column("selector", "Ours (selector)", MULTIGAIT_SWEEP,
                   lambda spec: SelectorRollout(selector, GaitPolicyBank(bank.policies, bank.config), spec,
                                                decision_filter),
-                  tasks=("flat", "tsr", "safety"), seed_label=path.name,
+                  tasks=("flat", "tsr", "safety"), seed_label=label or path.name,
                   meta={"selector": str(path), "switch_blend_s": PolicyConfig().switch_blend_s,
                         "decision_filter": decision_filter.label})
+
+
+def selector_columns(policy_dir: Path, decision_filter: DecisionFilterConfig = DEFAULT_DECISION_FILTER) -> list[Column]:
+    """The learned selector's column for each of its seed files (``selector.pt``,
+    ``selector_seed2.pt``, ...; controllers.policy_seeds), each over ``policy_dir``'s gait policies."""
+    files = policy_seeds(policy_dir, "selector")
+    if len(files) <= 1:
+        return [selector_column(policy_dir, decision_filter)]
+    return [selector_column(policy_dir, decision_filter, f, f"seed{k + 1}:{f.name}") for k, f in enumerate(files)]
 
 
 def _mpc_one(args: tuple[float, float, int, float]) -> dict:
@@ -239,7 +253,7 @@ def mpc_column() -> Column:
 
 
 def all_columns(policy_dir: Path, decision_filter: DecisionFilterConfig = DEFAULT_DECISION_FILTER) -> list[Column]:
-    return single_gait_columns(policy_dir) + [fsm_column(policy_dir), selector_column(policy_dir, decision_filter),
+    return single_gait_columns(policy_dir) + [fsm_column(policy_dir), *selector_columns(policy_dir, decision_filter),
                                               *eg_columns(policy_dir), mpc_column()]
 
 
