@@ -146,6 +146,10 @@ def test_union_cot_compares_the_multigait_columns_on_one_set_of_commands():
     assert u["fsm"] == [{"cot": 2.5, "cot_net": 1.25, "commands": 4, "feasible_share": 0.75}]
     assert u["selector"][0]["cot"] == 2.0 and u["selector"][0]["feasible_share"] == 1.0
     assert "Selector / FSM: 0.800" in RP.union_table(record)
+    record["columns"]["selector"]["runs"].append(flat(cmd, [2.0, 2.0, 9.0, 3.0, 3.0, 9.0], [0.0, 2.5]))
+    table = RP.union_table(record)
+    assert "Selector / FSM: 0.800 (seed 1), 1.000 (seed 2); mean 0.900" in table
+    assert "| Ours seed 2 | 2.5000 / 1.2500 | 4 | 100 % |" in table
 
 
 def test_tsr_failures_tell_falls_from_time_outs():
@@ -172,8 +176,11 @@ def test_boundary_switches_average_the_commands_near_each_fsm_switching_speed():
         "selector": {"label": "Ours", "runs": [{"flat": {"sweep": {"command": cmd, "gait_switches": sel}}}]}}}
     assert RP.FSM_BOUNDARIES == (0.38, 0.85, 2.0)
     b = RP.boundary_switches(record)
-    assert b["fsm"] == {0.38: pytest.approx(4.0), 0.85: 3.0, 2.0: 0.0}
-    assert b["selector"] == {0.38: 1.0, 0.85: 1.0, 2.0: 2.0}
+    assert b["fsm"] == [{0.38: pytest.approx(4.0), 0.85: 3.0, 2.0: 0.0}]
+    assert b["selector"] == [{0.38: 1.0, 0.85: 1.0, 2.0: 2.0}]
     assert "| FSM | 4.0 | 3.0 | 0.0 |" in RP.boundary_table(record)
+    record["columns"]["selector"]["runs"].append({"flat": {"sweep": {"command": cmd, "gait_switches": fsm}}})
+    table = RP.boundary_table(record)  # every seed its row
+    assert "| Ours seed 1 | 1.0 | 1.0 | 2.0 |" in table and "| Ours seed 2 | 4.0 | 3.0 | 0.0 |" in table
     old = {"protocol": record["protocol"], "columns": {"fsm": {"runs": [{"flat": {"sweep": {"command": cmd}}}]}}}
     assert RP.boundary_table(old) == ""  # a record from before the count: no table

@@ -140,14 +140,22 @@ def union_table(record: dict) -> str:
              f"{hi:.2f} m/s, every sweep command inside any of them), CoT Σ\\|q̇τ\\| / \\|q̇ᵀτ\\|:", "",
              "| column | CoT_avg | commands | inside its own feasible range |", "|---|---|---|---|"]
     for key in MULTIGAIT_COLUMNS:
-        for r in u.get(key, []):
-            label = record["columns"][key].get("label", key)
+        for i, r in enumerate(u.get(key, [])):
+            label = _seed_label(record, key, i)
             lines.append(f"| {label} | {r['cot']:.4f} / {r['cot_net']:.4f} | {r['commands']} | "
                          f"{100 * r['feasible_share']:.0f} % |")
     if len(u.get("fsm", [])) and len(u.get("selector", [])):
-        ratio = u["selector"][0]["cot"] / u["fsm"][0]["cot"]
-        lines += ["", f"Selector / FSM: {ratio:.3f} (the paper: 0.4306 / 0.4531 = 0.950)."]
+        ratios = [r["cot"] / u["fsm"][0]["cot"] for r in u["selector"]]
+        each = (f"{ratios[0]:.3f}" if len(ratios) == 1 else
+                ", ".join(f"{x:.3f} (seed {i + 1})" for i, x in enumerate(ratios)) + f"; mean {np.mean(ratios):.3f}")
+        lines += ["", f"Selector / FSM: {each} (the paper: 0.4306 / 0.4531 = 0.950)."]
     return "\n".join(lines) + "\n"
+
+
+def _seed_label(record: dict, key: str, i: int) -> str:
+    """A multigait column's label, naming the seed when the column has several runs."""
+    c = record["columns"].get(key, {})
+    return c.get("label", key) + (f" seed {i + 1}" if len(c.get("runs", [])) > 1 else "")
 
 
 #: Table 5's switching speeds (m/s): the tops of its bands but the last.
@@ -157,17 +165,17 @@ BOUNDARY_HALF_WIDTH = 0.1  # m/s either side of a boundary
 
 def boundary_switches(record: dict) -> dict:
     """Gait switches near Table 5's switching speeds under the sweep's command noise (issue 26):
-    per multigait column (first seed) and boundary, the mean count of gait switches per flat
-    trial over the sweep commands within BOUNDARY_HALF_WIDTH of it. {column: {boundary: mean}}."""
-    out = {}
+    per multigait column and boundary, the mean count of gait switches per flat trial over the
+    sweep commands within BOUNDARY_HALF_WIDTH of it. {column: [{boundary: mean} per seed]}."""
+    out: dict = {}
     for key in MULTIGAIT_COLUMNS:
-        runs = record["columns"].get(key, {}).get("runs", [])
-        sw = runs[0].get("flat", {}).get("sweep", {}) if runs else {}
-        if not sw.get("gait_switches") or sw["gait_switches"][0] is None:
-            continue
-        c, n = np.asarray(sw["command"]), np.asarray(sw["gait_switches"], float)
-        w = BOUNDARY_HALF_WIDTH
-        out[key] = {b: float(np.mean(n[_within(c, (b - w, b + w))])) for b in FSM_BOUNDARIES}
+        for run in record["columns"].get(key, {}).get("runs", []):
+            sw = run.get("flat", {}).get("sweep", {})
+            if not sw.get("gait_switches") or sw["gait_switches"][0] is None:
+                continue
+            c, n = np.asarray(sw["command"]), np.asarray(sw["gait_switches"], float)
+            w = BOUNDARY_HALF_WIDTH
+            out.setdefault(key, []).append({b: float(np.mean(n[_within(c, (b - w, b + w))])) for b in FSM_BOUNDARIES})
     return out
 
 
@@ -182,25 +190,26 @@ def boundary_table(record: dict) -> str:
              f"(at {FSM_BOUNDARIES[-1]} m/s the FSM changes only the gallop's frequency, no gait):", "",
              "| column | " + " | ".join(f"{x} m/s" for x in FSM_BOUNDARIES) + " |",
              "|---|" + "---|" * len(FSM_BOUNDARIES)]
-    for key, row in b.items():
-        label = record["columns"][key].get("label", key)
-        lines.append(f"| {label} | " + " | ".join(f"{row[x]:.1f}" for x in FSM_BOUNDARIES) + " |")
+    for key, rows in b.items():
+        for i, row in enumerate(rows):
+            lines.append(f"| {_seed_label(record, key, i)} | " + " | ".join(f"{row[x]:.1f}" for x in FSM_BOUNDARIES)
+                         + " |")
     return "\n".join(lines) + "\n"
 
 
 def safety_summary(record: dict) -> str:
     """Fig. 9's switching ratio (max |q̇| in the second after a switch over the second after
-    that) of the multigait columns, first seed: median and 90th percentile, Markdown."""
+    that) of the multigait columns, each seed: median and 90th percentile, Markdown."""
     lines = []
     for key in MULTIGAIT_COLUMNS:
-        runs = record["columns"].get(key, {}).get("runs", [])
-        s = runs[0].get("safety") if runs else None
-        if not s or not s.get("ratio"):
-            continue
-        r = np.asarray(s["ratio"], float)
-        label, falls = record["columns"][key].get("label", key), s.get("falls_in_window", "n/a")
-        lines.append(f"| {label} | {len(r)} | {np.median(r):.3f} | {np.percentile(r, 90):.3f} | "
-                     f"{100 * np.mean(r > 1.0):.0f} % | {falls} |")
+        for i, run in enumerate(record["columns"].get(key, {}).get("runs", [])):
+            s = run.get("safety")
+            if not s or not s.get("ratio"):
+                continue
+            r = np.asarray(s["ratio"], float)
+            label, falls = _seed_label(record, key, i), s.get("falls_in_window", "n/a")
+            lines.append(f"| {label} | {len(r)} | {np.median(r):.3f} | {np.percentile(r, 90):.3f} | "
+                         f"{100 * np.mean(r > 1.0):.0f} % | {falls} |")
     if not lines:
         return ""
     return ("Switching safety (Fig. 9): max |q̇| over the second after a gait switch / over the second after "
@@ -209,29 +218,34 @@ def safety_summary(record: dict) -> str:
 
 
 def tsr_failures(record: dict) -> str:
-    """How the TSR trials that failed ended, per column and course, Markdown: "fell / timed
-    out" (a trial neither across the line nor fallen when the time limit came), first seed."""
+    """How the TSR trials that failed ended, per column, seed and course, Markdown: "fell /
+    timed out" (a trial neither across the line nor fallen when the time limit came)."""
     lines = []
     for key, label in zip(TABLE6_COLUMNS, TABLE6_LABELS, strict=True):
         runs = record["columns"].get(key, {}).get("runs", [])
-        tsr = runs[0].get("tsr") if runs else None
-        if not tsr:
-            continue
-        cells = []
-        for course in COURSES:
-            c = tsr.get(course)
-            if not isinstance(c, dict) or "fell_at_s" not in c:
-                cells.append("n/a")
-                continue
-            failed = [f is not None or x is None for f, x in zip(c["fell_at_s"], c["crossed_at_s"], strict=True)]
-            fell = sum(f is not None for f in c["fell_at_s"])
-            cells.append(f"{fell} / {sum(failed) - fell}")
-        lines.append(f"| {label} | " + " | ".join(cells) + " |")
+        for i, run in enumerate(runs):
+            tsr = run.get("tsr")
+            if tsr:
+                lines.append(_tsr_failure_row(label + (f" seed {i + 1}" if len(runs) > 1 else ""), tsr))
     if not lines:
         return ""
     return ("Failed TSR trials by how they ended, fell / timed out (neither across the line nor fallen "
             "within the limit):\n\n| column | " + " | ".join(COURSES) + " |\n|---|" + "---|" * len(COURSES) + "\n"
             + "\n".join(lines) + "\n")
+
+
+def _tsr_failure_row(label: str, tsr: dict) -> str:
+    """One run's "fell / timed out" per course, a Markdown row."""
+    cells = []
+    for course in COURSES:
+        c = tsr.get(course)
+        if not isinstance(c, dict) or "fell_at_s" not in c:
+            cells.append("n/a")
+            continue
+        failed = [f is not None or x is None for f, x in zip(c["fell_at_s"], c["crossed_at_s"], strict=True)]
+        fell = sum(f is not None for f in c["fell_at_s"])
+        cells.append(f"{fell} / {sum(failed) - fell}")
+    return f"| {label} | " + " | ".join(cells) + " |"
 
 
 def table7(record: dict) -> str:
