@@ -111,27 +111,42 @@ def range_avg(result: dict, key: str, rng) -> float | None:
     return sum(vals) / len(vals) if vals else None
 
 
-def eval_tables() -> list[str] | None:
+#: Paragraphs of table6.md / table7.md that the README's block leaves to docs/RESULTS.md.
+README_SKIPS = ("Failed TSR trials",)
+
+
+def eval_tables(skip: tuple[str, ...] = ()) -> list[str] | None:
     """Tables 6 and 7 as evaluation.paper wrote them (results/eval/table6.md, table7.md: their
-    tables, the union-range comparison and the notes), or None before a full run is committed."""
+    tables, the union-range comparison and the notes), or None before a full run is committed.
+    ``skip``: paragraphs starting so are left out, with the table that follows one."""
     t6, t7 = RESULTS / "eval" / "table6.md", RESULTS / "eval" / "table7.md"
     if not (t6.exists() and t7.exists()) or "QUICK MODE" in t6.read_text():
         return None
     out = ["Section 4.2's evaluation, `python -m multigait_control.evaluation.paper` "
            "([results/eval/](results/eval/README.md)):", ""]
     for path in (t6, t7):
-        out += [*path.read_text().splitlines(), ""]
-    return out[:-1]
+        paras, drop = [], False
+        for para in path.read_text().strip("\n").split("\n\n"):
+            if drop and para.startswith("|"):
+                drop = False
+                continue
+            drop = para.startswith(skip) if skip else False
+            if not drop:
+                paras.append(para)
+            drop = drop and para.rstrip().endswith(":")
+        out += ["\n\n".join(paras), ""]
+    return "\n".join(out[:-1]).split("\n")
 
 
 def readme_block() -> list[str]:
     """The README's tables against the paper: Tables 6 and 7 of results/eval/ once committed
     (eval_tables), else Table 6's single-gait rows from results/feasibility_*.json: each range and
     CoT_avg over the commands that pass every criterion (the paper's three, speed and body contact)."""
-    tables = eval_tables()
+    tables = eval_tables(README_SKIPS)
     if tables is not None:
-        return tables + ["", "The single-gait feasibility sweeps (ranges under each criterion, power, sim-to-sim, "
-                         "step responses) and the demo: [docs/RESULTS.md](docs/RESULTS.md)."]
+        return tables + ["", "How the failed TSR trials ended, the single-gait feasibility sweeps (ranges under each "
+                         "criterion, power, sim-to-sim, step responses) and the demo: "
+                         "[docs/RESULTS.md](docs/RESULTS.md)."]
     return feasibility_block()
 
 
