@@ -35,7 +35,9 @@ COMMANDS = (0.3, 0.6, 0.9, 1.2, 1.5, 2.0, 2.3)
 
 
 class Filter:
-    """The decision filter of the module docstring, per robot (numpy, N robots)."""
+    """The decision filter of the module docstring, per robot (numpy, N robots): the first form
+    of core.selection.hold_decisions (the same rule; this one keeps a robot's state across an
+    env reset), kept as it produced results/selector_chatter/held_seed1.json."""
 
     def __init__(self, n: int, margin: float, dwell: int, alpha: float):
         self.margin, self.dwell, self.alpha = margin, dwell, alpha
