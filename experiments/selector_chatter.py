@@ -28,36 +28,34 @@ import torch
 
 from experiments.selector_gait_probabilities import held_env
 from multigait_control.core import metrics
+from multigait_control.core.selection import DecisionFilterConfig, hold_decisions
 from multigait_control.core.selector_observation import normalised_frequency
 from multigait_msgs_py.gait_table import GAIT_NAMES
 
 COMMANDS = (0.3, 0.6, 0.9, 1.2, 1.5, 2.0, 2.3)
+PERIOD_S = 0.2  # s, the selector's decision period: a dwell of k decisions is k x this
 
 
 class Filter:
-    """The decision filter of the module docstring, per robot (numpy, N robots): the first form
-    of core.selection.hold_decisions (the same rule; this one keeps a robot's state across an
-    env reset), kept as it produced results/selector_chatter/held_seed1.json."""
+    """The decision filter of the module docstring for N robots: core.selection.hold_decisions,
+    the stack's rule, with its state kept here (also across an env reset)."""
 
     def __init__(self, n: int, margin: float, dwell: int, alpha: float):
-        self.margin, self.dwell, self.alpha = margin, dwell, alpha
+        self.config = DecisionFilterConfig(margin=margin, min_dwell_s=dwell * PERIOD_S, frequency_smoothing=alpha,
+                                           period_s=PERIOD_S)
         self.gait = np.full(n, -1)
         self.freq = np.zeros(n)
         self.held = np.zeros(n, int)
 
     def __call__(self, out: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         logits, freqs = out[:, :3], out[:, 3:]
+        rows = np.arange(len(out))
         want = logits.argmax(1)
-        first = self.gait < 0
-        cur = np.where(first, want, self.gait)
-        lead = logits[np.arange(len(want)), want] - logits[np.arange(len(want)), cur]
-        switch = first | ((want != cur) & (lead > self.margin) & (self.held >= self.dwell))
-        gait = np.where(switch, want, cur)
-        target = freqs[np.arange(len(gait)), gait]
-        freq = np.where(switch, target, self.freq + self.alpha * (target - self.freq))
-        self.held = np.where(switch, 1, self.held + 1)
-        self.gait, self.freq = gait, freq
-        return gait, freq
+        cur = np.where(self.gait < 0, want, self.gait)
+        self.gait, self.freq, self.held = hold_decisions(
+            want, freqs[rows, want], freqs[rows, cur], self.gait, self.freq, self.held, self.config,
+            lead=logits[rows, want] - logits[rows, cur])
+        return self.gait, self.freq
 
 
 def parse_filter(s: str) -> tuple[float, int, float]:

@@ -234,7 +234,7 @@ class SelectorEnv:
         """The decision the env runs for actions (N, 2): decode's, through ``cfg.decisions``;
         updates how long each env's gait has been held."""
         want_g, want_f = self.decode(actions)
-        u = np.clip(actions.detach().cpu().numpy()[:, 1], -1.0, 1.0)
+        u = actions[:, 1].detach().cpu().numpy()  # frequency_of clips it
         gait, freq, self.held = hold_decisions(want_g, want_f, frequency_of(self.gait, u),
                                                np.where(self.fresh, -1, self.gait), self.frequency, self.held,
                                                self.cfg.decisions)
