@@ -257,6 +257,11 @@ def test_exact_redrive_refuses_what_it_cannot_reproduce(tmp_path):
     assert p.returncode == 2 and "--exact needs --redrive" in p.stderr and "Traceback" not in p.stderr
     p = bt.run_cli(["-m", "multigait_control.bags.replay", str(bag), "--redrive", "--exact"])
     assert p.returncode == 2 and "/cmd_vel_applied" in p.stderr and "Traceback" not in p.stderr
+    # a good bag but no live stack: nothing goes out unheard (the live policy would wait for it for ever)
+    p = bt.run_cli(["-m", "multigait_control.bags.replay", str(_applied_run(tmp_path, "good")), "--redrive",
+                    "--exact", "--clock-timeout", "1"])
+    assert p.returncode == 2 and "no subscriber on /cmd_vel_stamped, /gait_command" in p.stderr, p.stderr
+    assert "Traceback" not in p.stderr
 
 
 def test_recorded_stamp_helpers():

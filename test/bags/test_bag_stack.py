@@ -106,6 +106,9 @@ def test_exact_redrive_reproduces_a_recorded_gait_transition(tmp_path):
                    "-p", "lockstep:=true"]
     # the recorder counts as a listener: the applied commands and gait commands are recorded from t = 0
     recorded_policy_args = [*policy_args, "-p", "stamped_commands:=true", "-p", "lockstep_wait_subscribers:=1"]
+    # as `bringup --exact-redrive` starts it: without waiting for the re-driven stream from t = 0, a loaded
+    # machine's first ticks ran before /cmd_vel_stamped arrived (CI: 396 states differ from t = 0.025 s)
+    redriven_policy_args = [*policy_args, "-p", "stamped_commands:=true"]
     seconds = 2.5
     bags = {}
     for run in ("recorded", "redriven"):
@@ -117,7 +120,7 @@ def test_exact_redrive_reproduces_a_recorded_gait_transition(tmp_path):
             rec_topics = [] if run == "recorded" else ["--topics", topics.JOINT_STATES, topics.GAIT_COMMAND]
             procs["record"] = bt.start(["-m", "multigait_control.bags.record", "-o", str(bags[run]), *rec_topics])
             bt.wait_for_line(procs["record"], "recording")
-            procs["policy"] = bt.start(recorded_policy_args if run == "recorded" else policy_args)
+            procs["policy"] = bt.start(recorded_policy_args if run == "recorded" else redriven_policy_args)
             if run == "recorded":
                 # as bring-up drives a lock-step profile: stamped from t = 0, the policy and the
                 # selector waiting for each tick's command

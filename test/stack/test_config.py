@@ -40,3 +40,17 @@ def test_foxglove_flag_starts_the_bridge_on_its_port():
     cmd = commands(cfg)["foxglove"]
     assert "multigait_control.nodes.foxglove" in cmd and "port:=8765" in cmd
     assert StackConfig.from_args(parse_args(["--foxglove", "9001"])).foxglove == 9001
+
+
+def test_exact_redrive_makes_the_policy_wait_for_the_stamped_stream_from_t0():
+    import pytest
+
+    from multigait_control.stack.bringup import commands
+
+    assert "stamped_commands:=false" in commands(StackConfig(mode="lockstep", selector="none"))["policy"]
+    cfg = StackConfig.from_args(parse_args(["--mode", "lockstep", "--selector", "none", "--exact-redrive"]))
+    assert cfg.exact_redrive
+    assert "stamped_commands:=true" in commands(cfg)["policy"]
+    for bad in (["--exact-redrive"], ["--mode", "lockstep", "--selector", "fsm", "--exact-redrive"]):
+        with pytest.raises(ValueError, match="exact_redrive needs mode lockstep and selector none"):
+            StackConfig.from_args(parse_args(bad))

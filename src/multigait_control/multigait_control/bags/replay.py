@@ -16,7 +16,9 @@ live /clock within ``--clock-timeout`` seconds it paces by wall time instead (sa
 
 Exact re-drive (``--redrive --exact``) reproduces a lock-step run recorded from t = 0 with
 every topic: start the sim in lock-step with the recorded seed and the policy node with
-``lockstep:=true``, but no selector (``bringup --selector none``); the bag's
+``lockstep:=true stamped_commands:=true``, but no selector (``bringup --mode lockstep
+--selector none --exact-redrive``; without stamped_commands a first tick may run before the
+re-driven stream arrives, on a zero command); the bag's
 /cmd_vel_applied goes out on /cmd_vel_stamped ahead of the live clock and /gait_command
 at the selector slot it arrived in (see bags.player.ExactRedriveSchedule). The live joint
 states then equal the recorded ones, sample for sample.
@@ -68,7 +70,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--exact", action="store_true",
                    help="re-drive: reproduce a lock-step run exactly (/cmd_vel_applied and /gait_command)")
     p.add_argument("--clock-timeout", type=float, default=5.0, metavar="S",
-                   help="re-drive: wait this long for a live /clock before pacing by wall time")
+                   help="re-drive: wait this long for a live /clock before pacing by wall time (--exact: "
+                        "for the live policy's subscriptions too, then fail)")
     p.add_argument("--wait-subscribers", type=float, default=2.0, metavar="S",
                    help="wait up to S seconds for a subscriber on each topic before starting (default 2)")
     p.add_argument("--delay", type=float, default=1.0, metavar="S",
@@ -119,11 +122,23 @@ def _run(args, bag: Bag, classes: dict, player: Player | None, sched: RedriveSch
     node = rclpy.create_node("replay")
     log = node.get_logger()
     pubs = {t: node.create_publisher(cls, t, publisher_qos(bag, t)) for t, cls in classes.items()}
-    t_wait = time.monotonic() + args.wait_subscribers
+    exact = sched is not None and sched.absolute
+    # An exact re-drive's live policy waits for the stream from t = 0, so nothing may go out
+    # before it listens: wait for it as long as for the live clock, and fail if it never does.
+    t_wait = time.monotonic() + (max(args.wait_subscribers, args.clock_timeout) if exact else args.wait_subscribers)
     while not stop.is_set() and time.monotonic() < t_wait and any(p.get_subscription_count() == 0
                                                                    for p in pubs.values()):
         time.sleep(0.02)  # why: the first messages of a volatile topic are lost until its subscribers match
-    if any(p.get_subscription_count() for p in pubs.values()):
+    unheard = sorted(t for t, p in pubs.items() if p.get_subscription_count() == 0)
+    if exact and unheard and not stop.is_set():
+        print(f"replay: error: no subscriber on {', '.join(unheard)} after {args.clock_timeout:g} s: an exact "
+              "re-drive needs the live lock-step stack's policy node (bringup --mode lockstep --selector none "
+              "--exact-redrive)", file=sys.stderr)
+        node.destroy_node()
+        rclpy.try_shutdown()
+        bag.close()
+        return 2
+    if len(unheard) < len(pubs):
         time.sleep(args.delay)  # the publisher sees a match before the subscriber accepts its samples
 
     def publish(topic: str, data: bytes) -> None:

@@ -104,10 +104,10 @@ def commands(cfg: StackConfig) -> dict[str, list[str]]:
                   "joint_state_rate": cfg.joint_state_rate, "lockstep_wait_subscribers": cfg.wait_subscribers,
                   **cfg.extra_sim_params}
     lockstep = cfg.mode == "lockstep"
-    # A lock-step run with a profile is deterministic whatever the message timing: the
-    # profile stamps every tick's command from t = 0 and the policy and the selector take
-    # the command of their tick's stamp, waiting for it (nodes/profile.py).
-    stamped = lockstep and bool(cfg.profile)
+    # A lock-step run with a profile (or an exact re-drive) is deterministic whatever the
+    # message timing: every tick's command is stamped from t = 0 and the policy and the
+    # selector take the command of their tick's stamp, waiting for it (nodes/profile.py).
+    stamped = lockstep and (bool(cfg.profile) or cfg.exact_redrive)
     listeners = max(cfg.wait_subscribers - 1, 0) if lockstep else 0  # beside the policy node
     # The policy and the selector run on the sim's clock (/clock); without use_sim_time they
     # take wall-stamped states and tick on the wall clock, as on a real robot.
@@ -239,7 +239,11 @@ def main(argv=None) -> int:
     if argv is None:
         reexec_in_project_env()  # started by another venv's Python: this one's libraries first
     a = parse_args(argv)
-    cfg = StackConfig.from_args(a)
+    try:
+        cfg = StackConfig.from_args(a)
+    except ValueError as exc:
+        print(f"bringup: error: {exc}", file=sys.stderr)
+        return 2
     log_dir = a.log_dir or (teleop_log_dir() if a.teleop else None)
     stack = Stack(cfg, log_dir=log_dir)
 

@@ -55,6 +55,10 @@ class StackConfig:
             policy, and a profile until /cmd_vel_stamped has them, the policy and the
             selector: every listener counted must take those streams, and records each
             from t = 0.
+        exact_redrive: lock-step with no selector, driven by ``replay --redrive --exact``: the
+            policy expects /cmd_vel_stamped from t = 0 and waits for each tick's command, as
+            under a profile (without it a first tick can run before the re-driven stream has
+            arrived, on a zero command, and the run differs from the recorded one).
         extra_sim_params: more sim parameters, name -> value (programmatic only).
         foxglove: TCP port of the Foxglove bridge (nodes/foxglove.py) to start beside the
             stack; 0 starts none (``--foxglove [PORT]``, 8765 when no port is given).
@@ -87,6 +91,8 @@ class StackConfig:
     profile: str = _f("", "command profile (name in config/profiles or YAML path)")
     domain: int | None = _f(None, "ROS_DOMAIN_ID (default: the inherited one, else a private one reserved)")
     wait_subscribers: int = _f(0, "lock-step: hold t=0 until /joint_states has N subscriptions (policy + recorder: 2)")
+    exact_redrive: bool = _f(False, "lock-step, no selector: the policy waits for each tick's re-driven "
+                             "/cmd_vel_stamped from t=0 (for replay --redrive --exact)")
     extra_sim_params: dict = _f({}, "", cli=False)
     foxglove: int = _f(0, "", cli=False)
     loop_nice: int = _f(-10, "real time: nice of the sim, policy and selector and of their scheduling groups "
@@ -95,6 +101,9 @@ class StackConfig:
     def __post_init__(self) -> None:
         if not -20 <= int(self.loop_nice) <= 19:
             raise ValueError(f"loop_nice must be a nice value in -20..19, got {self.loop_nice}")
+        if self.exact_redrive and (self.mode != "lockstep" or self.selector != "none"):
+            raise ValueError("exact_redrive needs mode lockstep and selector none (the re-drive brings the gait "
+                             f"commands), got mode {self.mode!r}, selector {self.selector!r}")
 
     @staticmethod
     def add_foxglove_argument(parser: argparse.ArgumentParser) -> None:
@@ -110,6 +119,10 @@ class StackConfig:
             if not m.get("cli", True):
                 continue
             default = None if f.default is MISSING else f.default
+            if isinstance(default, bool):
+                parser.add_argument("--" + f.name.replace("_", "-"), dest=f.name, default=default,
+                                    action=argparse.BooleanOptionalAction, help=m["help"])
+                continue
             kind = {"float": float, "int": int, "str": str}.get(str(f.type).split(" ")[0])
             parser.add_argument("--" + f.name.replace("_", "-"), dest=f.name, default=default,
                                 type=kind or int, choices=m.get("choices"),
