@@ -39,15 +39,20 @@ def test_one_minute_soak_reports_rates_memory_recorder_and_real_time(tmp_path):
     assert set(res["rates"]) == {"sim /joint_states", "sim /odom", "policy /joint_command", "selector /gait_command"}
     assert set(res["rss_mb"]) == {"sim", "policy", "selector", "record", "soak"}
     assert all(a > 10 and b > 10 for a, b in res["rss_mb"].values())
-    # The stack's own CPU need, per second of sim time, fits the machine with room to spare
-    # (2-core VM: sim 0.20, all five processes 0.80 CPU s per sim s). Whether it then keeps real
-    # time is the machine's doing too: below 0.8 the machine must have had no CPU left to give.
+    # The stack's own CPU need, per second of sim time, fits the machine with room to spare.
+    # Measured on 2-core VMs of CI's kind (CPU s per sim s, sim+policy+selector / all five):
+    # 0.80 all five on one VM; 0.89 / 1.47 on another when idle, 0.86 / 1.37 beside one training,
+    # 0.81 / 1.26 with both cores busy (fewer idle wake-ups). The recorder and the soak's own watcher
+    # are instruments, not the stack: they are bounded with the rest only by the machine itself.
+    # Whether it then keeps real time is the machine's doing too: below 0.8 it must have had no CPU
+    # left to give.
     cpu, rtf = res["cpu"], res["real_time_factor"]
     assert set(cpu["per_sim_s"]) == {"sim", "policy", "selector", "record", "soak"}, cpu
     per = {n: v for n, v in cpu["per_sim_s"].items() if v is not None}  # a restarted sim has none
     assert "sim" in per or res["sim_restarts"] > 0, cpu
     assert 0 < per.get("sim", 0.1) < 0.5, cpu
-    assert sum(per.values()) < 0.7 * cpu["cores"], cpu
+    assert sum(v for n, v in per.items() if n in ("sim", "policy", "selector")) < 0.6 * cpu["cores"], cpu
+    assert sum(per.values()) < 0.9 * cpu["cores"], cpu
     assert 0.25 < rtf <= 1.02, cpu
     assert rtf > 0.8 or cpu["saturated"], (rtf, cpu)
     # what the run's streams and counts promise, at the sim time it had (nominal 200 and 5 Hz)
