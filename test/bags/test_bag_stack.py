@@ -49,8 +49,14 @@ def test_recorder_captures_every_joint_state_of_the_stack(tmp_path):
         matched = [f"{topics.JOINT_STATES}: 1 publisher", f"{topics.GAIT_COMMAND}: 1 publisher"]
         ros.spin_for(120, until=lambda: all(bt.saw_line(procs["record"], m) for m in matched))
         assert all(bt.saw_line(procs["record"], m) for m in matched), f"the recorder did not match {matched} in 120 s"
-        # then until the probe has seen 3 s more of sim time (1500 messages at 500 Hz) or 90 s of wall time
+        # then until the probe has seen 3 s more of sim time (1500 messages at 500 Hz) or 90 s of wall time,
+        # with the recorder frozen for 0.5 s of it, as a loaded machine may leave it unscheduled (CI: 11
+        # consecutive /joint_states missing, overwritten in the sim's 50-deep writer history before it acked)
         n0 = len(probe)
+        ros.spin_for(90, until=lambda: len(probe) >= n0 + 300)
+        procs["record"].send_signal(signal.SIGSTOP)
+        ros.spin_for(0.5)
+        procs["record"].send_signal(signal.SIGCONT)
         ros.spin_for(90, until=lambda: len(probe) >= n0 + 1500)
         for name in ("sim", "policy", "selector"):  # the sim first: nothing is published after this
             code, _, err = bt.stop(procs.pop(name), signal.SIGINT)

@@ -47,6 +47,13 @@ TOPIC_TYPES: dict[str, str] = {
 }
 
 
+#: History depth of the sim's stream publishers (sensors and /clock). A reliable keep-last writer
+#: overwrites its oldest sample when the history is full, acknowledged or not, so a reader left
+#: unscheduled for longer than the history lasts (the recorder on a loaded machine) loses samples
+#: for good. 1000 are 2 s of /joint_states at 500 Hz; subscribers keep their own, shorter queues.
+PUBLISHER_DEPTH = 1000
+
+
 def sensor_qos(depth: int = 50):
     """Reliable, volatile, keep-last: the stack's high-rate streams (nothing may be dropped in lock-step)."""
     from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
@@ -61,10 +68,11 @@ def command_qos(depth: int = 10):
     return QoSProfile(depth=depth, reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST)
 
 
-def clock_qos():
+def clock_qos(depth: int = 10):
+    """/clock: reliable keep-last."""
     from rclpy.qos import QoSProfile, ReliabilityPolicy
 
-    return QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
+    return QoSProfile(depth=depth, reliability=ReliabilityPolicy.RELIABLE)
 
 
 def gait_qos(depth: int = 5):

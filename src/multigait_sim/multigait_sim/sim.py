@@ -131,13 +131,13 @@ class SimNode:
         self.stance_entries = 0
         # Real time only: in lock-step every period waits for its command.
         self.timing = CommandTiming(self.cfg.control_period) if self.mode == "realtime" else None
-        qos = topics.sensor_qos()
+        qos = topics.sensor_qos(topics.PUBLISHER_DEPTH)
         self.pub_js = node.create_publisher(JointState, topics.JOINT_STATES, qos)
         self.pub_imu = node.create_publisher(Imu, topics.IMU, qos)
         self.pub_odom = node.create_publisher(Odometry, topics.ODOM, qos)
         self.pub_contacts = node.create_publisher(Float32MultiArray, topics.FOOT_CONTACTS, qos)
         self.pub_hm = node.create_publisher(Float32MultiArray, topics.HEIGHT_MAP, qos)
-        self.pub_clock = node.create_publisher(Clock, topics.CLOCK, topics.clock_qos())
+        self.pub_clock = node.create_publisher(Clock, topics.CLOCK, topics.clock_qos(topics.PUBLISHER_DEPTH))
         self.pub_diag = node.create_publisher(DiagnosticArray, topics.DIAGNOSTICS, 10)
         node.create_subscription(JointState, topics.JOINT_COMMAND, self._on_command, topics.command_qos())
         self._JointState, self._Imu, self._Odometry, self._Clock = JointState, Imu, Odometry, Clock

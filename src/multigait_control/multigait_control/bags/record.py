@@ -11,7 +11,9 @@ Contract:
     * QoS: reliability and durability of the stack's publishers (topics.sensor_qos, command_qos,
       clock_qos, gait_qos; /gait_command is transient-local so its latched command is recorded
       too), with a deep keep-last history (``--depth``, default 1000) so that a burst waits in
-      the reader's queue instead of overwriting older samples there.
+      the reader's queue instead of overwriting older samples there. A stall of the recorder
+      itself is covered by the writers' history: the sim keeps topics.PUBLISHER_DEPTH samples
+      of each stream (2 s of /joint_states at 500 Hz) for a reader that has not acked them.
     * Timestamps (ns): the middleware receive time (wall clock) of each message, or with
       ``--use-sim-time-stamps`` its header stamp (messages without a header: the latest /clock
       or header stamp seen); metadata.yaml says which (custom_data ``multigait.timestamps``).
