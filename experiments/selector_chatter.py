@@ -75,13 +75,16 @@ def frequency_gain(selector, obs: torch.Tensor, gait: np.ndarray, h: float = 0.1
 
 
 def run(path: str, filt: tuple[float, int, float] | None, commands=COMMANDS, repeats: int = 4, steps: int = 50,
-        seed: int = 1) -> list[dict]:
+        seed: int = 1, gallop_frequency: float | None = None) -> list[dict]:
+    """Per command, the decisions' statistics and the env's mean reward per step (eqs. 20-24);
+    ``gallop_frequency`` (Hz) replaces the selector's frequency whenever it gallops."""
     cmd = np.repeat(np.asarray(commands, float), repeats)
     env = held_env(cmd, seed)
     selector = torch.jit.load(path)
     f = Filter(len(cmd), *filt) if filt else None
     obs = env.get_observations()
-    acc = {k: np.zeros(len(cmd)) for k in ("switch", "dfreq", "sq_err", "power", "speed", "falls", "gain", "n")}
+    acc = {k: np.zeros(len(cmd)) for k in ("switch", "dfreq", "sq_err", "power", "speed", "falls", "gain", "n",
+                                          "reward")}
     prev_g, prev_f = None, None
     for k in range(10 + steps):
         with torch.no_grad():
@@ -93,8 +96,10 @@ def run(path: str, filt: tuple[float, int, float] | None, commands=COMMANDS, rep
             g, fr = f(out.numpy())
         if k >= 10:
             acc["gain"] += frequency_gain(selector, obs["policy"], g)
+        if gallop_frequency is not None:
+            fr = np.where(g == GAIT_NAMES.index("gallop"), gallop_frequency, fr)
         u = normalised_frequency(g, fr)
-        obs, _, _, extras = env.step(torch.as_tensor(np.stack([g, u], 1), dtype=torch.float32))
+        obs, reward, _, extras = env.step(torch.as_tensor(np.stack([g, u], 1), dtype=torch.float32))
         m = extras["selector"]
         if k >= 10:
             acc["switch"] += g != prev_g
@@ -104,9 +109,12 @@ def run(path: str, filt: tuple[float, int, float] | None, commands=COMMANDS, rep
             acc["speed"] += m["speed"]
             acc["falls"] += m["falls"] > 0
             acc["n"] += 1
+            acc["reward"] += reward.numpy()
             acc.setdefault("mass", m["mass"])
             acc.setdefault("share", np.zeros((len(cmd), 3)))
             acc["share"] += np.eye(3)[g]
+            acc.setdefault("freq", np.zeros((len(cmd), 3)))
+            acc["freq"] += np.eye(3)[g] * fr[:, None]
         prev_g, prev_f = g, fr
     rows = []
     for i, v in enumerate(commands):
@@ -118,7 +126,10 @@ def run(path: str, filt: tuple[float, int, float] | None, commands=COMMANDS, rep
                      "mean_abs_dfreq_hz": float(acc["dfreq"][s].sum() / n),
                      "frequency_gain": float(acc["gain"][s].sum() / n),
                      "rmse": float(np.sqrt(acc["sq_err"][s].sum() / n)), "cot": float(cot),
-                     "fall_steps": int(acc["falls"][s].sum()),
+                     "fall_steps": int(acc["falls"][s].sum()), "mean_speed": float(acc["speed"][s].sum() / n),
+                     "reward_per_step": float(acc["reward"][s].sum() / n),
+                     "mean_frequency_hz": {name: (float(acc["freq"][s, j].sum() / c) if (c := acc["share"][s, j].sum())
+                                                  else None) for j, name in enumerate(GAIT_NAMES)},
                      "share": dict(zip(GAIT_NAMES, np.round(acc["share"][s].sum(0) / n, 3).tolist()))})
     return rows
 
@@ -130,19 +141,23 @@ def main(argv=None) -> int:
     ap.add_argument("--steps", type=int, default=50)
     ap.add_argument("--repeats", type=int, default=4)
     ap.add_argument("--seed", type=int, default=1)
+    ap.add_argument("--gallop-frequency", type=float, help="Hz: replaces the selector's whenever it gallops")
     ap.add_argument("--json")
     a = ap.parse_args(argv)
-    result = {"selector": a.selector, "steps": a.steps, "repeats": a.repeats, "seed": a.seed, "filters": {}}
+    result = {"selector": a.selector, "steps": a.steps, "repeats": a.repeats, "seed": a.seed,
+              "gallop_frequency": a.gallop_frequency, "filters": {}}
     for name in a.filters:
         rows = run(a.selector, None if name == "none" else parse_filter(name), repeats=a.repeats, steps=a.steps,
-                   seed=a.seed)
+                   seed=a.seed, gallop_frequency=a.gallop_frequency)
         result["filters"][name] = rows
         print(f"filter {name}")
         for r in rows:
             print(f"  {r['command']:4.1f} m/s  switches/dec {r['switches_per_decision']:.3f}  |df| "
                   f"{r['mean_abs_dfreq_hz']:.3f} Hz  gain {r['frequency_gain']:+.2f}  RMSE {r['rmse']:.3f}  CoT "
-                  f"{r['cot']:.3f}  falls {r['fall_steps']}  "
-                  + " ".join(f"{g} {r['share'][g]:.2f}" for g in GAIT_NAMES))
+                  f"{r['cot']:.3f}  speed {r['mean_speed']:.2f}  reward {r['reward_per_step']:+.3f}  "
+                  f"falls {r['fall_steps']}  "
+                  + " ".join(f"{g} {r['share'][g]:.2f}"
+                             + (f" at {f:.2f} Hz" if (f := r['mean_frequency_hz'][g]) else "") for g in GAIT_NAMES))
     if a.json:
         with open(a.json, "w") as f:
             json.dump(result, f, indent=1)
