@@ -1,5 +1,6 @@
 #!/usr/bin/env bash
-# Set up (if needed) and run the headless demo: lock-step stack, FSM, speed ramp, summary + plots.
+# Set up (if needed) and run the headless demo: lock-step stack, learned selector (else the FSM),
+# speed ramp, summary + plots.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/setup.sh
