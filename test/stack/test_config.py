@@ -3,6 +3,7 @@
 import ast
 from dataclasses import fields
 
+import pytest
 from conftest import REPO
 
 from multigait_control.stack.bringup import parse_args
@@ -43,8 +44,6 @@ def test_foxglove_flag_starts_the_bridge_on_its_port():
 
 
 def test_exact_redrive_makes_the_policy_wait_for_the_stamped_stream_from_t0():
-    import pytest
-
     from multigait_control.stack.bringup import commands
 
     assert "stamped_commands:=false" in commands(StackConfig(mode="lockstep", selector="none"))["policy"]
