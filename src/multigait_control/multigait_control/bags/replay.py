@@ -122,31 +122,27 @@ def _run(args, bag: Bag, classes: dict, player: Player | None, sched: RedriveSch
     node = rclpy.create_node("replay")
     log = node.get_logger()
     pubs = {t: node.create_publisher(cls, t, publisher_qos(bag, t)) for t, cls in classes.items()}
-    exact = sched is not None and sched.absolute
-    # An exact re-drive's live policy waits for the stream from t = 0, so nothing may go out
-    # before it listens: wait for it as long as for the live clock, and fail if it never does.
-    waited = max(args.wait_subscribers, args.clock_timeout) if exact else args.wait_subscribers
-    t_wait = time.monotonic() + waited
-    while not stop.is_set() and time.monotonic() < t_wait and any(p.get_subscription_count() == 0
-                                                                   for p in pubs.values()):
-        time.sleep(0.02)  # why: the first messages of a volatile topic are lost until its subscribers match
-    unheard = sorted(t for t, p in pubs.items() if p.get_subscription_count() == 0)
-    if exact and unheard and not stop.is_set():
-        print(f"replay: error: no subscriber on {', '.join(unheard)} after {waited:g} s: an exact "
-              "re-drive needs the live lock-step stack's policy node (bringup --mode lockstep --selector none "
-              "--exact-redrive)", file=sys.stderr)
-        node.destroy_node()
-        rclpy.try_shutdown()
-        bag.close()
-        return 2
-    if len(unheard) < len(pubs):
-        time.sleep(args.delay)  # the publisher sees a match before the subscriber accepts its samples
 
     def publish(topic: str, data: bytes) -> None:
         pubs[topic].publish(data)
 
     code = 0
     try:
+        exact = sched is not None and sched.absolute
+        # An exact re-drive's live policy waits for the stream from t = 0, so nothing may go out
+        # before it listens: wait for it as long as for the live clock, and fail if it never does.
+        waited = max(args.wait_subscribers, args.clock_timeout) if exact else args.wait_subscribers
+        t_wait = time.monotonic() + waited
+        while not stop.is_set() and time.monotonic() < t_wait and any(p.get_subscription_count() == 0
+                                                                       for p in pubs.values()):
+            time.sleep(0.02)  # why: the first messages of a volatile topic are lost until its subscribers match
+        unheard = sorted(t for t, p in pubs.items() if p.get_subscription_count() == 0)
+        if exact and unheard and not stop.is_set():
+            raise BagError(f"no subscriber on {', '.join(unheard)} after {waited:g} s: an exact re-drive needs "
+                           "the live lock-step stack's policy node (bringup --mode lockstep --selector none "
+                           "--exact-redrive)")
+        if len(unheard) < len(pubs):
+            time.sleep(args.delay)  # the publisher sees a match before the subscriber accepts its samples
         if player is not None:
             player.publish = publish
             log.info(f"playing {bag.path}: {len(pubs)} topics at rate {args.rate}")
