@@ -66,3 +66,28 @@ def test_ros_message_round_trip():
     back = gait_command_from_msg(msg)
     assert back.active_gait == "gallop"
     assert back.frequency == pytest.approx(3.2, rel=1e-5)
+
+
+def test_height_map_round_trip_keeps_the_sim_stamp_exactly():
+    from builtin_interfaces.msg import Time
+
+    from multigait_msgs_py.codec import height_map_from_msg, height_map_msg
+
+    heights = np.linspace(0.2, 0.4, 91).reshape(7, 13)
+    for sec, nanosec in [(0, 0), (12, 200_000_000), (86_399, 999_000_000)]:  # sim stamps: whole ms
+        heights_back, stamp = height_map_from_msg(height_map_msg(heights, Time(sec=sec, nanosec=nanosec)), 91)
+        np.testing.assert_allclose(heights_back, heights.ravel(), atol=1e-6)
+        assert stamp == sec + nanosec * 1e-9  # exact: float32 holds whole-ms nanoseconds
+
+
+def test_height_map_without_a_stamp_or_with_a_bad_one():
+    from multigait_msgs_py.codec import decode_height_map
+
+    heights, stamp = decode_height_map(["height"], [91], np.full(91, 0.3), 91)
+    assert stamp is None and heights.shape == (91,)
+    with pytest.raises(CodecError, match="nanosec"):
+        decode_height_map(["height", "stamp"], [91, 2], np.r_[np.full(91, 0.3), 1.0, 2e9], 91)
+    with pytest.raises(CodecError, match="size 90"):
+        decode_height_map(["height", "stamp"], [90, 2], np.zeros(92), 91)
+    with pytest.raises(CodecError, match="labels"):
+        decode_height_map(["stamp", "height"], [2, 91], np.zeros(93), 91)

@@ -1,5 +1,6 @@
 """Lock-step determinism whatever drives it: two recorded demo runs of one profile and seed are identical."""
 
+import json
 import os
 import subprocess
 import sys
@@ -7,9 +8,11 @@ import sys
 import pytest
 
 from multigait_control.bags.reader import Bag
-from multigait_control.bags.types import cdr_stamp_ns
+from multigait_control.bags.types import cdr_stamp_ns, typestore
+from multigait_control.core.paths import policy_dir
 from multigait_control.testing.untrained import write_policy_dir
 from multigait_msgs_py import topics
+from multigait_msgs_py.codec import decode_gait_command
 
 #: Multi-process ROS tests: `pytest -m "not ros"` skips them for a fast loop.
 pytestmark = [pytest.mark.ros, pytest.mark.filterwarnings("ignore::DeprecationWarning")]
@@ -33,28 +36,54 @@ def _streams(bag, t_end_ns):
     return out
 
 
-def test_two_lockstep_demo_runs_record_identical_streams(tmp_path):
-    policies = write_policy_dir(tmp_path / "pol")
+def _gait_label(data: bytes) -> str:
+    m = typestore().deserialize_cdr(data, topics.TOPIC_TYPES[topics.GAIT_COMMAND])
+    return decode_gait_command([d.label for d in m.layout.dim], [int(d.size) for d in m.layout.dim], m.data).label
+
+
+def _two_demo_runs(tmp_path, policies, selector):
     profile = tmp_path / "three.yaml"
     profile.write_text(PROFILE)
     runs = []
     for k in range(2):
         out, bag = tmp_path / f"out{k}", tmp_path / f"bag{k}"
         p = subprocess.run([sys.executable, "-m", "multigait_control.stack.demo", "--policy-dir", str(policies),
-                            "--profile", str(profile), "--out", str(out), "--record", str(bag), "--seed", "2"],
+                            "--selector", selector, "--profile", str(profile), "--out", str(out), "--record", str(bag),
+                            "--seed", "2"],
                            env=dict(os.environ, PYTHONUNBUFFERED="1"), capture_output=True, text=True, timeout=300)
         assert p.returncode == 0, p.stderr[-3000:]
         runs.append((out, bag))
-    import json
+    return runs
 
-    switches = [json.loads((out / "summary.json").read_text())["switches"] for out, _ in runs]
-    assert [(s["from"][0], s["to"][0]) for s in switches[0]] == [("walk", "trot"), ("trot", "gallop")]
+
+def _assert_identical(runs):
     a, b = (_streams(bag, 4_400_000_000) for _, bag in runs)
     for topic in a:
         assert len(a[topic]) > 10, topic
         assert a[topic] == b[topic], f"{topic}: the runs differ ({len(a[topic])} vs {len(b[topic])} messages)"
     assert a[topics.JOINT_STATES][0][0] == 0 and a[topics.CMD_VEL_APPLIED][0][0] == 0  # from t = 0
     assert len(a[topics.CMD_VEL_APPLIED]) == 221  # every 20 ms tick of [0, 4.4] s
+    return a
+
+
+def test_two_lockstep_demo_runs_record_identical_streams(tmp_path):
+    runs = _two_demo_runs(tmp_path, write_policy_dir(tmp_path / "pol"), "fsm")
+    switches = [json.loads((out / "summary.json").read_text())["switches"] for out, _ in runs]
+    assert [(s["from"][0], s["to"][0]) for s in switches[0]] == [("walk", "trot"), ("trot", "gallop")]
+    _assert_identical(runs)
+
+
+def test_two_lockstep_runs_of_the_learned_selector_are_identical(tmp_path):
+    """The learned selector's tick at t observes the state and the stamped height map of t
+    itself, waiting for them in lock-step: taking whatever had arrived (the lock-step sim runs up
+    to a gait delay ahead, /imu and /height_map come on their own subscriptions) made two demo
+    runs of one seed differ (RMSE 0.14129 against 0.14156 over the ramp)."""
+    runs = _two_demo_runs(tmp_path, policy_dir(), "learned")
+    summaries = [json.loads((out / "summary.json").read_text()) for out, _ in runs]
+    assert summaries[0]["selector"] == "learned"
+    streams = _assert_identical(runs)
+    gaits = {_gait_label(d) for d in streams[topics.GAIT_COMMAND][3:]}
+    assert len(gaits) >= 2, gaits  # its own decisions (the FSM stands in for the first 0.5 s)
 
 
 def test_a_command_profile_that_starts_late_still_drives_the_first_lockstep_tick(tmp_path):

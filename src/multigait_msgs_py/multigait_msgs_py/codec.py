@@ -128,6 +128,17 @@ def decode_gait_command(labels: list[str], sizes: list[int], data) -> GaitComman
     return GaitCommand(seg["weights"].copy(), theta)
 
 
+def decode_height_map(labels: list[str], sizes: list[int], data, size: int) -> tuple[np.ndarray, float | None]:
+    """A /height_map array: the heights (size,) in m and its stamp (s), None when it has none."""
+    if list(labels) == ["height"]:
+        return decode_segments(labels, sizes, data, (("height", size),))["height"], None
+    seg = decode_segments(labels, sizes, data, (("height", size), HEIGHT_MAP_SEGMENTS[1]))
+    sec, nanosec = seg["stamp"]
+    if not (np.isfinite(sec) and np.isfinite(nanosec) and sec >= 0 and 0 <= nanosec < 1e9):
+        raise CodecError(f"stamp must be [sec >= 0, 0 <= nanosec < 1e9], got {seg['stamp'].tolist()}")
+    return seg["height"], int(round(sec)) + int(round(nanosec)) * 1e-9
+
+
 # ------------------------------------------------------------------ ROS side
 def _layout_of(msg) -> tuple[list[str], list[int]]:
     return [d.label for d in msg.layout.dim], [int(d.size) for d in msg.layout.dim]
@@ -156,6 +167,16 @@ def labelled_msg(segments: list[tuple[str, np.ndarray]]):
     return to_msg(*encode_segments(segments))
 
 
+def height_map_msg(heights, stamp):
+    """/height_map for ``heights`` (m, any shape: sent flat) measured at ``stamp`` (builtin_interfaces/Time)."""
+    return labelled_msg([("height", np.ravel(heights)), ("stamp", np.array([stamp.sec, stamp.nanosec], float))])
+
+
+def height_map_from_msg(msg, size: int) -> tuple[np.ndarray, float | None]:
+    labels, sizes = _layout_of(msg)
+    return decode_height_map(labels, sizes, msg.data, size)
+
+
 def labelled_from_msg(msg, expected: tuple[tuple[str, int], ...]) -> dict[str, np.ndarray]:
     labels, sizes = _layout_of(msg)
     return decode_segments(labels, sizes, msg.data, expected)
@@ -165,3 +186,8 @@ def labelled_from_msg(msg, expected: tuple[tuple[str, int], ...]) -> dict[str, n
 PHASE_SEGMENTS = (("signal", 8), ("phase", 4), ("swing", 4))
 #: /foot_contacts: normal force per foot (4, N) and contact flag (4).
 CONTACT_SEGMENTS = (("force", 4), ("contact", 4))
+#: /height_map: trunk height above the ground (m) on the sim's grid (multigait_sim.terrain), and
+#: the sim time it was measured at as [sec, nanosec]. float32 holds sec exactly up to 2^24 s and
+#: nanosec to 64 ns (exactly for the sim's stamps, multiples of its 1 ms step). A publisher
+#: without a clock may send the height alone (the first layout of the topic).
+HEIGHT_MAP_SEGMENTS = (("height", None), ("stamp", 2))

@@ -48,7 +48,7 @@ Parameters (``--ros-args -p name:=value``):
                     fell at), 14 s held (real-time factor 0.95). Set 0 to test a controller's
                     real-time behaviour: a real robot does not wait.
     viewer          open the MuJoCo viewer (needs a display)
-    height_map_rate /height_map rate in Hz (default 5)
+    height_map_rate /height_map rate in Hz (default 5; stamped, codec.HEIGHT_MAP_SEGMENTS)
     tf_rate         /tf rate in Hz (default 50, the control rate; must divide 1000; 0: no TF).
                     /tf carries odom -> base_link (ground truth) and the 12 joint frames,
                     /tf_static the four feet, once (multigait_sim.frames.FrameTree).
@@ -79,7 +79,7 @@ import time
 import numpy as np
 
 from multigait_msgs_py import robot, topics
-from multigait_msgs_py.codec import labelled_msg
+from multigait_msgs_py.codec import height_map_msg, labelled_msg
 from multigait_msgs_py.rosutil import diagnostic, require, run_node, stamp_to_sec
 from multigait_msgs_py.rosutil import to_stamp as _stamp
 from multigait_sim.core import MODE_TORQUE, SimConfig, SimulationDiverged, Simulator
@@ -365,25 +365,30 @@ class SimNode:
     ACK_TIMEOUT_S = 30.0
 
     def _await_first_state_acked(self) -> None:
-        """Hold t = 0 until every matched /joint_states reader has acknowledged the first state.
+        """Hold t = 0 until every matched reader of the sim's streams (/joint_states, /imu, /odom,
+        /foot_contacts, /height_map, /clock) has acknowledged the first sample.
 
         Discovery is two-sided: this writer counts a reader as soon as it has discovered it, but
         the reader drops samples until it has discovered the writer too. Under load that took
         longer than any fixed wait (a recorder lost the first 55 ms of states in CI), and the
         writer's keep-last history no longer held them when it caught up. A reliable reader
         acknowledges only what it has accepted, so once the t = 0 state is acknowledged every
-        later state reaches it.
+        later state reaches it. Every stream, not /joint_states alone: the demo's report lost the
+        first /odom that way (its duration read 56.48 s in one run, 56.50 in the next), and the
+        learned selector observes /imu and /height_map too.
         """
         from rclpy.duration import Duration
 
         deadline = time.monotonic() + self.ACK_TIMEOUT_S
-        while not self._stop.is_set():
-            if self.pub_js.wait_for_all_acked(Duration(seconds=0.1)):
-                return
-            if time.monotonic() > deadline:
-                self.log.warning(f"lock-step: the first /joint_states was not acknowledged by every reader in "
-                                 f"{self.ACK_TIMEOUT_S:.0f} s; going on (a reader may miss the start)")
-                return
+        streams = [(topics.JOINT_STATES, self.pub_js), (topics.IMU, self.pub_imu), (topics.ODOM, self.pub_odom),
+                   (topics.FOOT_CONTACTS, self.pub_contacts), (topics.HEIGHT_MAP, self.pub_hm),
+                   (topics.CLOCK, self.pub_clock)]
+        for name, pub in streams:
+            while not self._stop.is_set() and not pub.wait_for_all_acked(Duration(seconds=0.1)):
+                if time.monotonic() > deadline:
+                    self.log.warning(f"lock-step: the first {name} was not acknowledged by every reader in "
+                                     f"{self.ACK_TIMEOUT_S:.0f} s; going on (a reader may miss the start)")
+                    return
 
     def _run_lockstep(self) -> None:
         if self.wait_subscribers > 0:
@@ -464,7 +469,7 @@ class SimNode:
             self.pub_contacts.publish(labelled_msg([("force", r.foot_force), ("contact", r.contact.astype(float))]))
             if k % self.hm_every == 0:
                 hm = self.sim.height_map()  # multigait_sim.terrain.HEIGHT_MAP_XS / _YS
-                self.pub_hm.publish(labelled_msg([("height", hm.ravel())]))
+                self.pub_hm.publish(height_map_msg(hm, stamp))
             if k % (self.sim.steps_per_control * 50) == 0:
                 self._report_running()
 

@@ -19,6 +19,7 @@ frequency per gait (3, Hz)]; the gait is the arg-max of the logits.
 
 from __future__ import annotations
 
+from collections import deque
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -65,28 +66,6 @@ class SelectorObsConfig:
                 "frequency_ranges": {g: list(r) for g, r in FREQUENCY_RANGES.items()}}
 
 
-class ProprioHistory:
-    """The last ``length`` proprioceptive states (N, length, 30), newest first."""
-
-    def __init__(self, num_envs: int, length: int):
-        self.states = np.zeros((int(num_envs), int(length), PROPRIO_DIM))
-        self.filled = np.zeros(int(num_envs), bool)
-
-    def reset(self, env_ids, s0: np.ndarray) -> None:
-        """Fill the history of ``env_ids`` with s0 (len(env_ids), 30)."""
-        self.states[env_ids] = np.asarray(s0, float)[:, None, :]
-        self.filled[env_ids] = True
-
-    def push(self, s: np.ndarray) -> None:
-        """Add the newest states s (N, 30); an env never filled is filled with it."""
-        s = np.asarray(s, float)
-        if not self.filled.all():
-            new = np.flatnonzero(~self.filled)
-            self.reset(new, s[new])
-        self.states[:, 1:] = self.states[:, :-1]
-        self.states[:, 0] = s
-
-
 def previous_action(gait_index: np.ndarray, frequency: np.ndarray) -> np.ndarray:
     """The previous-action segment (N, 4): one-hot gait (3) and frequency (Hz)."""
     gait_index = np.asarray(gait_index, int)
@@ -104,7 +83,7 @@ def selector_observation(height_map: np.ndarray, command: np.ndarray, history: n
     Args:
         height_map: (N, ny, nx) or (N, ny * nx) m, as multigait_sim.terrain.height_map.
         command: (N, 3) [v_x, v_y, omega_z] (m/s, m/s, rad/s).
-        history: (N, h, 30) proprioceptive states, newest first (ProprioHistory.states).
+        history: (N, h, 30) proprioceptive states, newest first.
         prev_gait: (N,) index into GAIT_NAMES of the previous decision; prev_frequency: (N,) Hz.
     """
     n = len(command)
@@ -140,53 +119,104 @@ def gait_command(gait_index: int, frequency: float) -> GaitCommand:
 class LiveSelectorInputs:
     """The selector's observation from live readings (the node): one robot.
 
-    ``add_state(stamp, q, qd, quat_wxyz, ang_vel_b)`` takes a joint-state reading with the
-    latest IMU (stamp s; rad, rad/s, wxyz, rad/s) and keeps one proprioceptive state per
+    ``add_state(stamp, q, qd, quat_wxyz, ang_vel_b)`` takes a joint-state reading with the IMU
+    of its instant (stamp s; rad, rad/s, wxyz, rad/s) and keeps one proprioceptive state per
     control period (the first reading in each ``control_dt`` slot, as the 50 Hz policy
-    samples it), noise-free; time going back (a restarted sim) starts the history over.
-    ``height_map`` (91,) is the last /height_map; ``decided(gait, f)`` records the decision that
-    becomes the next observation's previous action. ``observation(command)`` (obs_dim,) once
-    ``ready`` (a height map and a full history).
+    samples it), noise-free; ``set_height_map(values, stamp)`` takes a /height_map (91,), its
+    stamp (s) or None for a publisher that sends none. Time going back (a restarted sim)
+    starts both over. ``decided(gait, f)`` records the decision that becomes the next
+    observation's previous action.
+
+    ``observation(command, t)`` (obs_dim,) is the observation of the tick at sim time ``t``
+    (s): the ``history_length`` newest states stamped at or before t and the newest height map
+    stamped at or before t, so a reading that is already there for a later instant (the
+    lock-step sim runs up to the policy's gait delay ahead) never enters it; ``t`` None takes
+    the newest of each. ``ready(t)`` says whether it has them; ``missing(t)`` names what the
+    tick at t still lacks of its own instant, which a lock-step tick waits for.
     """
+
+    #: States kept beyond the history: the readings that may arrive ahead of a tick.
+    SLACK = 16
 
     def __init__(self, config: SelectorObsConfig = SelectorObsConfig(), control_dt: float = 0.02):
         self.config, self.control_dt = config, control_dt
-        self.history = ProprioHistory(1, config.history_length)
-        self.count = 0
-        self.last_slot: int | None = None
-        self.height_map: np.ndarray | None = None
+        self.states: deque[tuple[int, np.ndarray]] = deque(maxlen=config.history_length + self.SLACK)
+        self.height_maps: deque[tuple[float | None, np.ndarray]] = deque(maxlen=4)
         self.prev_gait, self.prev_frequency = 1, GAITS["trot"].frequency
         self.decisions = 0
+
+    def _slot(self, t: float) -> int:
+        return int(np.floor(t / self.control_dt + 1e-6))
+
+    @property
+    def count(self) -> int:
+        """States kept since the last restart (at most history_length + SLACK)."""
+        return len(self.states)
+
+    @property
+    def height_map(self) -> np.ndarray | None:
+        """The newest height map (91,), or None."""
+        return self.height_maps[-1][1] if self.height_maps else None
 
     def add_state(self, stamp: float, q, qd, quat_wxyz, ang_vel_b) -> None:
         from multigait_control.core.observation import gravity_in_body, proprio_state
 
-        slot = int(np.floor(stamp / self.control_dt + 1e-6))
-        if self.last_slot is not None and slot < self.last_slot:
-            self.history = ProprioHistory(1, self.config.history_length)
-            self.count, self.last_slot = 0, None
-        if self.last_slot is not None and slot == self.last_slot:
+        slot = self._slot(stamp)
+        if self.states and slot < self.states[-1][0]:
+            self.states.clear()
+            # drop the old run's height maps; the restarted run's own may have come first
+            self.height_maps = deque([h for h in self.height_maps if h[0] is None or h[0] <= stamp + 1e-6],
+                                     maxlen=self.height_maps.maxlen)
+        if self.states and slot == self.states[-1][0]:
             return
         s = proprio_state(gravity_in_body(np.asarray(quat_wxyz, float)[None]), np.asarray(ang_vel_b, float)[None],
-                          np.asarray(q, float)[None], np.asarray(qd, float)[None], self.config.obs)
+                          np.asarray(q, float)[None], np.asarray(qd, float)[None], self.config.obs)[0]
         if np.all(np.isfinite(s)):
-            self.history.push(s)
-            self.count += 1
-            self.last_slot = slot
+            self.states.append((slot, s))
 
-    def set_height_map(self, values) -> None:
+    def set_height_map(self, values, stamp: float | None = None) -> None:
         v = np.asarray(values, float).ravel()
-        if v.shape == (self.config.height_map_size,) and np.all(np.isfinite(v)):
-            self.height_map = v
+        if v.shape != (self.config.height_map_size,) or not np.all(np.isfinite(v)):
+            return
+        last = self.height_maps[-1][0] if self.height_maps else None
+        if stamp is not None and last is not None and stamp < last - 1e-9:
+            self.height_maps.clear()
+        self.height_maps.append((stamp, v))
 
-    @property
-    def ready(self) -> bool:
-        return self.height_map is not None and self.count >= self.config.history_length
+    def _history(self, t: float | None) -> np.ndarray | None:
+        """(1, h, 30) newest first, of the states stamped at or before t; None if too few."""
+        limit = None if t is None else self._slot(t)
+        kept = [s for slot, s in reversed(self.states) if limit is None or slot <= limit][: self.config.history_length]
+        return np.stack(kept)[None] if len(kept) == self.config.history_length else None
+
+    def _height_map(self, t: float | None) -> np.ndarray | None:
+        for stamp, v in reversed(self.height_maps):
+            if t is None or stamp is None or stamp <= t + 1e-6:
+                return v
+        return None
+
+    def ready(self, t: float | None = None) -> bool:
+        return self._height_map(t) is not None and self._history(t) is not None
+
+    def missing(self, t: float) -> str:
+        """What of instant t (s) the inputs lack: '' when they have it, else the topics'
+        names. A height map without a stamp cannot be told apart and is never waited for."""
+        lacks = []
+        if not self.states or self.states[-1][0] < self._slot(t):
+            lacks.append("/joint_states and /imu")
+        stamps = [s for s, _ in self.height_maps]
+        if not stamps or (stamps[-1] is not None and stamps[-1] < t - 1e-6):
+            lacks.append("/height_map")
+        return " and ".join(lacks)
 
     def decided(self, gait_index: int, frequency: float) -> None:
         self.prev_gait, self.prev_frequency = int(gait_index), float(frequency)
         self.decisions += 1
 
-    def observation(self, command) -> np.ndarray:
-        return selector_observation(self.height_map[None], np.asarray(command, float)[None], self.history.states,
+    def observation(self, command, t: float | None = None) -> np.ndarray:
+        history, hm = self._history(t), self._height_map(t)
+        if history is None or hm is None:
+            raise ValueError(f"no observation at t={t}: a height map and {self.config.history_length} states "
+                             "at or before it are needed (ready())")
+        return selector_observation(hm[None], np.asarray(command, float)[None], history,
                                     np.array([self.prev_gait]), np.array([self.prev_frequency]), self.config)[0]

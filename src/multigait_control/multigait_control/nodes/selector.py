@@ -9,9 +9,12 @@ Modes (parameter ``mode``):
     fixed   ``gait`` at ``frequency`` Hz (offsets and duty from Table 4; frequency <= 0: nominal);
     learned the RL selector at ``<policy_dir>/selector.pt`` (core.selection.LearnedSelector, a
             clear startup error without it) at every tick on the observation of
-            core.selector_observation.LiveSelectorInputs: the last /height_map, the command,
-            the 50 Hz proprioceptive history from /joint_states and /imu, its previous
-            decision; until it has them (0.5 s of states and a height map), the FSM. Its
+            core.selector_observation.LiveSelectorInputs: the command, and of the tick's
+            instant t the last /height_map and the 50 Hz proprioceptive history from
+            /joint_states paired with /imu by stamp, and its previous decision; until it has
+            them (0.5 s of states and a height map), the FSM. In lock-step a tick waits (up to
+            ``lockstep_wait_s``) for the state and the stamped height map of its own instant,
+            so two runs of one seed decide alike. Its
             decisions are held by core.selection.DecisionFilter (parameter ``decision_filter``,
             "margin:min_dwell_s:frequency_smoothing" or "none"; default the stack's);
     auto    (default) learned when ``<policy_dir>/selector.pt`` loads and was trained over the
@@ -41,6 +44,7 @@ speed_guard, decision_filter.
 from __future__ import annotations
 
 import time
+from collections import deque
 from dataclasses import replace
 from pathlib import Path
 
@@ -62,7 +66,7 @@ from multigait_control.core.selection import (
 )
 from multigait_control.core.selector_observation import LiveSelectorInputs
 from multigait_msgs_py import robot, topics
-from multigait_msgs_py.codec import gait_command_msg, labelled_from_msg
+from multigait_msgs_py.codec import gait_command_msg, height_map_from_msg
 from multigait_msgs_py.gait_table import GAIT_NAMES
 from multigait_msgs_py.rosutil import diagnostic, require, run_node, stamp_to_sec
 
@@ -70,6 +74,13 @@ EPS = 1e-6
 #: Wall seconds a selector out of lock-step waits at start for a velocity command (see __init__):
 #: DDS discovery of the command publisher took up to 1.7 s here under load.
 STARTUP_WAIT_S = 3.0
+#: /joint_states (first of their control slot) that wait for their /imu before the oldest is
+#: left out: 0.16 s, far beyond the two streams' skew (both come from one sim step).
+MAX_UNPAIRED = 8
+
+
+def _key(stamp) -> int:
+    return stamp.sec * 1_000_000_000 + stamp.nanosec
 
 
 class SelectorNode:
@@ -105,7 +116,11 @@ class SelectorNode:
             raise ValueError(f"mode must be auto, learned, fsm or fixed, got {self.mode!r}")
         if self.mode == "learned":
             self.inputs = LiveSelectorInputs(self.learned.config, PolicyConfig.control_dt)
-            self.last_imu = None
+            # /imu and /joint_states of one instant arrive on two subscriptions in either order:
+            # the first state of each control slot waits here for the /imu of its stamp.
+            self.imu_by_stamp: dict[int, object] = {}
+            self.unpaired: deque = deque()
+            self.queued_slot: int | None = None
             cfg = DecisionFilterConfig.parse(params["decision_filter"])
             self.decisions = DecisionFilter(replace(cfg, period_s=self.period))
         self.filter = CommandFilter(CommandLimits(timeout=params["cmd_timeout"]))
@@ -125,7 +140,6 @@ class SelectorNode:
         self.wait_subscribers = int(params["lockstep_wait_subscribers"])
         self.ticks = 0
         self.last_slot: int | None = None
-        self.last_js = None
         self.current = None
         self.switches = 0
         self.pub = node.create_publisher(Float32MultiArray, topics.GAIT_COMMAND, topics.gait_qos())
@@ -146,7 +160,8 @@ class SelectorNode:
         if self.mode == "learned":
             # Only the learned selector looks at the robot; fsm and fixed need the clock alone,
             # which spares them 500 to 1000 /joint_states callbacks per second.
-            node.create_subscription(JointState, topics.JOINT_STATES, self._on_js, topics.sensor_qos())
+            # 1 s of /joint_states at the sim's 200 Hz: the lock-step sim may run a gait delay ahead
+            node.create_subscription(JointState, topics.JOINT_STATES, self._on_js, topics.sensor_qos(200))
             node.create_subscription(Imu, topics.IMU, self._on_imu, topics.sensor_qos())
             node.create_subscription(Float32MultiArray, topics.HEIGHT_MAP, self._on_height_map, topics.sensor_qos())
         self.log.info(f"selector: mode={self.mode}, ticks on {'/clock' if self.sim_time else 'the wall clock'}")
@@ -183,39 +198,78 @@ class SelectorNode:
             and not self.stamped.covers(t, from_start=self.expect_stamped)
         odom_due = self.lockstep and self.speed_guard and self._guard_until(t) >= -EPS \
             and (self.speeds.latest is None or self.speeds.latest < self._guard_until(t) - EPS)
+        inputs_due = self.inputs.missing(t) if self.lockstep and self.mode == "learned" else ""
         if waiting and self.ticks == 0:
             # the command profile may still be starting: a first tick run on the timeout would
             # make two lock-step runs of one seed differ
             self.log.info(f"lock-step: waiting for the first {topics.CMD_VEL_STAMPED}", throttle_duration_sec=5.0)
             return  # the lock-step sim resends /clock, which retries
-        if (waiting or odom_due) and time.monotonic() - since < self.lockstep_wait:
+        if (waiting or odom_due or inputs_due) and time.monotonic() - since < self.lockstep_wait:
             return
         if waiting:
             self.log.warn(f"no /cmd_vel_stamped for t={t:.2f} s after {self.lockstep_wait} s; using the last one")
         if odom_due:
             self.log.warn(f"no /odom for t={self._guard_until(t):.2f} s after {self.lockstep_wait} s; "
                           "the downshift guard uses what it has")
+        if inputs_due:
+            self.log.warn(f"no {inputs_due} for t={t:.2f} s after {self.lockstep_wait} s; "
+                          "the learned selector decides on what it has")
         self.pending = None
         self.ticks += 1
         self._tick(t)
 
     def _on_js(self, msg) -> None:
-        if list(msg.name) == list(robot.JOINT_NAMES):
-            self.last_js = msg
-            if self.mode == "learned" and self.last_imu is not None:
-                o, w = self.last_imu.orientation, self.last_imu.angular_velocity
-                self.inputs.add_state(stamp_to_sec(msg.header.stamp), msg.position, msg.velocity,
-                                      (o.w, o.x, o.y, o.z), (w.x, w.y, w.z))
+        if list(msg.name) != list(robot.JOINT_NAMES):
+            return
+        slot = int(np.floor(stamp_to_sec(msg.header.stamp) / self.control_dt + EPS))
+        if self.queued_slot is not None and slot < self.queued_slot:
+            self.unpaired.clear()  # a restarted sim
+        elif self.queued_slot is not None and slot == self.queued_slot:
+            return  # the selector keeps the first state of each control slot
+        self.queued_slot = slot
+        self.unpaired.append(msg)
+        self._pair_states()
 
     def _on_imu(self, msg) -> None:
-        self.last_imu = msg
+        self.imu_by_stamp[_key(msg.header.stamp)] = msg
+        while len(self.imu_by_stamp) > 32:
+            self.imu_by_stamp.pop(next(iter(self.imu_by_stamp)))
+        self._pair_states()
+
+    def _imu_for(self, js):
+        """/imu of the state's instant (sim time), or the newest within control_dt (wall stamps)."""
+        imu = self.imu_by_stamp.get(_key(js.header.stamp))
+        if imu is None and not self.sim_time and self.imu_by_stamp:
+            newest = self.imu_by_stamp[next(reversed(self.imu_by_stamp))]
+            if abs(stamp_to_sec(newest.header.stamp) - stamp_to_sec(js.header.stamp)) <= self.control_dt:
+                imu = newest
+        return imu
+
+    def _pair_states(self) -> None:
+        """Hand the queued states, oldest first, to the inputs once each has its /imu."""
+        while self.unpaired:
+            js = self.unpaired[0]
+            imu = self._imu_for(js)
+            if imu is None and len(self.unpaired) <= MAX_UNPAIRED:
+                break
+            self.unpaired.popleft()
+            if imu is None:
+                self.log.warn(f"no /imu for the /joint_states of t={stamp_to_sec(js.header.stamp):.3f} s: "
+                              "left out of the learned selector's history", throttle_duration_sec=5.0)
+                continue
+            o, w = imu.orientation, imu.angular_velocity
+            self.inputs.add_state(stamp_to_sec(js.header.stamp), js.position, js.velocity,
+                                  (o.w, o.x, o.y, o.z), (w.x, w.y, w.z))
+        self._try_tick()
 
     def _on_height_map(self, msg) -> None:
         try:
-            segments = (("height", self.inputs.config.height_map_size),)
-            self.inputs.set_height_map(labelled_from_msg(msg, segments)["height"])
+            heights, stamp = height_map_from_msg(msg, self.inputs.config.height_map_size)
         except ValueError as exc:
             self.log.error(f"rejected {topics.HEIGHT_MAP}: {exc}", throttle_duration_sec=5.0)
+            return
+        self.inputs.set_height_map(heights, stamp)
+        self._try_tick()
 
     def _on_wall_timer(self) -> None:
         # Every timer callback is a tick, at its own time: rounding wall times to slots would
@@ -264,6 +318,11 @@ class SelectorNode:
         waited = time.monotonic() - self.started_wall
         return waited < (4 * STARTUP_WAIT_S if self.node.count_publishers(topics.ODOM) else STARTUP_WAIT_S)
 
+    def _seen_at(self, t: float) -> float | None:
+        """The instant whose readings the learned tick at t observes: t itself on sim time (as in
+        training, whatever has come since), the newest readings on the wall clock."""
+        return t if self.sim_time else None
+
     def _tick(self, t: float) -> None:
         command = self.stamped.at(t)
         if command is None:
@@ -291,8 +350,8 @@ class SelectorNode:
             cmd = self.fixed
         elif self.mode == "fsm":
             cmd = self.fsm.select(t, command[0], measured)
-        elif self.inputs.ready:
-            cmd = self.learned.select(self.inputs.observation(command), self.decisions)
+        elif self.inputs.ready(self._seen_at(t)):
+            cmd = self.learned.select(self.inputs.observation(command, self._seen_at(t)), self.decisions)
             if self.inputs.decisions == 0:
                 self.log.info(f"t={t:.2f} s: learned selector's first decision: {cmd.label}")
             self.inputs.decided(GAIT_NAMES.index(cmd.active_gait), cmd.frequency)
