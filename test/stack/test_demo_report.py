@@ -78,6 +78,18 @@ def test_gait_commands_take_the_sim_time_of_the_odom_sent_before_them():
     assert tr.gait_t == [4.40, 4.40]
 
 
+def test_gait_commands_land_on_the_selectors_tick_grid():
+    """The lock-step sim may have sent the /odom of a control period after the tick (it runs a
+    gait delay ahead) or not yet the one of the tick itself: either way the tick's time."""
+    tr = Trace()
+    tr.odom_t = [5.38, 5.40, 5.42, 5.58, 5.60, 5.62]
+    tr.odom_src = [1000 + 10 * i for i in range(6)]
+    tr.gait, tr.gait_t = [("trot", 2.4), ("walk", 0.8)], [0.0, 0.0]
+    tr.gait_src = [1025, 1035]  # after the /odom of 5.42 s; after 5.58 s, before 5.60 s
+    tr.resolve_gait_times(period=0.2)
+    assert tr.gait_t == [5.4, 5.6]
+
+
 def test_printout_lists_gait_switches_and_counts_frequency_changes(capsys):
     tr = _trace()
     tr.gait_t, tr.gait = [0.0, 1.0, 2.0, 3.0], [("trot", 2.0), ("trot", 2.1), ("gallop", 2.0), ("gallop", 2.4)]

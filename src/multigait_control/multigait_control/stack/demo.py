@@ -37,6 +37,7 @@ from multigait_control.core.policy_file import PolicyIncompatible, load_policy_d
 from multigait_control.core.process_env import reexec_in_project_env
 from multigait_control.core.profiles import VelocityProfile
 from multigait_control.core.selection import learned_selector_available
+from multigait_control.nodes.selector import PARAMS as SELECTOR_PARAMS
 from multigait_control.stack import demo_report
 from multigait_control.stack.bringup import Stack
 from multigait_control.stack.config import StackConfig
@@ -61,14 +62,18 @@ class Trace:
     applied_t: list = field(default_factory=list)  # /cmd_vel_applied: the command of each tick
     applied_v: list = field(default_factory=list)
 
-    def resolve_gait_times(self) -> None:
-        """Put each /gait_command at the sim time of the last /odom published before it.
+    def resolve_gait_times(self, period: float | None = None) -> None:
+        """Put each /gait_command at the sim time of the last /odom published before it, then,
+        with the selector's ``period`` (s), at the nearest tick of its grid.
 
         /gait_command carries no stamp. Stamping it with the sim time of the last /odom this
         process had read made it run ahead under load: a starved executor takes one message per
         topic in turn, so a 5 Hz topic's backlog drains ten times faster than a 50 Hz one's (a
         switch the selector made at 5.4 s of sim time read as 4.4 s). The publishers' wall
-        stamps (rmw source timestamps) order the two streams as they were sent."""
+        stamps (rmw source timestamps) order the two streams as they were sent. The lock-step
+        sim runs up to a gait delay ahead of the selector and sends /clock before /odom, so that
+        /odom lies a control period or so either side of the tick; the grid (as the policy node
+        places a /gait_command) makes the times, and two runs' reports, exact."""
         src, gsrc = np.asarray(self.odom_src, float), np.asarray(self.gait_src, float)
         if not len(self.gait) or len(src) != len(self.odom_t) or len(gsrc) != len(self.gait) \
                 or not (np.all(src > 0) and np.all(gsrc > 0)):
@@ -76,6 +81,8 @@ class Trace:
         k = np.searchsorted(src, gsrc, side="right") - 1
         t = np.asarray(self.odom_t, float)
         self.gait_t = [float(t[i]) if i >= 0 else 0.0 for i in k]
+        if period:
+            self.gait_t = [round(float(np.round(x / period) * period), 9) for x in self.gait_t]
 
     def until(self, t_end: float) -> Trace:
         """The trace up to sim time t_end (s): the stack runs on while the demo stops it."""
@@ -111,8 +118,11 @@ class Collector:
         self.last_t = 0.0
         tr = trace
 
+        # The lock-step sim re-sends the state it waits on (a late command): one sample per stamp.
         def on_odom(m, info):
             t = stamp_to_sec(m.header.stamp)
+            if tr.odom_t and t == tr.odom_t[-1]:
+                return
             tr.odom_src.append(info.get("source_timestamp", 0))
             tr.odom_t.append(t)
             tr.odom_v.append(m.twist.twist.linear.x)
@@ -120,6 +130,8 @@ class Collector:
             self.last_t = t
 
         def on_js(m):
+            if tr.js_t and stamp_to_sec(m.header.stamp) == tr.js_t[-1]:
+                return
             tr.js_t.append(stamp_to_sec(m.header.stamp))
             tr.js_qd.append(list(m.velocity))
             tr.js_tau.append(list(m.effort))
@@ -282,7 +294,7 @@ def main(argv=None) -> int:
     if t0 is None:
         print("demo: the command profile never started", file=sys.stderr)
         return 1
-    trace.resolve_gait_times()
+    trace.resolve_gait_times(SELECTOR_PARAMS["period"])
     trace = trace.until(t0 + profile.duration + 0.5)
     summary = demo_report.summarise(trace, profile, t0)
     summary["selector"] = selector
