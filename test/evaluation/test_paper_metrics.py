@@ -162,9 +162,20 @@ def test_tsr_failures_tell_falls_from_time_outs():
 
 def test_safety_summary_gives_median_and_tail_of_the_ratios():
     record = {"columns": {"fsm": {"label": "FSM", "runs": [{"safety": {"ratio": [0.5, 1.0, 1.5, 2.0, 3.0],
-                                                                      "falls_in_window": 1}}]}}}
-    assert "| FSM | 5 | 1.500 | 2.600 | 60 % | 1 |" in RP.safety_summary(record)
+                                                                      "falls_in_window": 1,
+                                                                      "command_range": [0.0, 2.48]}}]}}}
+    assert "| FSM | 0.00-2.48 | 5 | 1.500 | 2.600 | 60 % | 1 |" in RP.safety_summary(record)
     assert RP.safety_summary({"columns": {}}) == ""
+
+
+def test_the_safety_span_is_the_union_of_the_single_gaits_feasible_ranges():
+    def run(rng):
+        return {"flat": {"feasible_range": rng}}
+
+    record = {"columns": {"walk_0.8": {"runs": [run([0.0, 0.66]), run(None)]}, "trot_2.4": {"runs": [run([0.1, 0.92])]},
+                          "gallop_3.2": {"runs": [run([0.7, 2.48])]}, "fsm": {"runs": [run([0.0, 0.84])]}}}
+    assert RP.union_span(record) == (0.0, 2.48)  # the FSM's own range plays no part
+    assert RP.union_span({"columns": {"fsm": {"runs": [run([0.0, 0.84])]}}}) is None
 
 
 def test_boundary_switches_average_the_commands_near_each_fsm_switching_speed():
@@ -184,3 +195,15 @@ def test_boundary_switches_average_the_commands_near_each_fsm_switching_speed():
     assert "| Ours seed 1 | 1.0 | 1.0 | 2.0 |" in table and "| Ours seed 2 | 4.0 | 3.0 | 0.0 |" in table
     old = {"protocol": record["protocol"], "columns": {"fsm": {"runs": [{"flat": {"sweep": {"command": cmd}}}]}}}
     assert RP.boundary_table(old) == ""  # a record from before the count: no table
+
+
+def test_the_safety_range_is_the_common_one_where_it_can_ask_for_a_switch():
+    from types import SimpleNamespace
+
+    from multigait_control.evaluation import protocol as P
+
+    col = SimpleNamespace(sweep=(0.0, 3.0))
+    assert P.safety_range(col, (0.0, 0.84), (0.0, 2.48)) == ((0.0, 2.48), "the union of the single gaits' "
+                                                                          "feasible ranges")
+    assert P.safety_range(col, (0.0, 0.84), (0.0, 0.3)) == ((0.0, 0.84), "the column's own feasible range")
+    assert P.safety_range(col, (1.3, 1.9), None) == ((0.0, 3.0), "the column's sweep")  # one Table 5 gait

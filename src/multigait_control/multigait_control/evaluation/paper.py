@@ -42,9 +42,12 @@ SEED = 2026
 TASKS = ("flat", "tsr", "safety")
 
 
-def run_column(col: Column, proto: P.Protocol, seed: int, nthread: int, tasks: tuple[str, ...] = TASKS) -> dict:
+def run_column(col: Column, proto: P.Protocol, seed: int, nthread: int, tasks: tuple[str, ...] = TASKS,
+               safety_span: tuple[float, float] | None = None) -> dict:
     """The ``tasks`` of one column and seed (of those it has); returns the run's record with
-    per-task timings (wall s, env steps, envs) for the estimate."""
+    per-task timings (wall s, env steps, envs) for the estimate. The safety batch's commands
+    lie in ``safety_span`` (m/s: every switching column's, the union of the single gaits'
+    feasible ranges) where it spans two Table 5 gaits (protocol.safety_range)."""
     run, timing = {"seed_label": col.seed_label, "seed": seed, **col.meta}, {}
     t = time.time()
     if "mpc" in col.tasks:
@@ -63,9 +66,10 @@ def run_column(col: Column, proto: P.Protocol, seed: int, nthread: int, tasks: t
         timing["tsr"] = {"wall_s": round(time.time() - t, 2), "env_steps": _tsr_steps(run["tsr"], proto),
                          "envs": 5 * proto.tsr_trials}
     if "safety" in col.tasks and "safety" in tasks:
-        rng = P.safety_range(col, run["flat"]["feasible_range"])
+        rng, source = P.safety_range(col, run["flat"]["feasible_range"], safety_span)
         t = time.time()
         run["safety"] = P.run_safety(col, proto, seed, rng, nthread, desc=f"{col.key} {col.seed_label} safety")
+        run["safety"]["command_source"] = source
         timing["safety"] = {"wall_s": round(time.time() - t, 2),
                             "env_steps": proto.safety_envs * int(np.ceil((proto.safety_hold_s[1] * 3 +
                                                                           2 * proto.safety_window_s) / 0.02)),
@@ -183,7 +187,10 @@ def run(a: argparse.Namespace, ap: argparse.ArgumentParser) -> int:
             continue
         seed = a.seed + 1000 * CL.ALL_KEYS.index(col.key) + 100 * len(entry["runs"])
         t = time.time()
-        entry["runs"].append(run_column(col, proto, seed, a.nthread, tuple(a.tasks)))
+        # One command range for every switching column: over its own feasible range the FSM's
+        # safety batch (0-0.84 m/s) met only walk <-> trot switches, the selector's (0-2.44) the
+        # jumps from a walk to a gallop, where both fall (experiments.selector_safety_falls).
+        entry["runs"].append(run_column(col, proto, seed, a.nthread, tuple(a.tasks), RP.union_span(record)))
         f = entry["runs"][-1]["flat"]
         print(f"{col.key} [{col.seed_label}] seed {seed}: feasible {f['feasible_range']}, CoT_avg "
               f"{_r(f['cot_avg'])} / {_r(f['cot_net_avg'])}, RMSE " +

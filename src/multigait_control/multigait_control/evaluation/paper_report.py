@@ -105,8 +105,7 @@ def union_cot(record: dict) -> dict:
     its sweep's commands inside the union, how many commands that is, and the share of them
     inside the column's own feasible range. Returns {"ranges": [...], column: [per seed]}."""
     cols = record["columns"]
-    ranges = [r["flat"]["feasible_range"] for k in SINGLE_GAIT_COLUMNS for r in cols.get(k, {}).get("runs", [])
-              if r.get("flat", {}).get("feasible_range")]
+    ranges = _single_gait_ranges(record)
     out: dict = {"ranges": ranges}
     if not ranges:
         return out
@@ -123,6 +122,20 @@ def union_cot(record: dict) -> dict:
                 "cot_net": float(np.mean(np.asarray(sw["cot_net"])[inside])),
                 "commands": int(inside.sum()), "feasible_share": float(np.mean(mine[inside]))})
     return out
+
+
+def _single_gait_ranges(record: dict) -> list:
+    """The feasible ranges (m/s) of every single-gait column and seed that has one."""
+    cols = record["columns"]
+    return [r["flat"]["feasible_range"] for k in SINGLE_GAIT_COLUMNS for r in cols.get(k, {}).get("runs", [])
+            if r.get("flat", {}).get("feasible_range")]
+
+
+def union_span(record: dict) -> tuple[float, float] | None:
+    """(lowest, highest) command (m/s) of the union of the single-gait columns' feasible ranges,
+    None before any has one: the switching-safety batch's common command range."""
+    ranges = _single_gait_ranges(record)
+    return (min(r[0] for r in ranges), max(r[1] for r in ranges)) if ranges else None
 
 
 def _within(command: np.ndarray, rng) -> np.ndarray:
@@ -208,13 +221,16 @@ def safety_summary(record: dict) -> str:
                 continue
             r = np.asarray(s["ratio"], float)
             label, falls = _seed_label(record, key, i), s.get("falls_in_window", "n/a")
-            lines.append(f"| {label} | {len(r)} | {np.median(r):.3f} | {np.percentile(r, 90):.3f} | "
-                         f"{100 * np.mean(r > 1.0):.0f} % | {falls} |")
+            lo, hi = s.get("command_range") or (float("nan"), float("nan"))
+            lines.append(f"| {label} | {lo:.2f}-{hi:.2f} | {len(r)} | {np.median(r):.3f} | "
+                         f"{np.percentile(r, 90):.3f} | {100 * np.mean(r > 1.0):.0f} % | {falls} |")
     if not lines:
         return ""
     return ("Switching safety (Fig. 9): max |q̇| over the second after a gait switch / over the second after "
-            "that (lower: a gentler switch):\n\n| column | switches | median | 90th percentile | above 1 | "
-            "falls in the window |\n|---|---|---|---|---|---|\n" + "\n".join(lines) + "\n")
+            "that (lower: a gentler switch); commands jump between Table 5's rows within the range, which "
+            "is the union of the single gaits' feasible ranges for every column:\n\n| column | commands (m/s) | "
+            "switches | median | 90th percentile | above 1 | falls in the window |\n|---|---|---|---|---|---|---|\n"
+            + "\n".join(lines) + "\n")
 
 
 def tsr_failures(record: dict) -> str:

@@ -182,13 +182,21 @@ def jump_commands(rng: np.random.Generator, current: np.ndarray, command_range: 
     return out
 
 
-def safety_range(column: Column, feasible: tuple[float, float] | None) -> tuple[float, float]:
-    """The safety test's command range: the feasible range where it spans two Table 5 gaits
-    (so a jump can ask for a switch), else the column's sweep."""
-    if feasible is not None and FSM_TABLE[_row(np.array([feasible[0]]))[0]].gait != \
-            FSM_TABLE[_row(np.array([feasible[1]]))[0]].gait:
-        return feasible
-    return column.sweep
+def safety_range(column: Column, feasible: tuple[float, float] | None,
+                 common: tuple[float, float] | None = None) -> tuple[tuple[float, float], str]:
+    """The safety test's command range and where it comes from: ``common`` (every switching
+    column's: the union of the single gaits' feasible ranges), else the column's own feasible
+    range, the first that spans two Table 5 gaits (so a jump can ask for a switch); else the
+    column's sweep."""
+    def spans_two(rng):
+        return rng is not None and FSM_TABLE[_row(np.array([rng[0]]))[0]].gait != \
+            FSM_TABLE[_row(np.array([rng[1]]))[0]].gait
+
+    if spans_two(common):
+        return tuple(common), "the union of the single gaits' feasible ranges"
+    if spans_two(feasible):
+        return tuple(feasible), "the column's own feasible range"
+    return column.sweep, "the column's sweep"
 
 
 def run_safety(column: Column, proto: Protocol, seed: int, command_range: tuple[float, float], nthread: int = 2,
