@@ -27,6 +27,29 @@ from multigait_control.evaluation.protocol import Protocol, jump_commands
 from multigait_msgs_py.gait_table import GAIT_NAMES
 
 
+def trace_falls(cmd: np.ndarray, gait: np.ndarray, freq: np.ndarray, speed: np.ndarray, fell: np.ndarray,
+                dt: float) -> list[dict]:
+    """One record per fall from per-step logs (steps, robots): forward command (m/s), gait index,
+    frequency (Hz), forward speed (m/s), fell; dt the control period (s)."""
+    out = []
+    for e in range(cmd.shape[1]):
+        for k in np.flatnonzero(fell[:, e]):
+            jumps = np.flatnonzero(np.diff(cmd[: k + 1, e]) != 0) + 1
+            j = int(jumps[-1]) if len(jumps) else 0
+            before = max(j - 1, 0)
+            switches = np.flatnonzero(np.diff(gait[j: k + 1, e]) != 0) + j + 1
+            out.append({
+                "robot": e, "t_s": round(k * dt, 2),
+                "jump_from": round(float(cmd[j - 1, e]), 3) if j else None, "jump_to": round(float(cmd[j, e]), 3),
+                "since_jump_s": round((k - j) * dt, 2),
+                "gait_at_jump": f"{GAIT_NAMES[gait[before, e]]} {freq[before, e]:.2f}",
+                "gait_at_fall": f"{GAIT_NAMES[gait[k, e]]} {freq[k, e]:.2f}",
+                "switches_since_jump": [[round(float((s - j) * dt), 2), GAIT_NAMES[gait[s - 1, e]],
+                                         GAIT_NAMES[gait[s, e]]] for s in switches],
+                "speed_at_fall": round(float(np.mean(speed[max(k - 10, 0): k + 1, e])), 3)})
+    return out
+
+
 def run(column, proto: Protocol, seed: int, batches: int, nthread: int,
         command_range: tuple[float, float]) -> list[dict]:
     """The safety batch of run_safety (same random streams), recording each robot's command,
@@ -54,20 +77,7 @@ def run(column, proto: Protocol, seed: int, batches: int, nthread: int,
             cmd_log[k], gait[k], fell[k] = cmds, ev["gait"], ev["fell"]
             freq[k] = [c.frequency for c in rollout.current]
             speed[k] = ev["lin_vel_b"][:, 0]
-        for e in range(n):
-            for k in np.flatnonzero(fell[:, e]):
-                jumps = np.flatnonzero(np.diff(cmd_log[: k + 1, e]) != 0) + 1
-                j = int(jumps[-1]) if len(jumps) else 0
-                switches = np.flatnonzero(np.diff(gait[j: k + 1, e]) != 0) + j + 1
-                falls.append({
-                    "batch": b, "robot": e, "t_s": round(k * dt, 2),
-                    "jump_from": round(float(cmd_log[j - 1, e]) if j else float("nan"), 3),
-                    "jump_to": round(float(cmd_log[j, e]), 3), "since_jump_s": round((k - j) * dt, 2),
-                    "gait_at_jump": f"{GAIT_NAMES[gait[max(j - 1, 0), e]]} {freq[max(j - 1, 0), e]:.2f}",
-                    "gait_at_fall": f"{GAIT_NAMES[gait[k, e]]} {freq[k, e]:.2f}",
-                    "switches_since_jump": [[round(float((s - j) * dt), 2), GAIT_NAMES[gait[s - 1, e]],
-                                             GAIT_NAMES[gait[s, e]]] for s in switches],
-                    "speed_at_fall": round(float(np.mean(speed[max(k - 10, 0): k + 1, e])), 3)})
+        falls += [dict(f, batch=b) for f in trace_falls(cmd_log, gait, freq, speed, fell, dt)]
     return falls
 
 
@@ -94,7 +104,8 @@ def main() -> None:
     falls = run(column, Protocol(), a.seed, a.batches, a.nthread, command_range)
     print(f"{a.column} ({a.filter}): {len(falls)} falls in {a.batches} batch(es) of {Protocol().safety_envs} robots")
     for f in falls:
-        print(f"  t {f['t_s']:5.2f}  jump {f['jump_from']:.2f} -> {f['jump_to']:.2f} m/s {f['since_jump_s']:.2f} s "
+        start = "start" if f["jump_from"] is None else f"{f['jump_from']:.2f}"
+        print(f"  t {f['t_s']:5.2f}  jump {start} -> {f['jump_to']:.2f} m/s {f['since_jump_s']:.2f} s "
               f"before; {f['gait_at_jump']} -> {f['gait_at_fall']}; switches {f['switches_since_jump']}; "
               f"ran {f['speed_at_fall']:.2f} m/s")
     print("gait at the fall:", dict(Counter(f["gait_at_fall"].split()[0] for f in falls)))
