@@ -105,8 +105,9 @@ def test_exact_redrive_reproduces_a_recorded_gait_transition(tmp_path):
     profile = tmp_path / "step.yaml"
     profile.write_text("rate: 20\nsegments:\n  - hold: {speed: 0.2, duration: 1.0}\n"
                        "  - hold: {speed: 0.7, duration: 10.0}\n")
+    # a starting pose drawn from the seed, as the demo's: the re-drive's sim of the same seed starts there too
     sim_args = ["-m", "multigait_sim.sim", "--ros-args", "-p", "mode:=lockstep", "-p", "seed:=5",
-                "-p", "lockstep_wait_subscribers:=2"]  # the policy node and the recorder
+                "-p", "init_noise:=0.1", "-p", "lockstep_wait_subscribers:=2"]  # the policy node and the recorder
     policy_args = ["-m", "multigait_control.nodes.policy", "--ros-args", "-p", "use_sim_time:=true",
                    "-p", f"policy_dir:={policies}",
                    "-p", "lockstep:=true"]

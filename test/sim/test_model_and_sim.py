@@ -171,3 +171,19 @@ def test_terrains_build_and_robot_spawns_above_ground(name):
     r = sim.readings()
     ground = sim.terrain.height_at(r.base_pos[0], r.base_pos[1])
     assert r.base_pos[2] - ground > 0.15
+
+
+def test_initial_noise_comes_from_the_seed_and_stays_within_its_bound():
+    def start(seed, noise):
+        return Simulator(SimConfig(seed=seed, init_noise=noise)).readings().q
+
+    nominal = start(1, 0.0)
+    np.testing.assert_array_equal(nominal, robot.DEFAULT_JOINT_POS)
+    a, b, again = start(1, 0.1), start(2, 0.1), start(1, 0.1)
+    np.testing.assert_array_equal(a, again)  # one seed, one start: lock-step runs stay identical
+    assert np.abs(a - b).max() > 0.01
+    assert np.abs(a - robot.DEFAULT_JOINT_POS).max() <= 0.1 + 1e-9
+    assert np.all(a >= robot.JOINT_LOWER) and np.all(a <= robot.JOINT_UPPER)
+    sim = Simulator(SimConfig(seed=1, init_noise=0.1))
+    sim.reset()  # the next draw of the same stream: a restarted run starts elsewhere
+    assert np.abs(sim.readings().q - a).max() > 0.01

@@ -37,6 +37,7 @@ def generate_launch_description():
         + [
             Node(package="multigait_sim", executable="sim", name="sim", output="screen",
                  parameters=[{"mode": cfg["mode"], "terrain": cfg["terrain"], "seed": cfg["seed"],
+                              "init_noise": cfg["init_noise"],
                               "joint_state_rate": cfg["joint_state_rate"]}]),
             Node(package="multigait_control", executable="policy", name="policy", output="screen",
                  parameters=[{"use_sim_time": True, "policy_dir": cfg["policy_dir"], "lockstep": lockstep,

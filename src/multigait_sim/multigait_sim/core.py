@@ -53,6 +53,9 @@ class SimConfig:
         control_period: policy period (s) used by lock-step mode and the latency schedule.
         terrain: terrain name: flat, fractal, slope, gaps, discrete, course.
         seed: RNG seed (terrain generation, projectiles, initial noise).
+        init_noise: rad; every reset draws each joint's position uniformly within this of the
+            nominal pose (the gait policies' training resets with 0.1), from the seed's RNG; 0:
+            the nominal pose exactly, and no draw, so the RNG's other streams are unchanged.
         latency_ms: action latency (ms), 0 to 20 in Table 2.
         motor_strength: torque multiplier (Table 2: 0.8 to 1.2).
         pd_factor: multiplier on kp and kd (Table 2: 0.9 to 1.1).
@@ -80,6 +83,7 @@ class SimConfig:
     control_period: float = 0.02
     terrain: str = "flat"
     seed: int = 0
+    init_noise: float = 0.0
     latency_ms: float = 0.0
     motor_strength: float = 1.0
     pd_factor: float = 1.0
@@ -205,6 +209,9 @@ class Simulator:
         d.qpos[0:3] = (base_xy[0], base_xy[1], ground + robot.SPAWN_HEIGHT)
         d.qpos[3:7] = (np.cos(yaw / 2), 0.0, 0.0, np.sin(yaw / 2))
         d.qpos[self.ids.qpos_adr] = robot.DEFAULT_JOINT_POS
+        if self.config.init_noise > 0:
+            noisy = robot.DEFAULT_JOINT_POS + self.rng.uniform(-self.config.init_noise, self.config.init_noise, 12)
+            d.qpos[self.ids.qpos_adr] = np.clip(noisy, robot.JOINT_LOWER, robot.JOINT_UPPER)
         self.target = robot.DEFAULT_JOINT_POS.copy()
         self._schedule = np.zeros((0, 12))
         self._sched_i = 0

@@ -5,6 +5,8 @@ Parameters (``--ros-args -p name:=value``):
                     received /joint_command; deterministic, as fast as the machine allows)
     terrain         flat | fractal | slope | gaps | discrete | course
     seed            RNG seed
+    init_noise      rad: each reset starts every joint within this of the nominal pose, drawn
+                    from the seed (default 0: the nominal pose; SimConfig.init_noise)
     joint_state_rate  /joint_states rate in Hz (default 200; must divide 1000; 1000 works).
                     The default is a measurement: an rclpy subscriber here pays about 0.5 ms
                     per message (55 % of a core at 1 kHz, SingleThreadedExecutor and raw
@@ -105,9 +107,10 @@ class SimNode:
             raise ValueError(f"mode must be realtime or lockstep, got {self.mode!r}")
         require(params, positive=("lockstep_resend_s", "max_lag_s"),
                 non_negative=("command_timeout", "lockstep_wait_subscribers", "latency_ms", "payload", "friction",
-                              "max_command_delay_ms"))
+                              "init_noise", "max_command_delay_ms"))
         self.cfg = SimConfig(
-            terrain=params["terrain"], seed=params["seed"], latency_ms=params["latency_ms"],
+            terrain=params["terrain"], seed=params["seed"], init_noise=params["init_noise"],
+            latency_ms=params["latency_ms"],
             motor_strength=params["motor_strength"], pd_factor=params["pd_factor"],
             payload=params["payload"], friction=params["friction"],
             joint=JointDynamics(damping=params["joint_damping"], frictionloss=params["joint_frictionloss"],
@@ -529,6 +532,7 @@ PARAMS = {
     "mode": "realtime",
     "terrain": "flat",
     "seed": 0,
+    "init_noise": 0.0,
     "joint_state_rate": 200.0,
     "imu_rate": 50.0,
     "clock_rate": 50.0,

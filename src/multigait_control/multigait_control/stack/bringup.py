@@ -100,7 +100,7 @@ def ros_args(params: dict) -> list[str]:
 
 def commands(cfg: StackConfig) -> dict[str, list[str]]:
     py = sys.executable
-    sim_params = {"mode": cfg.mode, "terrain": cfg.terrain, "seed": cfg.seed,
+    sim_params = {"mode": cfg.mode, "terrain": cfg.terrain, "seed": cfg.seed, "init_noise": float(cfg.init_noise),
                   "joint_state_rate": cfg.joint_state_rate, "lockstep_wait_subscribers": cfg.wait_subscribers,
                   **cfg.extra_sim_params}
     lockstep = cfg.mode == "lockstep"

@@ -38,6 +38,7 @@ class StackConfig:
             ``replay --redrive --exact``).
         gait, frequency: for the fixed selector (Hz; <= 0: Table 4 nominal).
         terrain, seed: sim terrain and seed.
+        init_noise: rad; the sim starts each joint within this of the nominal pose, drawn from the seed.
         joint_state_rate: /joint_states rate (Hz).
         policy_dir: folder of walk.pt, trot.pt, gallop.pt ('' = the repo's policies/).
         gaits: the policies the policy node loads (comma list).
@@ -81,6 +82,8 @@ class StackConfig:
     frequency: float = _f(0.0, "gait frequency of the fixed selector (Hz; <= 0: the Table 4 nominal)", launch=True)
     terrain: str = _f("flat", "sim terrain (flat, fractal, slope, gaps, discrete, course)", launch=True)
     seed: int = _f(0, "sim seed", launch=True)
+    init_noise: float = _f(0.0, "rad: the robot starts each joint within this of the nominal pose, drawn from the "
+                           "seed (0: the nominal pose; the demo: 0.1)", launch=True)
     joint_state_rate: float = _f(200.0, "/joint_states rate (Hz; divides 1000)", launch=True)
     policy_dir: str = _f("", "folder of walk.pt, trot.pt, gallop.pt (default: the repo's policies/)", launch=True)
     gaits: str = _f("walk,trot,gallop", "policies the policy node loads (comma list)")

@@ -9,8 +9,9 @@ gallop; a printed summary, PNG plots and a bag of every topic.
 ``--selector auto`` (the default) runs the learned selector when ``policies/selector.pt`` was
 trained over the installed gait policies, and says why it runs the FSM otherwise. The sim
 holds t = 0 until the policy node, this process's collector (and the recorder) all subscribe,
-so the summary and the bag cover the run from its first step; with one seed the bag can be
-re-driven exactly (``replay bags/<time> --redrive --exact``).
+so the summary and the bag cover the run from its first step; into a lock-step stack of the
+same seed and starting pose (``bringup --mode lockstep --selector none --exact-redrive --seed
+<seed> --init-noise 0.1``) the bag can be re-driven exactly (``replay bags/<time> --redrive --exact``).
 
 Needs the trained policies (policies/walk.pt, trot.pt, gallop.pt); without them it stops
 at once and names what is missing.
@@ -41,6 +42,11 @@ from multigait_control.nodes.selector import PARAMS as SELECTOR_PARAMS
 from multigait_control.stack import demo_report
 from multigait_control.stack.bringup import Stack
 from multigait_control.stack.config import StackConfig
+
+#: rad: the demo's robot starts each joint within this of the nominal pose, drawn from --seed, so
+#: that runs of different seeds differ (on flat ground nothing else in the sim is random) and
+#: runs of one seed are identical.
+INIT_NOISE = 0.1
 
 
 @dataclass
@@ -224,7 +230,11 @@ def main(argv=None) -> int:
     ap.add_argument("--selector", choices=("auto", "learned", "fsm"), default="auto",
                     help="auto: the learned selector where selector.pt matches the gait policies, else the FSM")
     ap.add_argument("--out", default=str(REPO / "results" / "demo"))
-    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--seed", type=int, default=0,
+                    help="the sim's seed: with --init-noise, the robot's starting pose (the same seed, the same run)")
+    ap.add_argument("--init-noise", type=float, default=INIT_NOISE, metavar="RAD",
+                    help=f"each joint starts within this of the nominal pose (default {INIT_NOISE}, as the gait "
+                         "policies' training resets; 0: the nominal pose)")
     ap.add_argument("--timeout", type=float, default=900.0, help="wall-clock limit (s)")
     ap.add_argument("--record", default=None, metavar="BAG",
                     help="record every topic to this new bag (default: bags/<date-time>/)")
@@ -247,7 +257,11 @@ def main(argv=None) -> int:
         return 2
     if bag:
         Path(bag).parent.mkdir(parents=True, exist_ok=True)
+    if a.init_noise < 0:
+        print(f"demo: cannot start: --init-noise must be >= 0 rad, got {a.init_noise}", file=sys.stderr)
+        return 2
     cfg = StackConfig(mode="lockstep", selector=selector, policy_dir=policy_dir, profile=a.profile, seed=a.seed,
+                      init_noise=a.init_noise,
                       wait_subscribers=3 if bag else 2,  # the policy node, the collector, the recorder
                       foxglove=a.foxglove)
     stack = Stack(cfg, log_dir=str(out_dir / "logs"))
