@@ -2,7 +2,7 @@
 
 The stack runs in lock-step (sim node at 1 kHz physics, policy node at 50 Hz, selector in
 ``fixed`` mode at the given frequency) with a constant forward command for ``duration`` s of
-sim time after the command reaches the policy and selector. Pass: no fall (core.falls.fell:
+sim time from t = 0 (a lock-step profile, stamped, as the demo's). Pass: no fall (core.falls.fell:
 trunk above 0.15 m, tilt under 60 deg, at every sample), and tracking RMSE within
 ``tolerance`` (0.05 m/s) of the batched evaluation (5 ms physics, noiseless command) at the
 same command.
@@ -36,16 +36,25 @@ SETTLE = 2.0
 
 def run_stack(gait: str, speed: float, frequency: float, duration: float, policy_dir: str, seed: int = 0,
               timeout: float = 900.0, joint: JointDynamics = JointDynamics()) -> dict:
-    """Drive the ROS stack (sim model with ``joint`` dynamics); returns odom times, forward
-    speeds, heights and uprightness."""
-    from geometry_msgs.msg import Twist
+    """Drive the ROS stack (sim model with ``joint`` dynamics) with ``speed`` from t = 0 for
+    ``duration`` s of sim time; returns odom times, forward speeds, heights and uprightness.
+
+    The command is a lock-step profile, stamped from t = 0, which the policy and the selector
+    take by stamp: a /cmd_vel reached them at whatever sim time discovery took in wall time,
+    and the window after it was a guess (on a loaded machine the 3.2 Hz gallop at 1.5 m/s then
+    missed the 0.05 m/s tolerance by 0.01)."""
+    import tempfile
+
     from nav_msgs.msg import Odometry
 
     from multigait_msgs_py import topics
     from multigait_msgs_py.rosutil import SpinningNode, stamp_to_sec
 
+    scratch = tempfile.TemporaryDirectory(prefix="sim2sim_")
+    profile = Path(scratch.name) / "hold.yaml"
+    profile.write_text(f"rate: 20\nsegments:\n  - hold: {{speed: {float(speed)}, duration: {float(duration) + 5.0}}}\n")
     cfg = StackConfig(mode="lockstep", selector="fixed", gait=gait, frequency=frequency, seed=seed,
-                      policy_dir=policy_dir, gaits=gait,
+                      policy_dir=policy_dir, gaits=gait, profile=str(profile),
                       extra_sim_params={"joint_damping": joint.damping, "joint_frictionloss": joint.frictionloss,
                                         "joint_armature": joint.armature})
     stack = Stack(cfg, quiet=True)
@@ -63,27 +72,21 @@ def run_stack(gait: str, speed: float, frequency: float, duration: float, policy
         data["up"].append(1.0 - 2.0 * (q.x * q.x + q.y * q.y))  # cos(tilt)
 
     node.create_subscription(Odometry, topics.ODOM, on_odom, topics.sensor_qos(depth=1000))
-    pub = node.create_publisher(Twist, topics.CMD_VEL, topics.command_qos())
     spinner.start()
-    cmd = Twist()
-    cmd.linear.x = float(speed)
     t_wall = time.monotonic()
-    t_match = None
-    with stack:
-        while time.monotonic() - t_wall < timeout:
-            pub.publish(cmd)  # 10 Hz of wall time keeps the command fresh at any speed-up
-            time.sleep(0.1)
-            if t_match is None and pub.get_subscription_count() >= 2 and data["t"]:
-                # Policy and selector both hear the command from (about) this sim time on:
-                # discovery takes a wall-clock time that lock-step turns into any sim time.
-                t_match = data["t"][-1]
-            if t_match is not None and data["t"] and data["t"][-1] >= t_match + duration:
-                break
-            if stack.dead():
-                raise RuntimeError(f"stack process exited: {stack.dead()}")
-    spinner.close()
+    try:
+        with stack:
+            while time.monotonic() - t_wall < timeout:
+                time.sleep(0.1)
+                if data["t"] and data["t"][-1] >= duration:
+                    break
+                if {n: c for n, c in stack.dead().items() if n != "profile" or c != 0}:
+                    raise RuntimeError(f"stack process exited: {stack.dead()}")
+    finally:
+        spinner.close()
+        scratch.cleanup()
     data["wall_s"] = time.monotonic() - t_wall
-    data["t_command"] = t_match if t_match is not None else 0.0
+    data["t_command"] = 0.0  # the profile's commands are stamped from t = 0
     return data
 
 
