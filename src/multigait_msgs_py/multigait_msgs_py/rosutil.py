@@ -49,6 +49,32 @@ def stamp_to_sec(stamp) -> float:
     return stamp.sec + stamp.nanosec * 1e-9
 
 
+class ImuByStamp:
+    """The last ``keep`` /imu messages by stamp, to pair a /joint_states with the /imu of its
+    instant: the two arrive on two subscriptions in either order."""
+
+    def __init__(self, keep: int = 32):
+        self.keep = keep
+        self.by_stamp: dict[int, object] = {}
+
+    def add(self, msg) -> None:
+        s = msg.header.stamp
+        self.by_stamp[s.sec * 1_000_000_000 + s.nanosec] = msg
+        while len(self.by_stamp) > self.keep:
+            self.by_stamp.pop(next(iter(self.by_stamp)))
+
+    def for_state(self, js, exact: bool, within: float):
+        """The /imu stamped like ``js``; unless ``exact`` (sim time), else the newest one within
+        ``within`` s of it (a real driver's wall stamps); None while there is none."""
+        s = js.header.stamp
+        imu = self.by_stamp.get(s.sec * 1_000_000_000 + s.nanosec)
+        if imu is None and not exact and self.by_stamp:
+            newest = self.by_stamp[next(reversed(self.by_stamp))]
+            if abs(stamp_to_sec(newest.header.stamp) - stamp_to_sec(s)) <= within:
+                imu = newest
+        return imu
+
+
 def diagnostic(stamp_s: float, name: str, level: int, message: str, values: dict):
     """A DiagnosticArray with one status (level 0 OK, 1 WARN, 2 ERROR, 3 STALE)."""
     from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue

@@ -52,14 +52,10 @@ from multigait_control.core.policy_runner import PolicyRunner, hold_pose
 from multigait_msgs_py import robot, topics
 from multigait_msgs_py.codec import CodecError, gait_command_from_msg, labelled_msg
 from multigait_msgs_py.gait_table import GAIT_NAMES
-from multigait_msgs_py.rosutil import diagnostic, require, run_node, stamp_to_sec, to_stamp
+from multigait_msgs_py.rosutil import ImuByStamp, diagnostic, require, run_node, stamp_to_sec, to_stamp
 
 #: Tolerance (s) when comparing sim times on the control grid.
 EPS = 1e-6
-
-
-def _key(stamp) -> int:
-    return stamp.sec * 1_000_000_000 + stamp.nanosec
 
 
 class PolicyNode:
@@ -100,7 +96,7 @@ class PolicyNode:
         self.gait_queue: list[tuple[float, object]] = []
         self.js = None
         self.pending_js = None
-        self.imu_by_stamp: dict[int, object] = {}
+        self.imus = ImuByStamp()
         self.js_wall = self.imu_wall = None
         self.first_state_wall: float | None = None  # when the first /joint_states came
         self.last_tick: float | None = None
@@ -168,21 +164,8 @@ class PolicyNode:
             self.pub_cmd.publish(self._last_cmd)
         self._try_tick()
 
-    def _imu_for(self, js):
-        """/imu of the state's instant (sim time), or the newest within control_dt (wall stamps)."""
-        imu = self.imu_by_stamp.get(_key(js.header.stamp))
-        if imu is None and not self.sim_time and self.imu_by_stamp:
-            newest = self.imu_by_stamp[next(reversed(self.imu_by_stamp))]
-            if abs(stamp_to_sec(newest.header.stamp) - stamp_to_sec(js.header.stamp)) <= self.config.control_dt:
-                imu = newest
-        return imu
-
     def _on_imu(self, msg) -> None:
-        # /imu and /joint_states of one instant arrive on two subscriptions in either order,
-        # so recent IMU messages are kept by stamp and matched to the boundary state.
-        self.imu_by_stamp[_key(msg.header.stamp)] = msg
-        while len(self.imu_by_stamp) > 32:
-            self.imu_by_stamp.pop(next(iter(self.imu_by_stamp)))
+        self.imus.add(msg)
         self.imu_wall = time.monotonic()
         self._try_tick()
 
@@ -254,7 +237,8 @@ class PolicyNode:
             self.log.info(f"lock-step: waiting for {self.wait_applied} {topics.CMD_VEL_APPLIED} subscriptions",
                           throttle_duration_sec=5.0)
             return  # the watchdog timer retries
-        imu = self._imu_for(js)
+        # /imu of the state's instant (sim time), or the newest within control_dt (wall stamps)
+        imu = self.imus.for_state(js, exact=self.sim_time, within=self.config.control_dt)
         if imu is None:
             return
         if self.pub_cmd.get_subscription_count() == 0:

@@ -68,7 +68,7 @@ from multigait_control.core.selector_observation import LiveSelectorInputs
 from multigait_msgs_py import robot, topics
 from multigait_msgs_py.codec import gait_command_msg, height_map_from_msg
 from multigait_msgs_py.gait_table import GAIT_NAMES
-from multigait_msgs_py.rosutil import diagnostic, require, run_node, stamp_to_sec
+from multigait_msgs_py.rosutil import ImuByStamp, diagnostic, require, run_node, stamp_to_sec
 
 EPS = 1e-6
 #: Wall seconds a selector out of lock-step waits at start for a velocity command (see __init__):
@@ -77,11 +77,6 @@ STARTUP_WAIT_S = 3.0
 #: /joint_states (first of their control slot) that wait for their /imu before the oldest is
 #: left out: 0.16 s, far beyond the two streams' skew (both come from one sim step).
 MAX_UNPAIRED = 8
-
-
-def _key(stamp) -> int:
-    return stamp.sec * 1_000_000_000 + stamp.nanosec
-
 
 class SelectorNode:
     def __init__(self, node, params: dict):
@@ -118,7 +113,7 @@ class SelectorNode:
             self.inputs = LiveSelectorInputs(self.learned.config, PolicyConfig.control_dt)
             # /imu and /joint_states of one instant arrive on two subscriptions in either order:
             # the first state of each control slot waits here for the /imu of its stamp.
-            self.imu_by_stamp: dict[int, object] = {}
+            self.imus = ImuByStamp()
             self.unpaired: deque = deque()
             self.queued_slot: int | None = None
             cfg = DecisionFilterConfig.parse(params["decision_filter"])
@@ -231,25 +226,14 @@ class SelectorNode:
         self._pair_states()
 
     def _on_imu(self, msg) -> None:
-        self.imu_by_stamp[_key(msg.header.stamp)] = msg
-        while len(self.imu_by_stamp) > 32:
-            self.imu_by_stamp.pop(next(iter(self.imu_by_stamp)))
+        self.imus.add(msg)
         self._pair_states()
-
-    def _imu_for(self, js):
-        """/imu of the state's instant (sim time), or the newest within control_dt (wall stamps)."""
-        imu = self.imu_by_stamp.get(_key(js.header.stamp))
-        if imu is None and not self.sim_time and self.imu_by_stamp:
-            newest = self.imu_by_stamp[next(reversed(self.imu_by_stamp))]
-            if abs(stamp_to_sec(newest.header.stamp) - stamp_to_sec(js.header.stamp)) <= self.control_dt:
-                imu = newest
-        return imu
 
     def _pair_states(self) -> None:
         """Hand the queued states, oldest first, to the inputs once each has its /imu."""
         while self.unpaired:
             js = self.unpaired[0]
-            imu = self._imu_for(js)
+            imu = self.imus.for_state(js, exact=self.sim_time, within=self.control_dt)
             if imu is None and len(self.unpaired) <= MAX_UNPAIRED:
                 break
             self.unpaired.popleft()
