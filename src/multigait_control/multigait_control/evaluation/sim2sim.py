@@ -80,8 +80,8 @@ def run_stack(gait: str, speed: float, frequency: float, duration: float, policy
                 time.sleep(0.1)
                 if data["t"] and data["t"][-1] >= duration:
                     break
-                if {n: c for n, c in stack.dead().items() if n != "profile" or c != 0}:
-                    raise RuntimeError(f"stack process exited: {stack.dead()}")
+                if stack.failed():
+                    raise RuntimeError(f"stack process exited: {stack.failed()}")
     finally:
         spinner.close()
         scratch.cleanup()

@@ -194,6 +194,10 @@ class Stack:
         """Processes that exited, name -> return code (a profile that finished counts too)."""
         return {n: p.returncode for n, p in self.procs.items() if p.poll() is not None}
 
+    def failed(self) -> dict[str, int]:
+        """``dead()`` less a profile that finished (exit status 0): what should stop a run."""
+        return {n: c for n, c in self.dead().items() if n != "profile" or c != 0}
+
     def stop(self, timeout: float = 5.0) -> dict[str, int]:
         for p in self.procs.values():
             if p.poll() is None:
@@ -264,7 +268,7 @@ def main(argv=None) -> int:
             code = subprocess.call([sys.executable, "-m", "multigait_control.nodes.teleop"], env=stack.env)
         else:
             while True:
-                dead = {n: c for n, c in stack.dead().items() if n != "profile" or c != 0}
+                dead = stack.failed()
                 if dead:
                     print(f"bringup: {dead} exited; stopping the stack", file=sys.stderr)
                     code = 1
